@@ -1,0 +1,180 @@
+"""The command line: `shoulder-mj <command>` (issue 2: export, moment-arms, view, demo;
+issue 4: emg process)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ShoulderModelError
+from .names import COORDINATES
+
+
+def _model(args):
+    from .model import load_model
+
+    return load_model(getattr(args, "model", None))
+
+
+def _string_counts(args) -> dict[str, int] | int | None:
+    if getattr(args, "strings_file", None):
+        try:
+            table = tomllib.loads(Path(args.strings_file).read_text(encoding="utf-8"))
+        except (OSError, tomllib.TOMLDecodeError) as exc:
+            raise ShoulderModelError(f"{args.strings_file}: cannot read strings file: {exc}")
+        return dict(table.get("strings", table))
+    return getattr(args, "strings", None)
+
+
+def cmd_export(args) -> None:
+    from .export import export_model
+
+    for path in export_model(_model(args), args.out, _string_counts(args)).values():
+        print(path)
+
+
+def _posture(args) -> np.ndarray:
+    """--posture rest | a TOML file of coordinate = degrees."""
+    q = np.zeros(len(COORDINATES))
+    if args.posture in (None, "rest"):
+        return q
+    path = Path(args.posture)
+    try:
+        table = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ShoulderModelError(f"{path}: cannot read posture: {exc}")
+    for name, degrees in table.items():
+        if name not in COORDINATES:
+            raise ShoulderModelError(f"{path}: unknown coordinate '{name}'; known: "
+                                     + ", ".join(COORDINATES))
+        q[COORDINATES.index(name)] = np.radians(float(degrees))
+    return q
+
+
+def _exported(args, out: Path) -> Path:
+    from .export import MJCF_FILE, export_model
+
+    return export_model(_model(args), out, _string_counts(args))[MJCF_FILE]
+
+
+def cmd_view(args) -> None:
+    from .viz import view
+
+    out = Path(args.html).parent if args.html else Path(".shoulder_mj_view")
+    print(view(_exported(args, out), _posture(args), args.html))
+    if not args.html:
+        input("meshcat is serving the model; press Enter to stop\n")
+
+
+def cmd_moment_arms(args) -> None:
+    from .muscle_paths import MusclePaths, sweep
+    from .plotting import plot_moment_arms
+
+    out = Path(args.out)
+    paths = MusclePaths.from_file(_exported(args, out))
+    result = sweep(paths, args.muscle, args.coordinate, np.radians(args.start),
+                   np.radians(args.stop), args.steps, _posture(args))
+    if args.json:
+        print(json.dumps({
+            "muscle": result.muscle, "coordinate": result.coordinate,
+            "angles_deg": np.degrees(result.angles).round(6).tolist(),
+            "strings": list(result.strings),
+            "moment_arms_mm": (result.moment_arms * 1e3).round(4).tolist(),
+            "excursion_moment_arms_mm": (result.excursion_moment_arms * 1e3).round(4).tolist(),
+            "lengths_m": result.lengths.round(6).tolist(),
+            "group_mean_mm": (result.group_mean * 1e3).round(4).tolist(),
+            "largest_jump_mm": round(result.largest_jump * 1e3, 4)}))
+    else:
+        print(f"{args.muscle} about {args.coordinate} (mm; group mean, per string)")
+        for k, angle in enumerate(np.degrees(result.angles)):
+            per = " ".join(f"{v * 1e3:7.2f}" for v in result.moment_arms[k])
+            print(f"{angle:8.2f}°  {result.group_mean[k] * 1e3:7.2f} | {per}")
+        print(f"largest jump between successive postures: {result.largest_jump * 1e3:.2f} mm")
+    print(plot_moment_arms(result, out / f"moment_arms_{args.muscle}_{args.coordinate}.png"),
+          file=sys.stderr)
+
+
+def cmd_demo(args) -> None:
+    from .export import export_model
+    from .summary import model_summary
+    from .viz import view
+
+    out = Path(args.out)
+    model = _model(args)
+    paths = export_model(model, out, _string_counts(args))
+    print(model_summary(model, model.string_counts(_string_counts(args))))
+    for path in paths.values():
+        print(f"wrote {path}")
+    print(f"wrote {view(paths['shoulder_elbow.xml'], np.zeros(len(COORDINATES)), out / 'view.html')}")
+
+
+def cmd_emg_process(args) -> None:
+    from .emg import process_emg_files
+
+    process_emg_files([Path(p) for p in args.raw], Path(args.mvc), Path(args.map), Path(args.out))
+    print(f"wrote {args.out}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="shoulder-mj", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    def with_model(p):
+        p.add_argument("--model", help="model data file (default: the built-in generic model)")
+        group = p.add_mutually_exclusive_group()
+        group.add_argument("--strings", type=int, help="strings per muscle group (1..20)")
+        group.add_argument("--strings-file", help="TOML: group = n strings (others: default)")
+        return p
+
+    p = with_model(sub.add_parser("export", help="write URDF and MJCF (3-DOF and 6-DOF GH)"))
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=cmd_export)
+
+    p = with_model(sub.add_parser("view", help="show the model in the browser (meshcat)"))
+    p.add_argument("--posture", default="rest", help="'rest' or a TOML of coordinate = degrees")
+    p.add_argument("--html", help="write a self-contained HTML file instead of serving")
+    p.set_defaults(func=cmd_view)
+
+    p = with_model(sub.add_parser("moment-arms", help="moment arms and lengths over a sweep"))
+    p.add_argument("--muscle", required=True)
+    p.add_argument("--coordinate", default="gh_elevation", choices=COORDINATES)
+    p.add_argument("--from", dest="start", type=float, default=0.0, help="degrees")
+    p.add_argument("--to", dest="stop", type=float, default=90.0, help="degrees")
+    p.add_argument("--steps", type=int, default=91)
+    p.add_argument("--posture", default="rest", help="'rest' or a TOML of coordinate = degrees")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--out", default="out/moment_arms", help="folder for the model and plot")
+    p.set_defaults(func=cmd_moment_arms)
+
+    p = with_model(sub.add_parser("demo", help="export, summarise and write the HTML view"))
+    p.add_argument("--out", default="out/demo")
+    p.set_defaults(func=cmd_demo)
+
+    emg = sub.add_parser("emg", help="EMG processing").add_subparsers(dest="emg_command",
+                                                                        required=True)
+    p = emg.add_parser("process", help="raw EMG -> normalised excitations (.sto)")
+    p.add_argument("raw", nargs="+", help="raw EMG trials (C3D, CSV or .sto)")
+    p.add_argument("--mvc", required=True)
+    p.add_argument("--map", required=True, help="TOML channel -> muscle group mapping")
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=cmd_emg_process)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        args.func(args)
+    except ShoulderModelError as exc:
+        print(f"shoulder-mj: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

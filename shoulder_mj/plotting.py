@@ -1,0 +1,32 @@
+"""Figures written by the commands (matplotlib, no display needed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def plot_moment_arms(result, path: str | Path) -> Path:
+    """Per-string geometric (lines) and tendon-excursion (dots) moment arms, group mean bold."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    deg = np.degrees(result.angles)
+    for k, name in enumerate(result.strings):
+        ax.plot(deg, result.moment_arms[:, k] * 1e3, lw=1, label=name)
+        ax.plot(deg, result.excursion_moment_arms[:, k] * 1e3, ".", ms=2, color="k")
+    ax.plot(deg, result.group_mean * 1e3, "k", lw=2.5, label="group mean")
+    ax.set_xlabel(f"{result.coordinate} [deg]")
+    ax.set_ylabel("moment arm [mm]")
+    ax.set_title(f"{result.muscle}: geometric (lines) vs tendon excursion (dots)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

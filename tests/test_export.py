@@ -1,0 +1,178 @@
+"""Exports: committed assets equal a fresh export; MJCF contracts; URDF loads in Pinocchio and
+yourdfpy; Pinocchio = MuJoCo on landmarks, mass matrix, bias forces and inverse dynamics
+(issue 2, items 4–5)."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+import yourdfpy
+
+from shoulder_mj.export import MJCF_FILE, MJCF_GH6_FILE, URDF_FILE, export_model
+from shoulder_mj.names import COORDINATES, MUSCLE_GROUPS
+
+ASSETS = Path(__file__).resolve().parents[1] / "assets"
+
+
+def test_committed_assets_match_a_fresh_export(generic_model, tmp_path):
+    fresh = export_model(generic_model, tmp_path)
+    committed = {URDF_FILE: ASSETS / "urdf" / URDF_FILE, MJCF_FILE: ASSETS / "mjcf" / MJCF_FILE,
+                 MJCF_GH6_FILE: ASSETS / "mjcf" / MJCF_GH6_FILE}
+    for name, path in committed.items():
+        assert path.read_text() == fresh[name].read_text(), (
+            f"{path} differs from a fresh export: run `shoulder-mj export --out assets/tmp` "
+            "and move the files into assets/urdf and assets/mjcf")
+
+
+def test_mjcf_contracts(mj_model, generic_model):
+    m = mj_model
+    assert [m.joint(i).name for i in range(m.njnt)] == list(COORDINATES)
+    assert m.ntendon == m.nu == sum(generic_model.string_counts().values())
+    for i in range(m.nu):
+        assert m.actuator(i).name == m.tendon(m.actuator_trnid[i, 0]).name
+        group = m.actuator(i).name.rsplit("_", 1)[0]
+        assert group in MUSCLE_GROUPS
+        assert m.actuator_ctrlrange[i, 0] == 0.0
+        assert m.actuator_ctrlrange[i, 1] == pytest.approx(
+            generic_model.muscles[group].max_isometric_force
+            / generic_model.string_counts()[group], rel=1e-10)
+    for code in generic_model.landmarks:
+        assert m.site(f"landmark_{code}").id >= 0
+    for label in ("TS", "AI"):
+        geom = m.geom(f"thorax_ellipsoid_{label}")
+        assert geom.type == mujoco.mjtGeom.mjGEOM_ELLIPSOID
+        assert m.body(int(geom.bodyid[0])).name == "thorax"
+    assert np.all(m.geom_contype == 0) and np.all(m.geom_conaffinity == 0)  # no bone contacts
+
+
+def test_positive_command_pulls(mj_model):
+    """A tension command on a string makes its actuator shorten the tendon: power < 0."""
+    d = mujoco.MjData(mj_model)
+    d.qpos[:] = 0.1
+    mujoco.mj_forward(mj_model, d)
+    d.ctrl[:] = 0.0
+    d.ctrl[0] = 10.0
+    mujoco.mj_forward(mj_model, d)
+    ten_j = np.zeros((mj_model.ntendon, mj_model.nv))
+    mujoco.mju_sparse2dense(ten_j, d.ten_J, mj_model.ten_J_rownnz, mj_model.ten_J_rowadr,
+                            mj_model.ten_J_colind)
+    np.testing.assert_allclose(d.qfrc_actuator, -10.0 * ten_j[0], atol=1e-12)
+
+
+def test_rest_keyframe_satisfies_both_constraints(exported, generic_model):
+    for key in ("mjcf", "gh6"):
+        m = mujoco.MjModel.from_xml_path(str(exported[key]))
+        d = mujoco.MjData(m)
+        mujoco.mj_resetDataKeyframe(m, d, m.key("rest").id)
+        mujoco.mj_forward(m, d)
+        for label in ("TS", "AI"):
+            geom = m.geom(f"thorax_ellipsoid_{label}")
+            p = d.site_xpos[m.site(f"landmark_{label}").id]
+            level = np.sum(((p - d.geom_xpos[geom.id]) / m.geom_size[geom.id]) ** 2) - 1
+            assert abs(level) < 1e-9
+
+
+def test_models_step_without_warnings(exported):
+    for key in ("mjcf", "gh6"):
+        m = mujoco.MjModel.from_xml_path(str(exported[key]))
+        d = mujoco.MjData(m)
+        mujoco.mj_resetDataKeyframe(m, d, 0)
+        for _ in range(20):
+            mujoco.mj_step(m, d)
+        assert all(w.number == 0 for w in d.warning), f"{key}: MuJoCo warnings {d.warning}"
+        assert np.all(np.isfinite(d.qpos))
+
+
+def test_gh6_at_zero_translation_is_the_3dof_model(exported):
+    m3 = mujoco.MjModel.from_xml_path(str(exported["mjcf"]))
+    m6 = mujoco.MjModel.from_xml_path(str(exported["gh6"]))
+    for m in (m3, m6):
+        m.dof_armature[:] = 0.0
+        m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_LIMIT
+    d3, d6 = mujoco.MjData(m3), mujoco.MjData(m6)
+    rng = np.random.default_rng(1)
+    idx6 = [m6.joint(n).qposadr[0] for n in COORDINATES]
+    for _ in range(3):
+        q, v = rng.uniform(-1, 1, 11), rng.normal(size=11)
+        d3.qpos[:], d3.qvel[:] = q, v
+        d6.qpos[:], d6.qvel[:] = 0, 0
+        d6.qpos[idx6], d6.qvel[idx6] = q, v
+        mujoco.mj_forward(m3, d3)
+        mujoco.mj_forward(m6, d6)
+        np.testing.assert_allclose(d6.site_xpos, d3.site_xpos, atol=1e-14)
+        np.testing.assert_allclose(d6.ten_length, d3.ten_length, atol=1e-12)
+        np.testing.assert_allclose(d6.qfrc_bias[idx6], d3.qfrc_bias, atol=1e-10)
+    names = ("gh_tx", "gh_ty", "gh_tz")
+    assert all(m6.joint(n).type == mujoco.mjtJoint.mjJNT_SLIDE for n in names)
+
+
+def test_urdf_loads_in_yourdfpy_and_pinocchio(exported):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        robot = yourdfpy.URDF.load(str(exported["urdf"]))
+    assert set(COORDINATES) <= set(robot.actuated_joint_names)
+    assert "landmark_GH" in robot.link_map
+    pm = pin.buildModelFromUrdf(str(exported["urdf"]))
+    assert pm.nq == 11
+
+
+@pytest.fixture(scope="module")
+def both(exported):
+    m = mujoco.MjModel.from_xml_path(str(exported["mjcf"]))
+    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_LIMIT  # mj_inverse adds limit forces
+    m.dof_armature[:] = 0.0  # the GH regularisation is not rigid-body inertia
+    pm = pin.buildModelFromUrdf(str(exported["urdf"]))
+    index = [pm.joints[pm.getJointId(n)].idx_q for n in COORDINATES]
+    return m, mujoco.MjData(m), pm, pm.createData(), index
+
+
+def _relative(a, b):
+    return np.abs(a - b).max() / max(np.abs(b).max(), 1e-12)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_pinocchio_equals_mujoco(both, seed):
+    m, d, pm, pd, index = both
+    rng = np.random.default_rng(seed)
+    q, v, a = rng.uniform(-1.2, 1.2, 11), rng.normal(size=11), rng.normal(size=11)
+    qp, vp, ap = (np.zeros(11) for _ in range(3))
+    qp[index], vp[index], ap[index] = q, v, a
+    d.qpos[:], d.qvel[:] = q, v
+    mujoco.mj_forward(m, d)
+    d.qacc[:] = a  # mj_forward wrote the forward-dynamics acceleration
+    mujoco.mj_inverse(m, d)
+    mass = np.zeros((11, 11))
+    mujoco.mj_fullM(m, d, mass)
+    pin.crba(pm, pd, qp)
+    mass_pin = np.triu(pd.M) + np.triu(pd.M, 1).T
+    assert _relative(mass_pin[np.ix_(index, index)], mass) < 1e-8
+    gravity = pin.computeGeneralizedGravity(pm, pd, qp)[index]
+    bias = pin.nonLinearEffects(pm, pd, qp, vp)[index]
+    d0 = mujoco.MjData(m)
+    d0.qpos[:] = q
+    mujoco.mj_forward(m, d0)
+    assert _relative(gravity, d0.qfrc_bias) < 1e-8
+    assert _relative(bias, d.qfrc_bias) < 1e-8
+    assert _relative(pin.rnea(pm, pd, qp, vp, ap)[index], d.qfrc_inverse) < 1e-8
+    pin.framesForwardKinematics(pm, pd, qp)
+    for i in range(m.nsite):
+        name = m.site(i).name
+        if name.startswith("landmark_"):
+            np.testing.assert_allclose(pd.oMf[pm.getFrameId(name)].translation, d.site_xpos[i],
+                                       atol=1e-9)
+
+
+def test_string_count_option(generic_model, tmp_path):
+    paths = export_model(generic_model, tmp_path, {"deltoid_acromial": 7})
+    m = mujoco.MjModel.from_xml_path(str(paths[MJCF_FILE]))
+    names = [m.tendon(i).name for i in range(m.ntendon)]
+    assert [n for n in names if n.startswith("deltoid_acromial_")] == [
+        f"deltoid_acromial_{k}" for k in range(1, 8)]
+    # strings of a group are spread: distinct origins
+    origins = np.array([m.site_pos[m.site(f"deltoid_acromial_{k}_origin").id] for k in range(1, 8)])
+    assert np.min(np.linalg.norm(np.diff(origins, axis=0), axis=1)) > 1e-3

@@ -1,0 +1,732 @@
+"""Derive the generic shoulder_mj model data file from openly licensed anatomy.
+
+Reruns the derivation that produced ``shoulder_mj/data/generic_model.toml``:
+
+    pip install myo-sim==0.2.4
+    python tools/derive_generic_model.py            # writes shoulder_mj/data/generic_model.toml
+
+Inputs (facts, not files, are carried over):
+- MyoArm (myo-sim 0.2.4, Apache-2.0), itself converted from the MoBL-ARMS model (Holzbaur et al.
+  2005, Ann Biomed Eng 33:829; Saul et al. 2015): bone meshes, joint centres, skin-marker sites,
+  and the origin, via points and wrapping obstacles of the 29 glenohumeral and elbow muscle groups.
+- Table 2.1 of the thesis (SPEC §3) for segment masses, lengths and inertias; de Leva 1996
+  (J Biomech 29:1223) for the humerus centre of mass; Iannotti et al. 1992 for the glenoid size.
+- Published musculotendon parameters (../shared/reference/muscle_parameters.md, sources per row).
+- Scapulothoracic muscle attachments (not in MoBL) placed on this model's own landmarks by the
+  anatomical description of their attachments (Gray's Anatomy; Klein Breteler et al. 1999):
+  the construction is the code below (``scapulothoracic_muscles``).
+
+Frames: MoBL is y-up (x anterior, z lateral); this model's thorax frame is x lateral (to the
+subject's right), y anterior, z up, origin at IJ (SPEC §1, DESIGN.md).
+"""
+
+from __future__ import annotations
+
+import copy
+import pathlib
+import sys
+import xml.etree.ElementTree as ET
+
+import mujoco
+import numpy as np
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+OUT = REPO / "shoulder_mj" / "data" / "generic_model.toml"
+MOBL_TO_THORAX = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+HEIGHT_M, WEIGHT_KG = 1.86, 85.5
+HUMERUS_LENGTH = 27 / 177 * HEIGHT_M  # Table 2.1, male
+FOREARM_LENGTH = 28.3 / 177 * HEIGHT_M  # Table 2.1, male (ulna = radius length)
+MYO = "MyoArm/MoBL (myo-sim 0.2.4; Holzbaur et al. 2005)"
+
+BODY_OF_MOBL = {
+    "thorax_mobl": "thorax", "sc_holder": "thorax", "clavicle_r": "clavicle",
+    "clavphant_r": "clavicle", "scapula_r": "scapula", "scapphant_r": "scapula",
+    "humphant_r": "humerus", "humphant1_r": "humerus", "humerus_r": "humerus",
+    "ulna_r": "ulna",
+}  # every other MoBL body (radius, carpals, hand) is lumped into the radius
+
+
+def compose_mobl(models: pathlib.Path) -> ET.Element:
+    """MyoArm's right arm on its thorax (the torso's ``chest_r`` frame), as one MJCF tree."""
+    torso = ET.parse(models / "torso/assets/myotorso_chain.xml").getroot()
+    chest = torso.find(".//body[@name='chest_r']")
+    spec = ET.Element("mujoco", model="mobl")
+    for child in ET.parse(models / "arm/assets/myoarm_r_assets.xml").getroot():
+        spec.append(child)
+    spec.find("compiler").set("meshdir", str(models))
+    thorax = ET.SubElement(ET.SubElement(spec, "worldbody"), "body", name="thorax_mobl")
+    # myotorso_chain.xml: the ribcage mesh sits at (0.028, 0.365, 0) in `torso`, chest_r at
+    # (0.02, 0.37, 0) with a net identity rotation; the arm attaches at site arm_attach_r.
+    ET.SubElement(thorax, "geom", type="mesh", mesh="thorax_r", name="ribcage", pos="0.008 -0.005 0")
+    for child in chest:
+        if child.tag in ("geom", "site"):
+            item = copy.deepcopy(child)
+            item.attrib.pop("class", None)
+            thorax.append(item)
+    holder = ET.SubElement(thorax, "body", name="sc_holder", pos="0.008335 0.00693 0.025465")
+    ET.SubElement(holder, "inertial", pos="0 0 0", mass="0.001", diaginertia="1e-6 1e-6 1e-6")
+    for child in ET.parse(models / "arm/assets/myoarm_r_chain.xml").getroot():
+        holder.append(child)
+    for child in ET.parse(models / "arm/assets/myoarm_r_tendon.xml").getroot():
+        spec.append(child)
+    return spec
+
+
+class Mobl:
+    """World (thorax-frame) positions of MoBL items at its zero posture, before scaling."""
+
+    def __init__(self, models: pathlib.Path):
+        self.tree = compose_mobl(models)
+        self.model = mujoco.MjModel.from_xml_string(ET.tostring(self.tree, encoding="unicode"))
+        self.data = mujoco.MjData(self.model)
+        mujoco.mj_forward(self.model, self.data)
+
+    def _to_thorax(self, p: np.ndarray) -> np.ndarray:
+        return p @ MOBL_TO_THORAX.T
+
+    def body(self, name: str) -> np.ndarray:
+        return self._to_thorax(self.data.xpos[self.model.body(name).id])
+
+    def site(self, name: str) -> np.ndarray:
+        return self._to_thorax(self.data.site_xpos[self.model.site(name).id])
+
+    def site_body(self, name: str) -> str:
+        return self.model.body(self.model.site_bodyid[self.model.site(name).id]).name
+
+    def geom(self, name: str) -> dict:
+        g = self.model.geom(name)
+        rot = MOBL_TO_THORAX @ self.data.geom_xmat[g.id].reshape(3, 3)
+        kind = {mujoco.mjtGeom.mjGEOM_SPHERE: "sphere", mujoco.mjtGeom.mjGEOM_CYLINDER: "cylinder"}
+        return {
+            "type": kind[int(self.model.geom_type[g.id])],
+            "center": self._to_thorax(self.data.geom_xpos[g.id]),
+            "axis": rot[:, 2],
+            "radius": float(self.model.geom_size[g.id][0]),
+            "half_length": float(self.model.geom_size[g.id][1]),
+            "mobl_body": self.model.body(self.model.geom_bodyid[g.id]).name,
+        }
+
+    def mesh_vertices(self, geom_name: str) -> np.ndarray:
+        g = self.model.geom(geom_name)
+        mesh = self.model.geom_dataid[g.id]
+        start = self.model.mesh_vertadr[mesh]
+        v = self.model.mesh_vert[start:start + self.model.mesh_vertnum[mesh]]
+        world = v @ self.data.geom_xmat[g.id].reshape(3, 3).T + self.data.geom_xpos[g.id]
+        return self._to_thorax(world)
+
+    def tendon_path(self, muscle: str) -> list[tuple[str, str, str | None]]:
+        spatial = self.tree.find(f".//spatial[@name='{muscle}_tendon']")
+        return [("site", e.get("site"), None) if e.tag == "site"
+                else ("wrap", e.get("geom"), e.get("sidesite")) for e in spatial]
+
+
+# ---------------------------------------------------------------------------------------------
+# landmarks
+
+
+def extract_landmarks(mobl: Mobl) -> tuple[dict[str, np.ndarray], dict[str, str]]:
+    """The 21 landmarks (unscaled, thorax frame with MoBL origin) and how each was found."""
+    rib = mobl.mesh_vertices("ribcage")
+    scap = mobl.mesh_vertices("scapula_r")
+    midline = rib[np.abs(rib[:, 0]) < 0.012]
+    anterior = midline[midline[:, 1] > 0.0]
+    lm: dict[str, np.ndarray] = {}
+    how: dict[str, str] = {}
+    lm["IJ"] = anterior[np.argmax(anterior[:, 2])]
+    how["IJ"] = "highest anterior midline vertex of the MoBL ribcage mesh (manubrium notch)"
+    lm["PX"] = anterior[np.argmin(anterior[:, 2])]
+    how["PX"] = "lowest anterior midline vertex of the ribcage mesh (xiphoid tip)"
+    band = rib[np.abs(rib[:, 2] - lm["PX"][2]) < 0.02]
+    lm["T8"] = np.array([0.0, band[:, 1].min() - 0.01, lm["PX"][2]])
+    how["T8"] = ("midline, 1 cm behind the most posterior ribcage vertex at the PX level "
+                 "(ISB: T8 is at the xiphoid level; the mesh has no spine)")
+    top = rib[rib[:, 2] > rib[:, 2].max() - 0.02]
+    lm["C7"] = np.array([0.0, top[:, 1].min() - 0.01, rib[:, 2].max() + 0.02])
+    how["C7"] = ("midline, 1 cm behind and 2 cm above the most posterior vertex of the first "
+                 "ribs (the C7 spinous process lies just above T1)")
+    lm["SC"] = mobl.body("clavicle_r")
+    how["SC"] = f"sternoclavicular joint centre of {MYO}"
+    lm["AC"] = mobl.body("scapula_r")
+    how["AC"] = f"acromioclavicular joint centre (scapula origin) of {MYO}"
+    upper = scap[scap[:, 2] > -0.01]
+    lm["AA"] = upper[np.argmax(upper[:, 0] - upper[:, 1])]
+    how["AA"] = "most postero-lateral vertex of the acromion (scapula mesh, upper part)"
+    lm["AI"] = scap[np.argmin(scap[:, 2])]
+    how["AI"] = "lowest vertex of the scapula mesh"
+    upper_medial = scap[scap[:, 2] > -0.03]
+    lm["TS"] = upper_medial[np.argmin(upper_medial[:, 0])]
+    how["TS"] = "most medial vertex of the scapula mesh above the spine root level (medial border)"
+    lm["GH"] = mobl.body("humerus_r")
+    how["GH"] = f"glenohumeral rotation centre (humeral head sphere centre) of {MYO}"
+    lm["EL"] = mobl.site("Elbow_Lateral_marker_r")
+    how["EL"] = f"lateral epicondyle marker of {MYO}"
+    lm["EM"] = mobl.site("Elbow_Medial_marker_r")
+    how["EM"] = f"medial epicondyle marker of {MYO}"
+    lm["HU"] = 0.5 * (lm["EM"] + lm["EL"])
+    how["HU"] = "midpoint of EM and EL (SPEC §1)"
+    lm["US"] = mobl.site("Ulna_marker_r")
+    how["US"] = f"ulnar styloid marker of {MYO}"
+    lm["RS"] = mobl.site("Radius_marker_r")
+    how["RS"] = f"radial styloid marker of {MYO}"
+    glenoid_landmarks(scap, lm, how)
+    return lm, how
+
+
+def glenoid_landmarks(scap: np.ndarray, lm: dict, how: dict) -> None:
+    """GC, IG, SG, PG, AG, SN from the scapula mesh vertices facing the humeral head."""
+    distance = np.linalg.norm(scap - lm["GH"], axis=1)
+    fossa = scap[distance < distance.min() + 0.004]
+    centre = fossa.mean(axis=0)
+    normal = (centre - lm["GH"]) / np.linalg.norm(centre - lm["GH"])  # head centre -> glenoid
+    superior = np.array([0.0, 0.0, 1.0]) - normal[2] * normal
+    superior /= np.linalg.norm(superior)
+    anterior = np.cross(normal, superior)
+    anterior *= np.sign(anterior[1])
+    lm["GC"] = centre
+    how["GC"] = "centroid of the glenoid-fossa vertices (within 4 mm of the closest to GH)"
+    # Fossa extent: Iannotti et al. 1992 (height 39 mm, width 29 mm), centred on GC.
+    lm["SG"], lm["IG"] = centre + 0.0195 * superior, centre - 0.0195 * superior
+    lm["AG"], lm["PG"] = centre + 0.0145 * anterior, centre - 0.0145 * anterior
+    for code in ("SG", "IG", "AG", "PG"):
+        how[code] = ("GC ± half the mean glenoid height 39 mm / width 29 mm (Iannotti et al. "
+                     "1992) along the fossa's superior / anterior directions")
+    lm["SN"] = centre + 0.015 * normal - 0.010 * anterior
+    how["SN"] = ("GC moved 15 mm medially (away from the head) and 10 mm posteriorly: the base of "
+                 "the scapular spine behind the glenoid neck")
+
+
+# ---------------------------------------------------------------------------------------------
+# scaling the MoBL anatomy to the generic subject
+
+
+class Scaler:
+    """MoBL point -> generic-model point: origin IJ, body scale, then forearm scale about HU."""
+
+    def __init__(self, lm: dict[str, np.ndarray]):
+        self.origin = lm["IJ"].copy()
+        self.body_scale = HUMERUS_LENGTH / np.linalg.norm(lm["GH"] - lm["HU"])
+        hu = self.point(lm["HU"], "humerus")
+        self.hu = hu
+        self.forearm_scale = 1.0
+        self.forearm_scale = FOREARM_LENGTH / np.linalg.norm(self.point(lm["US"], "ulna") - hu)
+
+    def point(self, p: np.ndarray, body: str) -> np.ndarray:
+        q = self.body_scale * (np.asarray(p) - self.origin)
+        if body in ("ulna", "radius"):
+            q = self.hu + self.forearm_scale * (q - self.hu)
+        return q
+
+    def length(self, value: float, body: str) -> float:
+        factor = self.body_scale * (self.forearm_scale if body in ("ulna", "radius") else 1.0)
+        return value * factor
+
+
+LANDMARK_BODY = {
+    "IJ": "thorax", "PX": "thorax", "C7": "thorax", "T8": "thorax", "SC": "clavicle",
+    "AC": "scapula", "AA": "scapula", "TS": "scapula", "AI": "scapula", "GH": "humerus",
+    "EM": "humerus", "EL": "humerus", "HU": "humerus", "US": "ulna", "RS": "radius",
+    "GC": "scapula", "IG": "scapula", "SG": "scapula", "PG": "scapula", "AG": "scapula",
+    "SN": "scapula",
+}
+
+
+# ---------------------------------------------------------------------------------------------
+# ribcage ellipsoids (SPEC §1, §3)
+
+
+def fit_axis_aligned_ellipsoid(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Geometric least-squares fit of an axis-aligned ellipsoid (centre, semi-axes), started
+    from the bounding box: residual = (|(p - c) / e| - 1) · mean(e) per point."""
+    from scipy.optimize import least_squares
+
+    lo, hi = points.min(axis=0), points.max(axis=0)
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        c, e = x[:3], x[3:]
+        return (np.linalg.norm((points - c) / e, axis=1) - 1.0) * e.mean()
+
+    fit = least_squares(residual, np.concatenate([(lo + hi) / 2, (hi - lo) / 2]))
+    return fit.x[:3], fit.x[3:]
+
+
+# ---------------------------------------------------------------------------------------------
+# inertial parameters (SPEC §3, Table 2.1)
+
+
+def mesh_inertia(mobl: Mobl, geom: str, mass: float, scaler: Scaler, body: str):
+    """Centre of mass and inertia (about it, thorax axes) of a bone mesh as a uniform solid of the
+    given mass (MuJoCo's exact mesh inertia), after scaling."""
+    mesh = mobl.model.geom_dataid[mobl.model.geom(geom).id]
+    start = mobl.model.mesh_vertadr[mesh]
+    verts = mobl.model.mesh_vert[start:start + mobl.model.mesh_vertnum[mesh]]
+    g = mobl.model.geom(geom)
+    world = mobl._to_thorax(verts @ mobl.data.geom_xmat[g.id].reshape(3, 3).T
+                            + mobl.data.geom_xpos[g.id])
+    scaled = np.array([scaler.point(p, body) for p in world])
+    faces = mobl.model.mesh_face[mobl.model.mesh_faceadr[mesh]:
+                                 mobl.model.mesh_faceadr[mesh] + mobl.model.mesh_facenum[mesh]]
+    spec = mujoco.MjSpec()
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_TRUE
+    m = spec.add_mesh(name="bone", uservert=scaled.ravel().tolist(),
+                      userface=faces.ravel().tolist())
+    m.inertia = mujoco.mjtMeshInertia.mjMESH_INERTIA_CONVEX
+    b = spec.worldbody.add_body(name="bone")
+    b.add_freejoint()
+    b.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname="bone", mass=mass)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    rot = data.ximat[1].reshape(3, 3)
+    inertia = rot @ np.diag(model.body_inertia[1]) @ rot.T
+    return data.xipos[1].copy(), inertia
+
+
+def rod_inertia(mass: float, length: float, transverse: float, longitudinal: float,
+                axis: np.ndarray) -> np.ndarray:
+    """Table 2.1 inertia: radii of gyration as fractions of the segment length, about the COM."""
+    it, il = (transverse * length) ** 2 * mass, (longitudinal * length) ** 2 * mass
+    return it * (np.eye(3) - np.outer(axis, axis)) + il * np.outer(axis, axis)
+
+
+# ---------------------------------------------------------------------------------------------
+# muscles
+
+K_SPECIFIC_TENSION = 33.011  # N/cm², SPEC §2
+V_MAX = 10.0  # optimal fibre lengths per second (Zajac 1989; Thelen 2003)
+
+# MoBL muscle -> (group, origin spread mm, insertion spread mm). Spreads are our estimates of the
+# attachment extents across the muscle's width; strings are spread evenly along them.
+MOBL_GROUPS = {
+    "DELT1": ("deltoid_clavicular", 30, 10), "DELT2": ("deltoid_acromial", 30, 10),
+    "DELT3": ("deltoid_scapular", 40, 10), "SUPSP": ("supraspinatus", 40, 10),
+    "INFSP": ("infraspinatus", 60, 15), "SUBSC": ("subscapularis", 60, 15),
+    "TMIN": ("teres_minor", 25, 8), "TMAJ": ("teres_major", 30, 20),
+    "PECM1": ("pectoralis_major_clavicular", 50, 20), "PECM2": ("pectoralis_major_sternal", 80, 30),
+    "PECM3": ("pectoralis_major_ribs", 60, 30), "LAT1": ("latissimus_dorsi_thoracic", 80, 20),
+    "LAT2": ("latissimus_dorsi_lumbar", 80, 20), "LAT3": ("latissimus_dorsi_iliac", 80, 20),
+    "CORB": ("coracobrachialis", 5, 20), "TRIlong": ("triceps_long", 15, 10),
+    "TRIlat": ("triceps_lateral", 40, 10), "TRImed": ("triceps_medial", 40, 10),
+    "BIClong": ("biceps_long", 5, 10), "BICshort": ("biceps_short", 5, 10),
+    "BRA": ("brachialis", 40, 10), "BRD": ("brachioradialis", 30, 5),
+    "SUP": ("supinator", 20, 15), "PT": ("pronator_teres", 15, 10),
+    "ECRL": ("extensor_carpi_radialis_longus", 10, 5),
+    "ECRB": ("extensor_carpi_radialis_brevis", 10, 5), "ECU": ("extensor_carpi_ulnaris", 10, 5),
+    "FCR": ("flexor_carpi_radialis", 10, 5), "FCU": ("flexor_carpi_ulnaris", 10, 5),
+}
+
+SETH = "Seth et al. 2019 thoracoscapular model (van der Helm; Klein Breteler et al. 1999)"
+HOLZ = "Holzbaur et al. 2005"
+DAS = "Dynamic Arm Simulator, Chadwick et al. 2014 (Delft data)"
+GP = "Garner & Pandy 2003"
+# group -> (F_max N or None, PCSA cm² or None, L_opt cm, L_ts cm or None, pennation deg, source)
+# PCSA = F_max / K when only F_max is published; L_ts None -> fibre at optimal length at rest.
+PARAMETERS = {
+    "subclavius": (None, 2.0, 8.0, 1.0, 0.0, "no published model has it: PCSA 2 cm² estimated "
+                   "from its size relative to pectoralis minor (about 1/6 of its volume), L_opt "
+                   "from its belly length at rest"),
+    "serratus_anterior_upper": (388, None, 9.5, 0.5, 0.0, SETH + "; L_ts 0 in source, 0.5 cm used"),
+    "serratus_anterior_middle": (508, None, 15.4, 1.2, 0.0, SETH),
+    "serratus_anterior_lower": (430, None, 15.9, 0.5, 0.0, SETH + "; L_ts 0 in source, 0.5 cm used"),
+    "trapezius_c1_c6": (202, None, 11.3, 2.7, 0.0, SETH + " (trapezius clavicular)"),
+    "trapezius_c7": (1043, None, 11.3, 2.7, 0.0, SETH + " (trapezius scapular superior)"),
+    "trapezius_t1": (470, None, 8.3, 3.2, 0.0, SETH + " (trapezius scapular middle)"),
+    "trapezius_t2_t7": (414, None, 12.6, 3.5, 0.0, SETH + " (trapezius scapular inferior)"),
+    "levator_scapulae": (280, None, 15.8, 1.9, 0.0, SETH),
+    "rhomboid_minor": (200, None, 9.9, 1.5, 0.0, SETH + " (rhomboid superior)"),
+    "rhomboid_major_t1_t2": (203.5, None, 11.5, 2.8, 0.0, SETH + " (rhomboid inferior, half)"),
+    "rhomboid_major_t3_t4": (203.5, None, 11.5, 2.8, 0.0, SETH + " (rhomboid inferior, half)"),
+    "pectoralis_minor": (430, None, 11.8, 3.2, 0.0, SETH),
+    "pectoralis_major_clavicular": (409, None, 10.9, 1.4, 0.0, SETH),
+    "pectoralis_major_sternal": (683, None, 15.0, 2.6, 0.0, SETH + " (thoracic middle)"),
+    "pectoralis_major_ribs": (571, None, 18.3, 4.3, 0.0, SETH + " (thoracic inferior)"),
+    "latissimus_dorsi_thoracic": (202, None, 21.1, 8.1, 0.0, SETH + " (superior)"),
+    "latissimus_dorsi_lumbar": (315, None, 26.6, 9.5, 0.0, SETH + " (middle)"),
+    "latissimus_dorsi_iliac": (270, None, 30.6, 6.2, 0.0, SETH + " (inferior)"),
+    "deltoid_clavicular": (708, None, 9.4, 8.8, 5.0, SETH + " (anterior)"),
+    "deltoid_acromial": (2598, None, 7.5, 6.4, 5.0, SETH + " (middle)"),
+    "deltoid_scapular": (1324, None, 9.5, 7.6, 5.0, SETH + " (posterior)"),
+    "supraspinatus": (None, 20.84, 5.7, 2.8, 0.0, "PCSA: SPEC §1 (thesis 50 % reduction values); "
+                      "L_opt, L_ts: mean of " + SETH + " anterior/posterior"),
+    "infraspinatus": (None, 33.32, 6.9, 6.7, 0.0, "PCSA: SPEC §1; L_opt, L_ts: mean of " + SETH),
+    "subscapularis": (None, 35.68, 7.1, 5.8, 5.0, "PCSA: SPEC §1; L_opt, L_ts: mean of " + SETH),
+    "teres_minor": (None, 6.80, 5.5, 5.1, 0.0, "PCSA: SPEC §1; L_opt, L_ts: " + SETH),
+    "teres_major": (851, None, 14.1, 0.6, 0.0, SETH),
+    "coracobrachialis": (648, None, 6.8, 10.4, 0.0, SETH),
+    "triceps_long": (798.5, None, 13.40, 14.30, 12.0, HOLZ),
+    "triceps_medial": (624.3, None, 11.38, 9.08, 9.0, HOLZ),
+    "triceps_lateral": (624.3, None, 11.38, 9.80, 9.0, HOLZ),
+    "biceps_short": (435.6, None, 13.21, 19.23, 0.0, HOLZ),
+    "biceps_long": (624.3, None, 11.57, 27.23, 0.0, HOLZ),
+    "brachialis": (987.3, None, 8.58, 5.35, 0.0, HOLZ),
+    "brachioradialis": (261.3, None, 17.26, 13.30, 0.0, HOLZ),
+    "supinator": (838, None, 2.6, None, 0.0, DAS + "; L_ts from the rest posture"),
+    "pronator_teres": (566.2, None, 4.92, 9.80, 10.0, HOLZ),
+    "flexor_carpi_radialis": (408, None, 6.3, 24.4, 0.0, DAS),
+    "flexor_carpi_ulnaris": (480, None, 5.1, 26.5, 0.0, DAS),
+    "extensor_carpi_radialis_longus": (337, None, 8.1, 26.8, 0.0, DAS + "; L_ts " + GP),
+    "extensor_carpi_radialis_brevis": (252, None, 5.9, 26.8, 0.0, DAS + "; L_ts " + GP),
+    "extensor_carpi_ulnaris": (193, None, 6.2, 28.18, 0.0, DAS + "; L_ts " + GP),
+}
+
+DEFAULT_STRINGS = {  # strings per group at export unless overridden (1..20)
+    "deltoid_acromial": 4, "deltoid_clavicular": 3, "deltoid_scapular": 4, "infraspinatus": 3,
+    "subscapularis": 3, "supraspinatus": 2, "teres_major": 2, "pectoralis_major_sternal": 3,
+    "pectoralis_major_ribs": 2, "latissimus_dorsi_thoracic": 2, "serratus_anterior_middle": 2,
+    "serratus_anterior_lower": 2, "trapezius_t2_t7": 3,
+}
+
+
+def spread_region(end: np.ndarray, toward: np.ndarray, joint: np.ndarray, width_mm: float,
+                  ) -> list[np.ndarray]:
+    """Two points across the muscle's width: ⊥ to its line of action and to the joint lever."""
+    line = toward - end
+    lever = end - joint
+    across = np.cross(line, lever)
+    norm = np.linalg.norm(across)
+    if width_mm == 0 or norm < 1e-9:
+        return [end, end]
+    across *= 0.5e-3 * width_mm / norm
+    return [end - across, end + across]
+
+
+CHAIN = ("thorax", "clavicle", "scapula", "humerus", "ulna", "radius")
+
+
+def mobl_muscles(mobl: Mobl, scaler: Scaler, lm: dict) -> tuple[dict, dict]:
+    """The 29 MoBL-derived groups: regions, via points and obstacles in the generic frame."""
+    muscles, obstacles = {}, {}
+    joint_of = {"humerus": lm["GH"], "scapula": lm["GH"], "clavicle": lm["GH"],
+                "thorax": lm["GH"], "ulna": lm["HU"], "radius": lm["HU"]}
+    for mobl_name, (group, o_width, i_width) in MOBL_GROUPS.items():
+        items = []
+        for kind, name, side in mobl.tendon_path(mobl_name):
+            if kind == "site":
+                body = BODY_OF_MOBL.get(mobl.site_body(name), "radius")
+                items.append({"type": "site", "body": body,
+                              "point": scaler.point(mobl.site(name), body)})
+            else:
+                geom = mobl.geom(name)
+                body = BODY_OF_MOBL.get(geom["mobl_body"], "radius")
+                key = name.lower()
+                obstacles[key] = {
+                    "type": geom["type"], "body": body,
+                    "center": scaler.point(geom["center"], body),
+                    "radius": scaler.length(geom["radius"], body),
+                    "source": f"{MYO} wrap geom {name}",
+                }
+                if geom["type"] == "cylinder":
+                    obstacles[key]["axis"] = geom["axis"]
+                    obstacles[key]["half_length"] = scaler.length(geom["half_length"], body)
+                item = {"type": "wrap", "obstacle": key}
+                if side:
+                    sb = BODY_OF_MOBL.get(mobl.site_body(side), "radius")
+                    item["sidesite"] = scaler.point(mobl.site(side), sb)
+                items.append(item)
+        if CHAIN.index(items[0]["body"]) > CHAIN.index(items[-1]["body"]):
+            items.reverse()  # origin = the proximal attachment
+        first, last = items[0], items[-1]
+        nxt = next(i for i in items[1:] if i["type"] == "site")
+        prev = next(i for i in reversed(items[:-1]) if i["type"] == "site")
+        muscles[group] = {
+            "origin": {"body": first["body"], "points": spread_region(
+                first["point"], nxt["point"], joint_of[first["body"]], o_width)},
+            "insertion": {"body": last["body"], "points": spread_region(
+                last["point"], prev["point"], joint_of[last["body"]], i_width)},
+            "path": items[1:-1],
+            "geometry_source": f"{MYO} muscle {mobl_name}; origin/insertion spread across "
+                               f"{o_width}/{i_width} mm (our estimate of the attachment width)",
+        }
+    return muscles, obstacles
+
+
+def scapulothoracic_muscles(lm: dict, scap: np.ndarray, rib_centre: np.ndarray,
+                            rib_axes: np.ndarray) -> tuple[dict, dict]:
+    """The 13 groups MoBL lacks, placed on this model's landmarks from their anatomy."""
+    up = np.array([0.0, 0.0, 1.0])
+    ij, c7, t8 = lm["IJ"], lm["C7"], lm["T8"]
+
+    def vertebra(level: float) -> np.ndarray:
+        """Spinous process: C7 = 0, T8 = 8 (linear along C7-T8); negative = cervical, ~2 cm
+        each, up and slightly forward along the neck."""
+        if level >= 0:
+            return c7 + level / 8 * (t8 - c7)
+        return c7 + (-level) * 0.018 * up + (-level) * 0.004 * np.array([0, 1.0, 0])
+
+    def rib_surface(height: float, azimuth_deg: float, offset: float = 0.008) -> np.ndarray:
+        """A point `offset` outside the fitted ribcage at a height (m, thorax z) and azimuth
+        (deg from lateral toward anterior), on the right side."""
+        a, b, c = rib_axes
+        k = np.sqrt(max(1 - ((height - rib_centre[2]) / c) ** 2, 0.05))
+        phi = np.radians(azimuth_deg)
+        p = np.array([rib_centre[0] + (a * k + offset) * np.cos(phi),
+                      rib_centre[1] + (b * k + offset) * np.sin(phi), height])
+        return p
+
+    medial = scap[scap[:, 0] < lm["TS"][0] + 0.02]
+    superior_angle = medial[np.argmax(medial[:, 2])]
+    coracoid = lm["_coracoid"]
+    ac, aa, ts, ai, sc = lm["AC"], lm["AA"], lm["TS"], lm["AI"], lm["SC"]
+    clav = lambda f: sc + f * (ac - sc)  # noqa: E731  point along the clavicle
+    spine = lambda f: aa + f * (ts - aa)  # noqa: E731  point along the scapular spine
+    border = lambda f: superior_angle + f * (ai - superior_angle)  # noqa: E731 medial border
+    z_ij = ij[2]
+    cyl_radius = rib_axes[1] ** 2 / rib_axes[0]
+    obstacles = {"ribcage_lateral_cylinder": {
+        "type": "cylinder", "body": "thorax",
+        "center": np.array([rib_centre[0] + rib_axes[0] - cyl_radius, rib_centre[1],
+                            rib_centre[2]]),
+        "axis": up, "radius": cyl_radius, "half_length": 0.15,
+        "source": "osculating cylinder of the fitted ribcage ellipsoid at its lateral vertex "
+                  "(radius b²/a), for the serratus anterior",
+    }}
+    posterior_side = np.array([0.0, -0.06, 0.0])
+
+    def serratus(heights, azimuth, insertion):
+        side = rib_surface(np.mean(heights), 0.0) + posterior_side
+        return {
+            "origin": {"body": "thorax", "points": [rib_surface(h, azimuth) for h in heights]},
+            "insertion": {"body": "scapula", "points": insertion},
+            "path": [{"type": "wrap", "obstacle": "ribcage_lateral_cylinder", "sidesite": side}],
+        }
+
+    anat = ("attachments from the anatomy (Gray's Anatomy; Klein Breteler et al. 1999) placed on "
+            "this model's landmarks and fitted ribcage: ")
+    muscles = {
+        "subclavius": {"origin": {"body": "thorax", "points": [
+            ij + np.array([0.035, 0.01, -0.025]), ij + np.array([0.045, 0.01, -0.03])]},
+            "insertion": {"body": "clavicle", "points": [clav(0.35) - 0.008 * up,
+                                                         clav(0.6) - 0.008 * up]},
+            "path": [], "geometry_source": anat + "first costal cartilage -> inferior middle "
+                                                  "third of the clavicle"},
+        "serratus_anterior_upper": serratus(
+            [z_ij - 0.03, z_ij - 0.06], 40.0, [superior_angle + 0.01 * np.array([0, 1.0, 0]),
+                                               border(0.15)]),
+        "serratus_anterior_middle": serratus([z_ij - 0.08, z_ij - 0.13], 45.0,
+                                             [border(0.25), border(0.75)]),
+        "serratus_anterior_lower": serratus([z_ij - 0.15, z_ij - 0.22], 40.0,
+                                            [border(0.85), ai]),
+        "trapezius_c1_c6": {"origin": {"body": "thorax", "points": [vertebra(-6), vertebra(-1)]},
+                            "insertion": {"body": "clavicle", "points": [clav(0.65), clav(0.95)]},
+                            "path": [], "geometry_source": anat + "ligamentum nuchae C1-C6 -> "
+                                                                  "lateral third of the clavicle"},
+        "trapezius_c7": {"origin": {"body": "thorax", "points": [vertebra(0), vertebra(0)]},
+                         "insertion": {"body": "scapula", "points": [ac, 0.5 * (ac + aa)]},
+                         "path": [], "geometry_source": anat + "C7 -> acromion"},
+        "trapezius_t1": {"origin": {"body": "thorax", "points": [vertebra(1), vertebra(1)]},
+                         "insertion": {"body": "scapula", "points": [spine(0.1), spine(0.45)]},
+                         "path": [], "geometry_source": anat + "T1 -> lateral scapular spine"},
+        "trapezius_t2_t7": {"origin": {"body": "thorax", "points": [vertebra(2), vertebra(7)]},
+                            "insertion": {"body": "scapula", "points": [spine(0.6), spine(1.0)]},
+                            "path": [], "geometry_source": anat + "T2-T7 -> medial scapular "
+                                                                  "spine (trigonum spinae)"},
+        "levator_scapulae": {"origin": {"body": "thorax", "points": [
+            vertebra(-5) + np.array([0.03, 0.01, 0]), vertebra(-2) + np.array([0.035, 0.01, 0])]},
+            "insertion": {"body": "scapula", "points": [superior_angle, border(0.1)]},
+            "path": [], "geometry_source": anat + "transverse processes C1-C4 -> superior angle"},
+        "rhomboid_minor": {"origin": {"body": "thorax", "points": [vertebra(0), vertebra(1)]},
+                           "insertion": {"body": "scapula", "points": [border(0.2), ts]},
+                           "path": [], "geometry_source": anat + "C7-T1 -> medial border at the "
+                                                                 "spine root"},
+        "rhomboid_major_t1_t2": {"origin": {"body": "thorax", "points": [vertebra(1), vertebra(2)]},
+                                 "insertion": {"body": "scapula", "points": [ts, border(0.6)]},
+                                 "path": [], "geometry_source": anat + "T1-T2 -> upper medial "
+                                                                       "border below the spine"},
+        "rhomboid_major_t3_t4": {"origin": {"body": "thorax", "points": [vertebra(3), vertebra(4)]},
+                                 "insertion": {"body": "scapula", "points": [border(0.6), ai]},
+                                 "path": [], "geometry_source": anat + "T3-T4 -> lower medial "
+                                                                       "border to the angle"},
+        "pectoralis_minor": {"origin": {"body": "thorax", "points": [
+            rib_surface(z_ij - 0.06, 75.0, 0.004), rib_surface(z_ij - 0.11, 70.0, 0.004)]},
+            "insertion": {"body": "scapula", "points": [coracoid, coracoid]},
+            "path": [], "geometry_source": anat + "ribs 3-5 near their cartilages -> coracoid "
+                                                  "process (MoBL biceps-short origin)"},
+    }
+    for name in ("serratus_anterior_upper", "serratus_anterior_middle", "serratus_anterior_lower"):
+        muscles[name]["geometry_source"] = anat + {
+            "serratus_anterior_upper": "ribs 1-2 -> superior angle",
+            "serratus_anterior_middle": "ribs 3-5 -> medial border",
+            "serratus_anterior_lower": "ribs 6-9 -> inferior angle"}[name] + \
+            "; wraps the lateral ribcage cylinder"
+    return muscles, obstacles
+
+
+# ---------------------------------------------------------------------------------------------
+# TOML writing (by hand: comments carry provenance)
+
+
+def fmt(v) -> str:
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        return repr(round(float(v), 9))
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{k} = {fmt(x)}" for k, x in v.items()) + " }"
+    return "[" + ", ".join(fmt(x) for x in v) + "]"
+
+
+def main(models: pathlib.Path) -> None:
+    mobl = Mobl(models)
+    raw, how = extract_landmarks(mobl)
+    raw["_coracoid"] = mobl.site("BICshort_BICshort-P1_r")
+    scaler = Scaler(raw)
+    lm = {k: scaler.point(v, LANDMARK_BODY.get(k, "scapula")) for k, v in raw.items()}
+    rib = np.array([scaler.point(p, "thorax") for p in mobl.mesh_vertices("ribcage")])
+    scap = np.array([scaler.point(p, "scapula") for p in mobl.mesh_vertices("scapula_r")])
+    rib_centre, rib_axes = fit_axis_aligned_ellipsoid(rib)
+
+    mass = {"clavicle": 0.0018 * WEIGHT_KG, "scapula": 0.0082 * WEIGHT_KG,
+            "humerus": 0.024 * WEIGHT_KG, "ulna": 0.62 * 0.017 * WEIGHT_KG,
+            "radius": 0.38 * 0.017 * WEIGHT_KG}
+    segments = {}
+    for body, geom in (("clavicle", "clavicle_r"), ("scapula", "scapula_r")):
+        com, inertia = mesh_inertia(mobl, geom, mass[body], scaler, body)
+        segments[body] = (com, inertia, "mass: Table 2.1 (SPEC §3); centre of mass and inertia: "
+                          f"the {MYO} {body} mesh's convex hull as a uniform solid of that mass")
+    shaft = (lm["GH"] - lm["HU"]) / np.linalg.norm(lm["GH"] - lm["HU"])
+    segments["humerus"] = (
+        lm["GH"] + 0.5772 * (lm["HU"] - lm["GH"]),
+        rod_inertia(mass["humerus"], HUMERUS_LENGTH, 0.315, 0.14, shaft),
+        "mass, length, inertia: Table 2.1 male (SPEC §3); centre of mass 57.72 % of GH->HU "
+        "(de Leva 1996, J Biomech 29:1223)")
+    ulna_axis = (lm["HU"] - lm["US"]) / np.linalg.norm(lm["HU"] - lm["US"])
+    segments["ulna"] = (0.5 * (lm["HU"] + lm["US"]),
+                        rod_inertia(mass["ulna"], FOREARM_LENGTH, 0.275, 0.11, ulna_axis),
+                        "Table 2.1 male; centre of mass HU-US midpoint (Eq 2.6)")
+    radius_axis = (lm["EL"] - lm["RS"]) / np.linalg.norm(lm["EL"] - lm["RS"])
+    segments["radius"] = (0.5 * (lm["EL"] + lm["RS"]),
+                          rod_inertia(mass["radius"], FOREARM_LENGTH, 0.275, 0.11, radius_axis),
+                          "Table 2.1 male (38 % of the forearm mass, the hand lumped in); centre "
+                          "of mass EL-RS midpoint (Eq 2.6)")
+
+    muscles, obstacles = mobl_muscles(mobl, scaler, lm)
+    st_muscles, st_obstacles = scapulothoracic_muscles(lm, scap, rib_centre, rib_axes)
+    muscles.update(st_muscles)
+    obstacles.update(st_obstacles)
+    write_toml(lm, how, segments, mass, rib_centre, rib_axes, muscles, obstacles, scaler)
+
+
+def write_toml(lm, how, segments, mass, rib_centre, rib_axes, muscles, obstacles, scaler):
+    from shoulder_mj.names import COORDINATES, MUSCLE_GROUPS  # the names contract
+
+    lines = [
+        "# The generic shoulder_mj model: the single source of truth (DESIGN.md).",
+        "# Generated by tools/derive_generic_model.py from the sources it names; rerun it rather",
+        "# than editing numbers by hand, or edit here and record the change in assets/CHANGELOG.md.",
+        "# Frame: thorax, origin IJ, x lateral (subject's right), y anterior, z up; metres, kg.",
+        "# Every position is at the reference posture (all coordinates zero).",
+        "",
+        "[model]",
+        'name = "shoulder_mj generic (EPFL scaled-generic shoulder and elbow)"',
+        'side = "right"',
+        f"specific_tension_n_per_cm2 = {K_SPECIFIC_TENSION}  # K, SPEC §2",
+        f"max_contraction_velocity_per_s = {V_MAX}  # in optimal fibre lengths/s, Zajac 1989",
+        "",
+        "[subject]",
+        'gender = "male"  # SPEC §1',
+        f"height_m = {HEIGHT_M}",
+        f"weight_kg = {WEIGHT_KG}",
+        "age_years = 29",
+        f"shoulder_width_m = {fmt(2 * abs(lm['AA'][0]))}  # 2 |AA_x|: distance between both AA",
+        "",
+        f"# MoBL anatomy scaled by {scaler.body_scale:.6f} (humerus GH-HU = Table 2.1 length),",
+        f"# the forearm by a further {scaler.forearm_scale:.6f} about HU (HU-US = Table 2.1 length).",
+        "[landmarks]",
+    ]
+    for code in ("IJ", "PX", "C7", "T8", "SC", "AC", "AA", "TS", "AI", "GH", "EM", "EL", "HU",
+                 "US", "RS", "GC", "IG", "SG", "PG", "AG", "SN"):
+        lines.append(f"{code} = {{ body = {fmt(LANDMARK_BODY[code])}, position = {fmt(lm[code])},"
+                     f" source = {fmt(how[code])} }}")
+    lines += ["", "# Segment inertial parameters; inertia about the centre of mass in thorax axes",
+              "# at the reference posture: [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg m²)."]
+    for body in ("clavicle", "scapula", "humerus", "ulna", "radius"):
+        com, inertia, source = segments[body]
+        lines += [f"[segments.{body}]", f"mass = {fmt(mass[body])}", f"com = {fmt(com)}",
+                  "inertia = " + fmt([inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1],
+                                      inertia[0, 2], inertia[1, 2]]),
+                  f"source = {fmt(source)}", ""]
+    lines += coordinate_lines(COORDINATES)
+    lines += [
+        "[ribcage]",
+        "# Base ellipsoid: axis-aligned least-squares fit to the scaled MoBL ribcage mesh.",
+        "# The TS and AI ellipsoids are it dilated by delta so that TS and AI lie on them",
+        "# (SPEC §3, Eq 2.14); the model computes the dilations from these landmarks.",
+        f"center = {fmt(rib_centre)}",
+        f"semi_axes = {fmt(rib_axes)}",
+        'source = "algebraic least-squares fit of an axis-aligned ellipsoid to the vertices of the'
+        ' MoBL ribcage mesh (myo-sim 0.2.4 thorax.stl), scaled"',
+        "",
+        "[glenoid]",
+        "humeral_head_radius_m = 0.030  # SPEC §6 (thesis)",
+        "glenoid_radius_m = 0.032  # SPEC §6 (thesis)",
+        "fossa_radius_inferior_superior_m = 0.0195  # half of 39 mm height, Iannotti et al. 1992",
+        "fossa_radius_posterior_anterior_m = 0.0145  # half of 29 mm width, Iannotti et al. 1992",
+        "# The stability cone: apex GH, through the fossa ellipse (GC; IG-SG, PG-AG) (SPEC §2).",
+        "",
+    ]
+    for key, obs in sorted(obstacles.items()):
+        lines.append(f"[obstacles.{key}]")
+        for field in ("type", "body", "center", "axis", "radius", "half_length", "source"):
+            if field in obs:
+                lines.append(f"{field} = {fmt(obs[field])}")
+        lines.append("")
+    for group in MUSCLE_GROUPS:
+        mus = muscles[group]
+        f_max, pcsa, l_opt, l_ts, penn, source = PARAMETERS[group]
+        pcsa_value = pcsa if pcsa is not None else f_max / K_SPECIFIC_TENSION
+        lines += [f"[muscles.{group}]",
+                  f"pcsa_cm2 = {fmt(pcsa_value)}"
+                  + ("" if pcsa is not None else f"  # F_max {f_max} N / K"),
+                  f"optimal_fiber_length_m = {fmt(l_opt / 100)}",
+                  "tendon_slack_length_m = " + ("\"rest\"" if l_ts is None else fmt(l_ts / 100)),
+                  f"pennation_deg = {fmt(penn)}",
+                  f"strings = {DEFAULT_STRINGS.get(group, 1)}",
+                  f"parameter_source = {fmt(source)}",
+                  f"geometry_source = {fmt(mus['geometry_source'])}",
+                  f"origin = {fmt({'body': mus['origin']['body'], 'points': mus['origin']['points']})}",
+                  f"insertion = {fmt({'body': mus['insertion']['body'], 'points': mus['insertion']['points']})}",
+                  "path = ["]
+        for item in mus["path"]:
+            entry = {k: v for k, v in item.items()}
+            lines.append(f"  {fmt(entry)},")
+        lines += ["]", ""]
+    OUT.write_text("\n".join(lines) + "\n")
+    print(f"wrote {OUT}")
+
+
+COORDINATE_TABLE = [
+    # name, body, axis in the body frame, range deg, meaning of positive
+    ("sc_axial_rotation", "clavicle", [1, 0, 0], (-30, 60), "posterior (backward) rotation about the clavicle long axis x"),
+    ("sc_elevation", "clavicle", [0, -1, 0], (-20, 50), "elevation of the lateral end (about -y)"),
+    ("sc_protraction", "clavicle", [0, 0, 1], (-40, 40), "protraction: lateral end forward (about z)"),
+    ("ac_tilt", "scapula", [1, 0, 0], (-40, 40), "posterior tilt (about the spine axis x)"),
+    ("ac_upward_rotation", "scapula", [0, -1, 0], (-30, 70), "upward rotation: inferior angle lateral (about -y)"),
+    ("ac_protraction", "scapula", [0, 0, 1], (-40, 40), "protraction: scapula turns forward about z"),
+    ("gh_plane_of_elevation", "humerus", [0, 0, 1], (-90, 160), "plane of elevation: 0 = frontal (abduction), 90 deg = sagittal (flexion)"),
+    ("gh_elevation", "humerus", [0, -1, 0], (-10, 170), "elevation of the humerus in that plane"),
+    ("gh_axial_rotation", "humerus", [0, 0, 1], (-90, 90), "internal rotation about the shaft z (ISB)"),
+    ("elbow_flexion", "ulna", [1, 0, 0], (0, 150), "flexion about the ulna x axis (Eq 2.1, 2.3)"),
+    ("forearm_pronation", "radius", [0, 0, 1], (-90, 90), "pronation about the radius z axis (Eq 2.2, 2.3); 0 = the neutral reference posture"),
+]
+
+
+def coordinate_lines(names) -> list[str]:
+    lines = ["# The 11 coordinates (SPEC §1; order is the contract of DESIGN.md). Each is a hinge",
+             "# about `axis` in its body's frame (frames built from landmarks, shoulder_mj/model.py);",
+             "# zero = the reference posture of the landmarks above.", ""]
+    assert [c[0] for c in COORDINATE_TABLE] == list(names)
+    for name, body, axis, (lo, hi), meaning in COORDINATE_TABLE:
+        lines += ["[[coordinates]]", f"name = {fmt(name)}", f"body = {fmt(body)}",
+                  f"axis = {fmt(axis)}", f"range_deg = {fmt([float(lo), float(hi)])}",
+                  f"positive = {fmt(meaning)}", ""]
+    return lines
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(REPO))
+    import myo_sim  # noqa: F401  the derivation's input package
+
+    main(pathlib.Path(myo_sim.__file__).parent / "models")
