@@ -16,7 +16,8 @@ LANDMARKS: tuple[str, ...] = (
 """Bony landmarks (SPEC §1); marker files use these bare codes as marker names."""
 
 GLENOID_LANDMARKS: tuple[str, ...] = ("GC", "IG", "SG", "PG", "AG", "SN")
-"""Glenoid points: centre, inferior, superior, posterior, anterior, spino-glenoid notch (SPEC §1)."""
+"""Glenoid points: centre, inferior, superior, posterior, anterior glenoid, spino-glenoid notch
+(SPEC §1)."""
 
 COORDINATES: tuple[str, ...] = (
     "sc_axial_rotation",

@@ -1,0 +1,329 @@
+"""Marker trajectories: TRC and C3D readers, TRC writer, gaps, renaming, filtering (SPEC §4).
+
+Positions are in [m] inside (DESIGN.md units); files in mm, cm or m are converted on reading.
+A missing marker in a frame is NaN (TRC: empty fields or NaN; C3D: NaN or a negative residual).
+Marker names are the landmark codes of DESIGN.md; a small TOML mapping file renames another
+lab's labels (``[markers]`` table, ``LabLabel = "AC"``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import ezc3d
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from shoulder_mj.errors import InputFileError, InvalidParameterError
+from shoulder_mj.filtering import lowpass
+from shoulder_mj.names import LANDMARKS, read_name_mapping
+
+UNIT_SCALES: dict[str, float] = {"mm": 1e-3, "cm": 1e-2, "m": 1.0}
+"""Length units accepted in marker files, as factors to [m]."""
+
+_AXES = ("x", "y", "z")
+
+
+@dataclass(frozen=True)
+class Gap:
+    """A run of frames where a marker is missing: frame indices (0-based) first..last inclusive."""
+
+    first_frame: int
+    last_frame: int
+
+    @property
+    def n_frames(self) -> int:
+        """Number of missing frames."""
+        return self.last_frame - self.first_frame + 1
+
+
+@dataclass(frozen=True, eq=False)
+class MarkerTrajectories:
+    """Marker positions over time.
+
+    names: marker names; time: (n_frames,) [s], increasing; positions: (n_frames, n_markers, 3)
+    [m], NaN where a marker is missing; rate: frame rate [Hz].
+    """
+
+    names: tuple[str, ...]
+    time: np.ndarray
+    positions: np.ndarray
+    rate: float
+
+    def __post_init__(self) -> None:
+        names = tuple(self.names)
+        for name in names:
+            if not isinstance(name, str) or not name.strip() or "\t" in name:
+                raise InvalidParameterError(f"bad marker name {name!r}: need a non-empty string "
+                                            "without tabs")
+        duplicates = sorted({n for n in names if names.count(n) > 1})
+        if duplicates:
+            raise InvalidParameterError(f"duplicate marker names: {', '.join(duplicates)}")
+        time = np.array(self.time, dtype=float)
+        positions = np.array(self.positions, dtype=float)
+        if time.ndim != 1 or positions.shape != (time.size, len(names), 3):
+            raise InvalidParameterError(f"positions of shape {positions.shape} and time of shape "
+                                        f"{time.shape} do not match {len(names)} markers "
+                                        "(need (n_frames, n_markers, 3) and (n_frames,))")
+        if not np.all(np.isfinite(time)) or np.any(np.diff(time) <= 0):
+            raise InvalidParameterError("time must be finite and strictly increasing")
+        if not (np.isfinite(self.rate) and self.rate > 0):
+            raise InvalidParameterError(f"frame rate must be positive, got {self.rate} Hz")
+        time.setflags(write=False)
+        positions.setflags(write=False)
+        object.__setattr__(self, "names", names)
+        object.__setattr__(self, "time", time)
+        object.__setattr__(self, "positions", positions)
+        object.__setattr__(self, "rate", float(self.rate))
+
+    def marker(self, name: str) -> np.ndarray:
+        """Positions of marker ``name``, (n_frames, 3) [m] (read-only view)."""
+        return self.positions[:, self._index(name), :]
+
+    def subset(self, names: Iterable[str]) -> MarkerTrajectories:
+        """The trajectories of ``names`` only, in that order."""
+        names = tuple(names)
+        indices = [self._index(name) for name in names]
+        return MarkerTrajectories(names, self.time, self.positions[:, indices, :], self.rate)
+
+    def renamed(self, mapping: Mapping[str, str]) -> MarkerTrajectories:
+        """Markers renamed by ``mapping`` (old -> new); names it lacks are kept, and mapping
+        entries for markers these trajectories lack are ignored (one lab mapping serves trials
+        with different marker sets)."""
+        return MarkerTrajectories(tuple(mapping.get(n, n) for n in self.names), self.time,
+                                  self.positions, self.rate)
+
+    def frames(self, start: int, stop: int) -> MarkerTrajectories:
+        """Frames ``start`` to ``stop - 1`` (0-based), e.g. to trim gaps at the ends."""
+        if not 0 <= start < stop <= self.time.size:
+            raise InvalidParameterError(f"frames {start}:{stop} outside 0:{self.time.size}")
+        return MarkerTrajectories(self.names, self.time[start:stop],
+                                  self.positions[start:stop], self.rate)
+
+    def gaps(self) -> dict[str, tuple[Gap, ...]]:
+        """For every marker, the runs of frames where it is missing (any coordinate NaN)."""
+        missing = np.isnan(self.positions).any(axis=2)
+        return {name: _runs(missing[:, j]) for j, name in enumerate(self.names)}
+
+    def fill_gaps(self, max_gap_frames: int) -> MarkerTrajectories:
+        """Gaps of at most ``max_gap_frames`` frames filled by a cubic spline through the
+        marker's valid frames. Longer gaps, and gaps at the start or end (which would need
+        extrapolation; trim them with ``frames``), are an error naming marker and frames."""
+        if isinstance(max_gap_frames, bool) or not isinstance(max_gap_frames, int) \
+                or max_gap_frames < 0:
+            raise InvalidParameterError(f"max_gap_frames must be an integer >= 0, "
+                                        f"got {max_gap_frames!r}")
+        last = self.time.size - 1
+        problems = []
+        for name, gaps in self.gaps().items():
+            for gap in gaps:
+                if gap.first_frame == 0 or gap.last_frame == last:
+                    problems.append(f"{name} frames {gap.first_frame}-{gap.last_frame} "
+                                    f"(at the {'start' if gap.first_frame == 0 else 'end'})")
+                elif gap.n_frames > max_gap_frames:
+                    problems.append(f"{name} frames {gap.first_frame}-{gap.last_frame} "
+                                    f"({gap.n_frames} frames)")
+        if problems:
+            raise InvalidParameterError(f"cannot fill gaps longer than {max_gap_frames} frames or "
+                                        f"at the ends: {'; '.join(problems)}")
+        positions = self.positions.copy()
+        missing = np.isnan(positions).any(axis=2)
+        for j in np.nonzero(missing.any(axis=0))[0]:
+            valid = ~missing[:, j]
+            spline = CubicSpline(self.time[valid], positions[valid, j, :], axis=0)
+            positions[~valid, j, :] = spline(self.time[~valid])
+        return MarkerTrajectories(self.names, self.time, positions, self.rate)
+
+    def _index(self, name: str) -> int:
+        if name not in self.names:
+            raise InvalidParameterError(f"unknown marker {name!r}; known: {', '.join(self.names)}")
+        return self.names.index(name)
+
+
+@dataclass(frozen=True, eq=False)
+class FilteredMarkers:
+    """Low-passed trajectories and the cut-off used per marker and axis, (n_markers, 3) [Hz]."""
+
+    trajectories: MarkerTrajectories
+    cutoffs: np.ndarray
+
+
+def lowpass_markers(
+    trajectories: MarkerTrajectories, cutoff: float | None = None
+) -> FilteredMarkers:
+    """Zero-phase Butterworth low-pass of every coordinate (SPEC §4); ``cutoff`` [Hz], or None to
+    choose it per coordinate by residual analysis. Fill gaps first (``fill_gaps``)."""
+    n_frames, n_markers, _ = trajectories.positions.shape
+    names = [f"{name} {axis}" for name in trajectories.names for axis in _AXES]
+    result = lowpass(trajectories.positions.reshape(n_frames, 3 * n_markers), trajectories.rate,
+                     cutoff, names=names)
+    filtered = MarkerTrajectories(trajectories.names, trajectories.time,
+                                  result.data.reshape(n_frames, n_markers, 3), trajectories.rate)
+    return FilteredMarkers(filtered, np.reshape(result.cutoffs, (n_markers, 3)))
+
+
+def read_marker_mapping(path: str | Path) -> dict[str, str]:
+    """Read a TOML mapping ``[markers] LabLabel = "CODE"`` of file labels to landmark codes."""
+    return read_name_mapping(path, "markers", LANDMARKS, "landmark code")
+
+
+def read_markers(path: str | Path, mapping: Mapping[str, str] | None = None) -> MarkerTrajectories:
+    """Read a .trc or .c3d marker file into [m]; rename its labels by ``mapping`` if given."""
+    path = Path(path)
+    readers = {".trc": read_trc, ".c3d": read_c3d}
+    reader = readers.get(path.suffix.lower())
+    if reader is None:
+        raise InputFileError(f"{path}: unknown marker file type {path.suffix!r}; "
+                             f"known: {', '.join(readers)}")
+    trajectories = reader(path)
+    if mapping is None:
+        return trajectories
+    try:
+        return trajectories.renamed(mapping)
+    except InvalidParameterError as exc:
+        raise InputFileError(f"{path}: after renaming by the marker mapping: {exc}") from None
+
+
+def read_trc(path: str | Path) -> MarkerTrajectories:
+    """Read a TRC file (tab-separated; DataRate, NumMarkers and Units from its header)."""
+    path = Path(path)
+    try:
+        lines = path.read_text().splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputFileError(f"{path}: cannot read TRC file: {exc}") from exc
+    if len(lines) < 5 or not lines[0].startswith("PathFileType"):
+        raise InputFileError(f"{path}, line 1: not a TRC file (expected 'PathFileType' "
+                             "and 5 header lines)")
+    keys = [s.strip() for s in lines[1].split("\t")]
+    values = [s.strip() for s in lines[2].split("\t")]
+    header = dict(zip(keys, values, strict=False))
+    for key in ("DataRate", "NumMarkers", "Units"):
+        if key not in header:
+            raise InputFileError(f"{path}, line 2: header has no {key} (found: {', '.join(keys)})")
+    try:
+        rate = float(header["DataRate"])
+        n_markers = int(header["NumMarkers"])
+    except ValueError:
+        raise InputFileError(f"{path}, line 3: DataRate {header['DataRate']!r} or NumMarkers "
+                             f"{header['NumMarkers']!r} is not a number") from None
+    scale = _unit_scale(path, "line 3 (Units)", header["Units"])
+    names = tuple(s.strip() for s in lines[3].split("\t")[2:] if s.strip())
+    if len(names) != n_markers:
+        raise InputFileError(f"{path}, line 4: {len(names)} marker names but NumMarkers is "
+                             f"{n_markers}")
+
+    n_fields = 2 + 3 * n_markers
+    times, rows = [], []
+    for number, line in enumerate(lines[5:], start=6):
+        if not line.strip():
+            continue
+        fields = line.split("\t")
+        if len(fields) > n_fields and any(f.strip() for f in fields[n_fields:]):
+            raise InputFileError(f"{path}, line {number}: {len(fields)} fields, expected "
+                                 f"{n_fields} (Frame#, Time, X/Y/Z of {n_markers} markers)")
+        fields = fields[:n_fields] + [""] * (n_fields - len(fields))
+        try:
+            times.append(float(fields[1]))
+        except ValueError:
+            raise InputFileError(f"{path}, line {number}, column 2 (Time): not a number: "
+                                 f"{fields[1]!r}") from None
+        row = []
+        for column, text in enumerate(fields[2:], start=3):
+            try:
+                row.append(float(text) if text.strip() else np.nan)
+            except ValueError:
+                marker, axis = names[(column - 3) // 3], _AXES[(column - 3) % 3]
+                raise InputFileError(f"{path}, line {number}, column {column} ({marker} {axis}): "
+                                     f"not a number: {text!r}") from None
+        rows.append(row)
+    positions = np.array(rows, dtype=float).reshape(len(rows), n_markers, 3) * scale
+    try:
+        return MarkerTrajectories(names, np.array(times), positions, rate)
+    except InvalidParameterError as exc:
+        raise InputFileError(f"{path}: {exc}") from None
+
+
+def read_c3d(path: str | Path) -> MarkerTrajectories:
+    """Read the POINT data of a C3D file (ezc3d): POINT:LABELS (and LABELS2, ...), POINT:UNITS,
+    POINT:RATE. Time starts at the file's first frame, ``first_frame / rate``."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputFileError(f"{path}: no such C3D file")
+    try:
+        c3d = ezc3d.c3d(str(path))
+    except (RuntimeError, OSError) as exc:
+        raise InputFileError(f"{path}: cannot read C3D file: {exc}") from exc
+    point = c3d["parameters"]["POINT"]
+    for key in ("LABELS", "UNITS", "RATE"):
+        if key not in point or len(point[key]["value"]) == 0:
+            raise InputFileError(f"{path}: parameter POINT:{key} is missing or empty")
+    names = tuple(label.strip() for label in _c3d_labels(point))
+    rate = float(point["RATE"]["value"][0])
+    scale = _unit_scale(path, "parameter POINT:UNITS", point["UNITS"]["value"][0])
+    points = c3d["data"]["points"]  # (4, n_markers, n_frames), homogeneous
+    if points.shape[1] != len(names):
+        raise InputFileError(f"{path}: {points.shape[1]} points but {len(names)} POINT:LABELS")
+    positions = np.transpose(points[:3], (2, 1, 0)) * scale
+    residuals = c3d["data"]["meta_points"]["residuals"][0].T  # (n_frames, n_markers)
+    positions[residuals < 0] = np.nan  # C3D convention for an invalid point
+    first_frame = c3d["header"]["points"]["first_frame"]
+    time = (first_frame + np.arange(positions.shape[0])) / rate
+    try:
+        return MarkerTrajectories(names, time, positions, rate)
+    except InvalidParameterError as exc:
+        raise InputFileError(f"{path}: {exc}") from None
+
+
+def write_trc(path: str | Path, trajectories: MarkerTrajectories, units: str = "m") -> None:
+    """Write a TRC file in ``units`` (m, cm or mm); missing values become empty fields.
+
+    In [m] the numbers are Python's shortest round-trip representation, so read_trc gives back
+    the same values bit for bit.
+    """
+    path = Path(path)
+    if units not in UNIT_SCALES:
+        raise InvalidParameterError(f"unknown units {units!r}; known: {', '.join(UNIT_SCALES)}")
+    n_frames, n_markers, _ = trajectories.positions.shape
+    rate = repr(trajectories.rate)
+    lines = [
+        f"PathFileType\t4\t(X/Y/Z)\t{path.name}",
+        "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame"
+        "\tOrigNumFrames",
+        f"{rate}\t{rate}\t{n_frames}\t{n_markers}\t{units}\t{rate}\t1\t{n_frames}",
+        "\t".join(["Frame#", "Time", *(f"{name}\t\t" for name in trajectories.names)]),
+        "\t".join(["", "", *(f"{a}{k}" for k in range(1, n_markers + 1) for a in "XYZ")]),
+        "",
+    ]
+    values = trajectories.positions.reshape(n_frames, 3 * n_markers)
+    if units != "m":
+        values = values / UNIT_SCALES[units]
+    for frame, (t, row) in enumerate(zip(trajectories.time.tolist(), values.tolist(),
+                                         strict=True), start=1):
+        cells = ("" if v != v else repr(v) for v in row)  # v != v: NaN
+        lines.append("\t".join([str(frame), repr(t), *cells]))
+    path.write_text("\n".join(lines) + "\n")
+
+
+def _runs(missing: np.ndarray) -> tuple[Gap, ...]:
+    edges = np.diff(np.concatenate([[0], missing.astype(np.int8), [0]]))
+    starts, stops = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]
+    return tuple(Gap(int(a), int(b) - 1) for a, b in zip(starts, stops, strict=True))
+
+
+def _unit_scale(path: Path, where: str, units: str) -> float:
+    scale = UNIT_SCALES.get(units.strip())
+    if scale is None:
+        raise InputFileError(f"{path}, {where}: unknown length unit {units!r}; "
+                             f"known: {', '.join(UNIT_SCALES)}")
+    return scale
+
+
+def _c3d_labels(point: dict) -> list[str]:
+    labels = list(point["LABELS"]["value"])
+    k = 2
+    while f"LABELS{k}" in point:  # C3D stores more than 255 labels in LABELS2, LABELS3, ...
+        labels += list(point[f"LABELS{k}"]["value"])
+        k += 1
+    return labels
