@@ -60,7 +60,7 @@ def draw_posture(vis: meshcat.Visualizer, mj_model: mujoco.MjModel, q: np.ndarra
             vis["landmarks"][name].set_transform(tf.translation_matrix(data.site_xpos[sid]))
     for t in range(mj_model.ntendon):
         start, count = data.ten_wrapadr[t], data.ten_wrapnum[t]
-        points = data.wrap_xpos[start:start + count]
+        points = data.wrap_xpos.reshape(-1, 3)[start:start + count]  # (nwrap, 6) in MuJoCo
         kept = points[np.any(points != 0, axis=1)]  # MuJoCo pads path breaks with zeros
         if len(kept) < 2:
             continue

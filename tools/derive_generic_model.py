@@ -1,9 +1,11 @@
 """Derive the generic shoulder_mj model data file from openly licensed anatomy.
 
-Reruns the derivation that produced ``shoulder_mj/data/generic_model.toml``:
+Reruns the derivation that produced ``shoulder_mj/data/generic_model.toml``. myo-sim 0.2.4 pins
+mujoco < 4, so run it in its own virtual environment:
 
-    pip install myo-sim==0.2.4
-    python tools/derive_generic_model.py            # writes shoulder_mj/data/generic_model.toml
+    python -m venv /tmp/derive && /tmp/derive/bin/pip install myo-sim==0.2.4 scipy
+    /tmp/derive/bin/python tools/derive_generic_model.py   # writes the data file
+    shoulder-mj export --out assets/tmp                     # then refresh assets/ (README)
 
 Inputs (facts, not files, are carried over):
 - MyoArm (myo-sim 0.2.4, Apache-2.0), itself converted from the MoBL-ARMS model (Holzbaur et al.
@@ -390,6 +392,11 @@ def spread_region(end: np.ndarray, toward: np.ndarray, joint: np.ndarray, width_
 
 
 CHAIN = ("thorax", "clavicle", "scapula", "humerus", "ulna", "radius")
+# MoBL via points left out, with the reason. MoBL moves the scapula with the humerus by its
+# rhythm; here the scapula has its own coordinates, and this scapula-fixed point above the head
+# turned the supraspinatus into an adductor beyond 45° of glenohumeral elevation (moment arm
+# -26 mm at 90°, against +10..+25 mm published): without it the string wraps the head sphere.
+DROPPED_SITES = {"SUPSP_SUPSP-P2_r"}
 
 
 def mobl_muscles(mobl: Mobl, scaler: Scaler, lm: dict) -> tuple[dict, dict]:
@@ -400,6 +407,8 @@ def mobl_muscles(mobl: Mobl, scaler: Scaler, lm: dict) -> tuple[dict, dict]:
     for mobl_name, (group, o_width, i_width) in MOBL_GROUPS.items():
         items = []
         for kind, name, side in mobl.tendon_path(mobl_name):
+            if kind == "site" and name in DROPPED_SITES:
+                continue
             if kind == "site":
                 body = BODY_OF_MOBL.get(mobl.site_body(name), "radius")
                 items.append({"type": "site", "body": body,
@@ -439,6 +448,26 @@ def mobl_muscles(mobl: Mobl, scaler: Scaler, lm: dict) -> tuple[dict, dict]:
     return muscles, obstacles
 
 
+def lift_thoracic_attachments(muscles: dict, centre: np.ndarray, axes: np.ndarray,
+                              clearance: float = 0.005) -> None:
+    """Thorax points of MoBL paths that fall inside the fitted ribcage ellipsoid (MoBL's ribcage
+    differs from the fit) are moved radially out to `clearance` outside it: muscles attach on
+    the outer surface of the ribs."""
+    target = 1.0 + clearance / axes.min()
+
+    def lift(p: np.ndarray) -> np.ndarray:
+        r = np.linalg.norm((p - centre) / axes)
+        return p if r >= target else centre + (p - centre) * target / r
+
+    for mus in muscles.values():
+        for end in ("origin", "insertion"):
+            if mus[end]["body"] == "thorax":
+                mus[end]["points"] = [lift(p) for p in mus[end]["points"]]
+        for item in mus["path"]:
+            if item["type"] == "site" and item["body"] == "thorax":
+                item["point"] = lift(item["point"])
+
+
 def scapulothoracic_muscles(lm: dict, scap: np.ndarray, rib_centre: np.ndarray,
                             rib_axes: np.ndarray) -> tuple[dict, dict]:
     """The 13 groups MoBL lacks, placed on this model's landmarks from their anatomy."""
@@ -470,23 +499,36 @@ def scapulothoracic_muscles(lm: dict, scap: np.ndarray, rib_centre: np.ndarray,
     spine = lambda f: aa + f * (ts - aa)  # noqa: E731  point along the scapular spine
     border = lambda f: superior_angle + f * (ai - superior_angle)  # noqa: E731 medial border
     z_ij = ij[2]
-    cyl_radius = rib_axes[1] ** 2 / rib_axes[0]
-    obstacles = {"ribcage_lateral_cylinder": {
-        "type": "cylinder", "body": "thorax",
-        "center": np.array([rib_centre[0] + rib_axes[0] - cyl_radius, rib_centre[1],
-                            rib_centre[2]]),
-        "axis": up, "radius": cyl_radius, "half_length": 0.15,
-        "source": "osculating cylinder of the fitted ribcage ellipsoid at its lateral vertex "
-                  "(radius b²/a), for the serratus anterior",
-    }}
-    posterior_side = np.array([0.0, -0.06, 0.0])
+    obstacles = {}
+    SERRATUS_CYLINDER_FRACTION = 0.85  # of 1.0, 0.85, 0.75 tried: the largest keeping strings out
 
-    def serratus(heights, azimuth, insertion):
-        side = rib_surface(np.mean(heights), 0.0) + posterior_side
+    def serratus(part: str, heights, azimuth, insertion):
+        """Strings from the ribs around a vertical cylinder touching the ribcage's cross-section
+        ellipse (a k, b k) at its lateral vertex, k at the group's widest section, radius
+        SERRATUS_CYLINDER_FRACTION · b k (a full b k would enclose the medial-border
+        insertions, and MuJoCo does not wrap a string whose end is inside); origins on the
+        cylinder, 5 mm out."""
+        z = float(np.mean(heights))
+        widest = float(np.clip(rib_centre[2], min(heights), max(heights)))  # largest section
+        k = np.sqrt(1 - ((widest - rib_centre[2]) / rib_axes[2]) ** 2)
+        radius = SERRATUS_CYLINDER_FRACTION * rib_axes[1] * k
+        centre = np.array([rib_centre[0] + rib_axes[0] * k - radius, rib_centre[1], z])
+        name = f"ribcage_serratus_{part}"
+        obstacles[name] = {
+            "type": "cylinder", "body": "thorax", "center": centre, "axis": up,
+            "radius": radius, "half_length": 0.1,
+            "source": "vertical cylinder tangent to the fitted ribcage ellipsoid's cross-section "
+                      "at its lateral vertex (radius 0.85 x the cross-section's antero-posterior "
+                      "semi-axis), at the widest section the origins span",
+        }
+        phi = np.radians(azimuth)
+        origins = [centre + np.array([(radius + 0.005) * np.cos(phi),
+                                      (radius + 0.005) * np.sin(phi), h - z]) for h in heights]
+        side = centre + np.array([radius + 0.03, -0.03, 0.0])
         return {
-            "origin": {"body": "thorax", "points": [rib_surface(h, azimuth) for h in heights]},
+            "origin": {"body": "thorax", "points": origins},
             "insertion": {"body": "scapula", "points": insertion},
-            "path": [{"type": "wrap", "obstacle": "ribcage_lateral_cylinder", "sidesite": side}],
+            "path": [{"type": "wrap", "obstacle": name, "sidesite": side}],
         }
 
     anat = ("attachments from the anatomy (Gray's Anatomy; Klein Breteler et al. 1999) placed on "
@@ -499,11 +541,11 @@ def scapulothoracic_muscles(lm: dict, scap: np.ndarray, rib_centre: np.ndarray,
             "path": [], "geometry_source": anat + "first costal cartilage -> inferior middle "
                                                   "third of the clavicle"},
         "serratus_anterior_upper": serratus(
-            [z_ij - 0.03, z_ij - 0.06], 40.0, [superior_angle + 0.01 * np.array([0, 1.0, 0]),
+            "upper", [z_ij - 0.03, z_ij - 0.06], 40.0, [superior_angle + 0.01 * np.array([0, 1.0, 0]),
                                                border(0.15)]),
-        "serratus_anterior_middle": serratus([z_ij - 0.08, z_ij - 0.13], 45.0,
+        "serratus_anterior_middle": serratus("middle", [z_ij - 0.08, z_ij - 0.13], 45.0,
                                              [border(0.25), border(0.75)]),
-        "serratus_anterior_lower": serratus([z_ij - 0.15, z_ij - 0.22], 40.0,
+        "serratus_anterior_lower": serratus("lower", [z_ij - 0.15, z_ij - 0.22], 40.0,
                                             [border(0.85), ai]),
         "trapezius_c1_c6": {"origin": {"body": "thorax", "points": [vertebra(-6), vertebra(-1)]},
                             "insertion": {"body": "clavicle", "points": [clav(0.65), clav(0.95)]},
@@ -546,7 +588,7 @@ def scapulothoracic_muscles(lm: dict, scap: np.ndarray, rib_centre: np.ndarray,
             "serratus_anterior_upper": "ribs 1-2 -> superior angle",
             "serratus_anterior_middle": "ribs 3-5 -> medial border",
             "serratus_anterior_lower": "ribs 6-9 -> inferior angle"}[name] + \
-            "; wraps the lateral ribcage cylinder"
+            "; wraps a ribcage cylinder"
     return muscles, obstacles
 
 
@@ -603,6 +645,7 @@ def main(models: pathlib.Path) -> None:
                           "of mass EL-RS midpoint (Eq 2.6)")
 
     muscles, obstacles = mobl_muscles(mobl, scaler, lm)
+    lift_thoracic_attachments(muscles, rib_centre, rib_axes)
     st_muscles, st_obstacles = scapulothoracic_muscles(lm, scap, rib_centre, rib_axes)
     muscles.update(st_muscles)
     obstacles.update(st_obstacles)
@@ -656,7 +699,7 @@ def write_toml(lm, how, segments, mass, rib_centre, rib_axes, muscles, obstacles
         "# (SPEC §3, Eq 2.14); the model computes the dilations from these landmarks.",
         f"center = {fmt(rib_centre)}",
         f"semi_axes = {fmt(rib_axes)}",
-        'source = "algebraic least-squares fit of an axis-aligned ellipsoid to the vertices of the'
+        'source = "geometric least-squares fit of an axis-aligned ellipsoid to the vertices of the'
         ' MoBL ribcage mesh (myo-sim 0.2.4 thorax.stl), scaled"',
         "",
         "[glenoid]",

@@ -159,9 +159,9 @@
             <site name="deltoid_scapular_2_insertion" pos="0.0127792853319 0.000454664969154 -0.075960834084" group="2" size="0.002" />
             <site name="deltoid_scapular_3_insertion" pos="0.0152342039944 0.000321045654435 -0.0755074904147" group="2" size="0.002" />
             <site name="deltoid_scapular_4_insertion" pos="0.017689122657 0.000187426339716 -0.0750541467454" group="2" size="0.002" />
-            <site name="supraspinatus_side2" pos="0.0282268280079 -0.000794660507159 0.009761478238" group="4" size="0.002" />
-            <site name="supraspinatus_1_insertion" pos="0.0255521374424 -0.00273372658103 0.0119620706209" group="2" size="0.002" />
-            <site name="supraspinatus_2_insertion" pos="0.025737616813 0.00225373471355 0.0116606987327" group="2" size="0.002" />
+            <site name="supraspinatus_side1" pos="0.0282268280079 -0.000794660507159 0.009761478238" group="4" size="0.002" />
+            <site name="supraspinatus_1_insertion" pos="0.0261739100872 -0.00237290977886 0.0106194095306" group="2" size="0.002" />
+            <site name="supraspinatus_2_insertion" pos="0.0251158442124 0.00189291790467 0.013003358824" group="2" size="0.002" />
             <site name="infraspinatus_side2" pos="0.0137170150678 -0.0217941237906 0.0216733600691" group="4" size="0.002" />
             <site name="infraspinatus_1_insertion" pos="0.0244797635649 -0.0114251348004 0.00113310891695" group="2" size="0.002" />
             <site name="infraspinatus_2_insertion" pos="0.0231920046263 -0.0115170907919 0.00596355608149" group="2" size="0.002" />
@@ -262,9 +262,8 @@
           <site name="deltoid_scapular_2_origin" pos="-0.0376423922952 -0.0459250509974 0.00843453791103" group="2" size="0.002" />
           <site name="deltoid_scapular_3_origin" pos="-0.0464128369719 -0.0424130716805 0.00515653533852" group="2" size="0.002" />
           <site name="deltoid_scapular_4_origin" pos="-0.0551832816486 -0.0389010923637 0.001878532766" group="2" size="0.002" />
-          <site name="supraspinatus_1_origin" pos="-0.0725068242212 -0.00951808039891 0.0120670805196" group="2" size="0.002" />
-          <site name="supraspinatus_via1" pos="0.00939148939543 -0.0116437825087 -0.000727875919339" group="2" size="0.002" />
-          <site name="supraspinatus_2_origin" pos="-0.071457942189 -0.028648184912 0.00632783482339" group="2" size="0.002" />
+          <site name="supraspinatus_1_origin" pos="-0.0692464205207 -0.0120055816966 0.0157107352855" group="2" size="0.002" />
+          <site name="supraspinatus_2_origin" pos="-0.0747183458997 -0.0261606824298 0.00268417928495" group="2" size="0.002" />
           <site name="infraspinatus_1_origin" pos="-0.0890427832441 -0.040804150295 -0.0140792824546" group="2" size="0.002" />
           <site name="infraspinatus_via1" pos="-0.0422473173181 -0.0303903709443 -0.0358515421466" group="2" size="0.002" />
           <site name="infraspinatus_2_origin" pos="-0.0901356238952 -0.0390783666954 -0.0339746933719" group="2" size="0.002" />
@@ -302,18 +301,20 @@
       <site name="landmark_PX" pos="-2.107e-05 0.059769412 -0.17888683" rgba="0.1 0.3 0.9 1" />
       <site name="landmark_C7" pos="2.107e-05 -0.086044068 0.05956172" rgba="0.1 0.3 0.9 1" />
       <site name="landmark_T8" pos="2.107e-05 -0.118337812 -0.17888683" rgba="0.1 0.3 0.9 1" />
-      <geom name="wrap_ribcage_lateral_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.093688481 -0.02611208 -0.168500133" size="0.056776525 0.15" zaxis="0 0 1" />
+      <geom name="wrap_ribcage_serratus_lower" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.072748252 -0.02611208 -0.185" size="0.077716754 0.1" zaxis="0 0 1" />
+      <geom name="wrap_ribcage_serratus_middle" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.070675978 -0.02611208 -0.105" size="0.075400221 0.1" zaxis="0 0 1" />
+      <geom name="wrap_ribcage_serratus_upper" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.054010073 -0.02611208 -0.045" size="0.056769906 0.1" zaxis="0 0 1" />
       <geom name="wrap_thorax_ellipsoid_pecm2" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.071158407 -0.046738934 -0.122696357" size="0.080267799" />
       <geom name="wrap_thorax_ellipsoid_pecm3" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.071158407 -0.046738934 -0.122696357" size="0.080267799" />
       <site name="subclavius_1_origin" pos="0.04 0.01 -0.0275" group="2" size="0.002" />
-      <site name="serratus_anterior_upper_1_origin" pos="0.078178666 0.0148916825 -0.045" group="2" size="0.002" />
-      <site name="serratus_anterior_upper_side1" pos="0.103847849 -0.08611208 -0.045" group="4" size="0.002" />
-      <site name="serratus_anterior_middle_1_origin" pos="0.098983394 0.035494775 -0.0925" group="2" size="0.002" />
-      <site name="serratus_anterior_middle_side1" pos="0.146192378 -0.08611208 -0.105" group="4" size="0.002" />
-      <site name="serratus_anterior_middle_2_origin" pos="0.106256612 0.040011251 -0.1175" group="2" size="0.002" />
-      <site name="serratus_anterior_lower_1_origin" pos="0.12004786825 0.0367079925 -0.1675" group="2" size="0.002" />
-      <site name="serratus_anterior_lower_side1" pos="0.157668778 -0.08611208 -0.185" group="4" size="0.002" />
-      <site name="serratus_anterior_lower_2_origin" pos="0.11738628075 0.0353211495 -0.2025" group="2" size="0.002" />
+      <site name="serratus_anterior_upper_1_origin" pos="0.101328567 0.01359285 -0.045" group="2" size="0.002" />
+      <site name="serratus_anterior_upper_side1" pos="0.14077998 -0.05611208 -0.045" group="4" size="0.002" />
+      <site name="serratus_anterior_middle_1_origin" pos="0.12752752 0.030739461 -0.0925" group="2" size="0.002" />
+      <site name="serratus_anterior_middle_side1" pos="0.176076199 -0.05611208 -0.105" group="4" size="0.002" />
+      <site name="serratus_anterior_middle_2_origin" pos="0.12752752 0.030739461 -0.1175" group="2" size="0.002" />
+      <site name="serratus_anterior_lower_1_origin" pos="0.136112962 0.027057224 -0.1675" group="2" size="0.002" />
+      <site name="serratus_anterior_lower_side1" pos="0.180465006 -0.05611208 -0.185" group="4" size="0.002" />
+      <site name="serratus_anterior_lower_2_origin" pos="0.136112962 0.027057224 -0.2025" group="2" size="0.002" />
       <site name="trapezius_c1_c6_1_origin" pos="2.107e-05 -0.072044068 0.12256172" group="2" size="0.002" />
       <site name="trapezius_c7_1_origin" pos="2.107e-05 -0.086044068 0.05956172" group="2" size="0.002" />
       <site name="trapezius_t1_1_origin" pos="2.107e-05 -0.090080786 0.029755651" group="2" size="0.002" />
@@ -325,23 +326,23 @@
       <site name="rhomboid_major_t1_t2_1_origin" pos="2.107e-05 -0.092099145 0.0148526165" group="2" size="0.002" />
       <site name="rhomboid_major_t3_t4_1_origin" pos="2.107e-05 -0.100172581 -0.0447595205" group="2" size="0.002" />
       <site name="pectoralis_minor_1_origin" pos="0.041756431 0.0498956975 -0.085" group="2" size="0.002" />
-      <site name="pectoralis_major_sternal_1_origin" pos="0.0251645593333 0.0072326865 -0.063516486" group="2" size="0.002" />
+      <site name="pectoralis_major_sternal_1_origin" pos="0.0359540435 0.0198692098333 -0.0199819276667" group="2" size="0.002" />
       <site name="pectoralis_major_sternal_side1" pos="0.873836398 0.755939058 0.679981634" group="4" size="0.002" />
       <site name="pectoralis_major_sternal_via2" pos="0.097395944 0.02300375 -0.03432151" group="2" size="0.002" />
-      <site name="pectoralis_major_sternal_2_origin" pos="0.022807092 0.0197729715 -0.040100792" group="2" size="0.002" />
-      <site name="pectoralis_major_sternal_3_origin" pos="0.0204496246667 0.0323132565 -0.016685098" group="2" size="0.002" />
-      <site name="pectoralis_major_ribs_1_origin" pos="0.04513852175 0.0441372755 -0.12399863325" group="2" size="0.002" />
+      <site name="pectoralis_major_sternal_2_origin" pos="0.0292807825 0.0273548855 -0.013980057" group="2" size="0.002" />
+      <site name="pectoralis_major_sternal_3_origin" pos="0.0226075215 0.0348405611667 -0.00797818633333" group="2" size="0.002" />
+      <site name="pectoralis_major_ribs_1_origin" pos="0.0562019045 0.0587953205 -0.11668747275" group="2" size="0.002" />
       <site name="pectoralis_major_ribs_side1" pos="0.873836398 0.755939058 0.679981634" group="4" size="0.002" />
       <site name="pectoralis_major_ribs_via2" pos="0.089670168 0.044666023 -0.07942198" group="2" size="0.002" />
-      <site name="pectoralis_major_ribs_2_origin" pos="0.03089715725 0.0547065045 -0.09980204375" group="2" size="0.002" />
-      <site name="latissimus_dorsi_thoracic_1_origin" pos="-0.002324605 -0.104393278 -0.09603200125" group="2" size="0.002" />
+      <site name="pectoralis_major_ribs_2_origin" pos="0.0345849515 0.0595925195 -0.09736499025" group="2" size="0.002" />
+      <site name="latissimus_dorsi_thoracic_1_origin" pos="-0.0012050835 -0.10952741875 -0.09344420225" group="2" size="0.002" />
       <site name="latissimus_dorsi_thoracic_via1" pos="0.033292073 -0.126685661 -0.096488921" group="2" size="0.002" />
       <site name="latissimus_dorsi_thoracic_via2" pos="0.068406287 -0.12700169 -0.07516617" group="2" size="0.002" />
-      <site name="latissimus_dorsi_thoracic_2_origin" pos="0.020065795 -0.103827408 -0.12917336175" group="2" size="0.002" />
-      <site name="latissimus_dorsi_lumbar_1_origin" pos="0.0081983525 -0.080110271 -0.1837801525" group="2" size="0.002" />
-      <site name="latissimus_dorsi_lumbar_via1" pos="0.028897411 -0.118297676 -0.164616215" group="2" size="0.002" />
+      <site name="latissimus_dorsi_thoracic_2_origin" pos="0.0241549375 -0.11580228625 -0.12529449075" group="2" size="0.002" />
+      <site name="latissimus_dorsi_lumbar_1_origin" pos="0.0103908515 -0.113208312 -0.192346914" group="2" size="0.002" />
+      <site name="latissimus_dorsi_lumbar_via1" pos="0.029679512 -0.121106194 -0.164497888" group="2" size="0.002" />
       <site name="latissimus_dorsi_lumbar_via2" pos="0.077312975 -0.132142454 -0.119556202" group="2" size="0.002" />
-      <site name="latissimus_dorsi_iliac_1_origin" pos="0.0091214325 -0.0794179615 -0.2443823405" group="2" size="0.002" />
+      <site name="latissimus_dorsi_iliac_1_origin" pos="0.008397007 -0.097129534 -0.267038868" group="2" size="0.002" />
       <site name="latissimus_dorsi_iliac_via1" pos="0.055526253 -0.1199532 -0.1894892" group="2" size="0.002" />
       <site name="latissimus_dorsi_iliac_via2" pos="0.093074939 -0.12883953 -0.155049528" group="2" size="0.002" />
     </body>
@@ -353,27 +354,27 @@
     </spatial>
     <spatial name="serratus_anterior_upper_1">
       <site site="serratus_anterior_upper_1_origin" />
-      <geom geom="wrap_ribcage_lateral_cylinder" sidesite="serratus_anterior_upper_side1" />
+      <geom geom="wrap_ribcage_serratus_upper" sidesite="serratus_anterior_upper_side1" />
       <site site="serratus_anterior_upper_1_insertion" />
     </spatial>
     <spatial name="serratus_anterior_middle_1">
       <site site="serratus_anterior_middle_1_origin" />
-      <geom geom="wrap_ribcage_lateral_cylinder" sidesite="serratus_anterior_middle_side1" />
+      <geom geom="wrap_ribcage_serratus_middle" sidesite="serratus_anterior_middle_side1" />
       <site site="serratus_anterior_middle_1_insertion" />
     </spatial>
     <spatial name="serratus_anterior_middle_2">
       <site site="serratus_anterior_middle_2_origin" />
-      <geom geom="wrap_ribcage_lateral_cylinder" sidesite="serratus_anterior_middle_side1" />
+      <geom geom="wrap_ribcage_serratus_middle" sidesite="serratus_anterior_middle_side1" />
       <site site="serratus_anterior_middle_2_insertion" />
     </spatial>
     <spatial name="serratus_anterior_lower_1">
       <site site="serratus_anterior_lower_1_origin" />
-      <geom geom="wrap_ribcage_lateral_cylinder" sidesite="serratus_anterior_lower_side1" />
+      <geom geom="wrap_ribcage_serratus_lower" sidesite="serratus_anterior_lower_side1" />
       <site site="serratus_anterior_lower_1_insertion" />
     </spatial>
     <spatial name="serratus_anterior_lower_2">
       <site site="serratus_anterior_lower_2_origin" />
-      <geom geom="wrap_ribcage_lateral_cylinder" sidesite="serratus_anterior_lower_side1" />
+      <geom geom="wrap_ribcage_serratus_lower" sidesite="serratus_anterior_lower_side1" />
       <site site="serratus_anterior_lower_2_insertion" />
     </spatial>
     <spatial name="trapezius_c1_c6_1">
@@ -593,14 +594,12 @@
     </spatial>
     <spatial name="supraspinatus_1">
       <site site="supraspinatus_1_origin" />
-      <site site="supraspinatus_via1" />
-      <geom geom="wrap_supsp_ellipsoid_supsp" sidesite="supraspinatus_side2" />
+      <geom geom="wrap_supsp_ellipsoid_supsp" sidesite="supraspinatus_side1" />
       <site site="supraspinatus_1_insertion" />
     </spatial>
     <spatial name="supraspinatus_2">
       <site site="supraspinatus_2_origin" />
-      <site site="supraspinatus_via1" />
-      <geom geom="wrap_supsp_ellipsoid_supsp" sidesite="supraspinatus_side2" />
+      <geom geom="wrap_supsp_ellipsoid_supsp" sidesite="supraspinatus_side1" />
       <site site="supraspinatus_2_insertion" />
     </spatial>
     <spatial name="infraspinatus_1">

@@ -270,7 +270,9 @@
     <obstacle name="pec12hum_cylinder" type="cylinder" link="humerus" radius="0.009030127" xyz="0.000778398288211 0.00184009646729 -0.0509989279351" axis="0.0471610509103 -0.0849267726397 -0.995270454985" half_length="0.035117162" />
     <obstacle name="pec1hh_ellipsoid_pecm1" type="sphere" link="humerus" radius="0.022228662" xyz="-0.00219001200127 0.00154825787136 -0.00392624490013" />
     <obstacle name="pec23hh_sphere" type="sphere" link="humerus" radius="0.02006695" xyz="-0.00144321594568 -0.00851780134424 0.00210257741843" />
-    <obstacle name="ribcage_lateral_cylinder" type="cylinder" link="thorax" radius="0.056776525" xyz="0.093688481 -0.02611208 -0.168500133" axis="0 0 1" half_length="0.15" />
+    <obstacle name="ribcage_serratus_lower" type="cylinder" link="thorax" radius="0.077716754" xyz="0.072748252 -0.02611208 -0.185" axis="0 0 1" half_length="0.1" />
+    <obstacle name="ribcage_serratus_middle" type="cylinder" link="thorax" radius="0.075400221" xyz="0.070675978 -0.02611208 -0.105" axis="0 0 1" half_length="0.1" />
+    <obstacle name="ribcage_serratus_upper" type="cylinder" link="thorax" radius="0.056769906" xyz="0.054010073 -0.02611208 -0.045" axis="0 0 1" half_length="0.1" />
     <obstacle name="subscap_ellipsoid_subsc" type="sphere" link="humerus" radius="0.017230386" xyz="-0.00585715743078 0.00347933788276 -0.00343204511715" />
     <obstacle name="sup_cylinder" type="cylinder" link="radius" radius="0.009353889" xyz="0.0122011524279 0.0146607551225 -0.0744511916926" axis="0.3554213784 -0.0708248530446 -0.932019036269" half_length="0.023384722" />
     <obstacle name="supsp_ellipsoid_supsp" type="sphere" link="humerus" radius="0.02028277" xyz="0.00173122024358 0.00093894014866 0.00831086255818" />
@@ -285,28 +287,28 @@
       <point kind="insertion" link="clavicle" xyz="0.0644729663485 2.61759811119e-10 -0.00791460133279" />
     </muscle>
     <muscle name="serratus_anterior_upper_1" group="serratus_anterior_upper" pcsa_cm2="11.753657872" max_force="388.000000013" optimal_fiber_length="0.095" tendon_slack_length="0.005" pennation="0" max_contraction_velocity="0.95">
-      <point kind="origin" link="thorax" xyz="0.078178666 0.0148916825 -0.045" />
-      <wrap obstacle="ribcage_lateral_cylinder" sidesite="0.103847849 -0.08611208 -0.045" />
+      <point kind="origin" link="thorax" xyz="0.101328567 0.01359285 -0.045" />
+      <wrap obstacle="ribcage_serratus_upper" sidesite="0.14077998 -0.05611208 -0.045" />
       <point kind="insertion" link="scapula" xyz="-0.0904930021393 -0.025876407545 0.0383386593852" />
     </muscle>
     <muscle name="serratus_anterior_middle_1" group="serratus_anterior_middle" pcsa_cm2="7.6944048955" max_force="254.000000005" optimal_fiber_length="0.154" tendon_slack_length="0.012" pennation="0" max_contraction_velocity="1.54">
-      <point kind="origin" link="thorax" xyz="0.098983394 0.035494775 -0.0925" />
-      <wrap obstacle="ribcage_lateral_cylinder" sidesite="0.146192378 -0.08611208 -0.105" />
+      <point kind="origin" link="thorax" xyz="0.12752752 0.030739461 -0.0925" />
+      <wrap obstacle="ribcage_serratus_middle" sidesite="0.176076199 -0.05611208 -0.105" />
       <point kind="insertion" link="scapula" xyz="-0.112097197755 -0.0339452070544 -0.00255419019175" />
     </muscle>
     <muscle name="serratus_anterior_middle_2" group="serratus_anterior_middle" pcsa_cm2="7.6944048955" max_force="254.000000005" optimal_fiber_length="0.154" tendon_slack_length="0.012" pennation="0" max_contraction_velocity="1.54">
-      <point kind="origin" link="thorax" xyz="0.106256612 0.040011251 -0.1175" />
-      <wrap obstacle="ribcage_lateral_cylinder" sidesite="0.146192378 -0.08611208 -0.105" />
+      <point kind="origin" link="thorax" xyz="0.12752752 0.030739461 -0.1175" />
+      <wrap obstacle="ribcage_serratus_middle" sidesite="0.176076199 -0.05611208 -0.105" />
       <point kind="insertion" link="scapula" xyz="-0.128501538266 -0.0368474764661 -0.0361863781324" />
     </muscle>
     <muscle name="serratus_anterior_lower_1" group="serratus_anterior_lower" pcsa_cm2="6.5129805215" max_force="214.999999995" optimal_fiber_length="0.159" tendon_slack_length="0.005" pennation="0" max_contraction_velocity="1.59">
-      <point kind="origin" link="thorax" xyz="0.12004786825 0.0367079925 -0.1675" />
-      <wrap obstacle="ribcage_lateral_cylinder" sidesite="0.157668778 -0.08611208 -0.185" />
+      <point kind="origin" link="thorax" xyz="0.136112962 0.027057224 -0.1675" />
+      <wrap obstacle="ribcage_serratus_lower" sidesite="0.180465006 -0.05611208 -0.185" />
       <point kind="insertion" link="scapula" xyz="-0.145726095643 -0.0398948594683 -0.0715001747822" />
     </muscle>
     <muscle name="serratus_anterior_lower_2" group="serratus_anterior_lower" pcsa_cm2="6.5129805215" max_force="214.999999995" optimal_fiber_length="0.159" tendon_slack_length="0.005" pennation="0" max_contraction_velocity="1.59">
-      <point kind="origin" link="thorax" xyz="0.11738628075 0.0353211495 -0.2025" />
-      <wrap obstacle="ribcage_lateral_cylinder" sidesite="0.157668778 -0.08611208 -0.185" />
+      <point kind="origin" link="thorax" xyz="0.136112962 0.027057224 -0.2025" />
+      <wrap obstacle="ribcage_serratus_lower" sidesite="0.180465006 -0.05611208 -0.185" />
       <point kind="insertion" link="scapula" xyz="-0.150647397769 -0.0407655406958 -0.0815898310723" />
     </muscle>
     <muscle name="trapezius_c1_c6_1" group="trapezius_c1_c6" pcsa_cm2="6.119172397" max_force="201.999999997" optimal_fiber_length="0.113" tendon_slack_length="0.027" pennation="0" max_contraction_velocity="1.13">
@@ -361,7 +363,7 @@
       <point kind="insertion" link="humerus" xyz="0.010921123051 0.0105136156489 -0.0416802193344" />
     </muscle>
     <muscle name="pectoralis_major_sternal_1" group="pectoralis_major_sternal" pcsa_cm2="6.896691002" max_force="227.666666667" optimal_fiber_length="0.15" tendon_slack_length="0.026" pennation="0" max_contraction_velocity="1.5">
-      <point kind="origin" link="thorax" xyz="0.0251645593333 0.0072326865 -0.063516486" />
+      <point kind="origin" link="thorax" xyz="0.0359540435 0.0198692098333 -0.0199819276667" />
       <wrap obstacle="thorax_ellipsoid_pecm2" sidesite="0.873836398 0.755939058 0.679981634" />
       <point kind="via" link="thorax" xyz="0.097395944 0.02300375 -0.03432151" />
       <wrap obstacle="tmaj_lat_pec_corbhh_sphere" />
@@ -370,7 +372,7 @@
       <point kind="insertion" link="humerus" xyz="0.019134200015 0.0164718980914 -0.0392412951905" />
     </muscle>
     <muscle name="pectoralis_major_sternal_2" group="pectoralis_major_sternal" pcsa_cm2="6.896691002" max_force="227.666666667" optimal_fiber_length="0.15" tendon_slack_length="0.026" pennation="0" max_contraction_velocity="1.5">
-      <point kind="origin" link="thorax" xyz="0.022807092 0.0197729715 -0.040100792" />
+      <point kind="origin" link="thorax" xyz="0.0292807825 0.0273548855 -0.013980057" />
       <wrap obstacle="thorax_ellipsoid_pecm2" sidesite="0.873836398 0.755939058 0.679981634" />
       <point kind="via" link="thorax" xyz="0.097395944 0.02300375 -0.03432151" />
       <wrap obstacle="tmaj_lat_pec_corbhh_sphere" />
@@ -379,7 +381,7 @@
       <point kind="insertion" link="humerus" xyz="0.0111305473772 0.0115485771876 -0.0426621797136" />
     </muscle>
     <muscle name="pectoralis_major_sternal_3" group="pectoralis_major_sternal" pcsa_cm2="6.896691002" max_force="227.666666667" optimal_fiber_length="0.15" tendon_slack_length="0.026" pennation="0" max_contraction_velocity="1.5">
-      <point kind="origin" link="thorax" xyz="0.0204496246667 0.0323132565 -0.016685098" />
+      <point kind="origin" link="thorax" xyz="0.0226075215 0.0348405611667 -0.00797818633333" />
       <wrap obstacle="thorax_ellipsoid_pecm2" sidesite="0.873836398 0.755939058 0.679981634" />
       <point kind="via" link="thorax" xyz="0.097395944 0.02300375 -0.03432151" />
       <wrap obstacle="tmaj_lat_pec_corbhh_sphere" />
@@ -388,7 +390,7 @@
       <point kind="insertion" link="humerus" xyz="0.00312689473942 0.00662525628371 -0.0460830642368" />
     </muscle>
     <muscle name="pectoralis_major_ribs_1" group="pectoralis_major_ribs" pcsa_cm2="8.648632274" max_force="285.499999997" optimal_fiber_length="0.183" tendon_slack_length="0.043" pennation="0" max_contraction_velocity="1.83">
-      <point kind="origin" link="thorax" xyz="0.04513852175 0.0441372755 -0.12399863325" />
+      <point kind="origin" link="thorax" xyz="0.0562019045 0.0587953205 -0.11668747275" />
       <wrap obstacle="thorax_ellipsoid_pecm3" sidesite="0.873836398 0.755939058 0.679981634" />
       <point kind="via" link="thorax" xyz="0.089670168 0.044666023 -0.07942198" />
       <wrap obstacle="pec23hh_sphere" />
@@ -396,7 +398,7 @@
       <point kind="insertion" link="humerus" xyz="0.0131180384452 0.0182688090092 -0.0411832436141" />
     </muscle>
     <muscle name="pectoralis_major_ribs_2" group="pectoralis_major_ribs" pcsa_cm2="8.648632274" max_force="285.499999997" optimal_fiber_length="0.183" tendon_slack_length="0.043" pennation="0" max_contraction_velocity="1.83">
-      <point kind="origin" link="thorax" xyz="0.03089715725 0.0547065045 -0.09980204375" />
+      <point kind="origin" link="thorax" xyz="0.0345849515 0.0595925195 -0.09736499025" />
       <wrap obstacle="thorax_ellipsoid_pecm3" sidesite="0.873836398 0.755939058 0.679981634" />
       <point kind="via" link="thorax" xyz="0.089670168 0.044666023 -0.07942198" />
       <wrap obstacle="pec23hh_sphere" />
@@ -404,7 +406,7 @@
       <point kind="insertion" link="humerus" xyz="0.00851082583635 0.00479436793251 -0.0458963147873" />
     </muscle>
     <muscle name="latissimus_dorsi_thoracic_1" group="latissimus_dorsi_thoracic" pcsa_cm2="3.0595861985" max_force="100.999999999" optimal_fiber_length="0.211" tendon_slack_length="0.081" pennation="0" max_contraction_velocity="2.11">
-      <point kind="origin" link="thorax" xyz="-0.002324605 -0.104393278 -0.09603200125" />
+      <point kind="origin" link="thorax" xyz="-0.0012050835 -0.10952741875 -0.09344420225" />
       <point kind="via" link="thorax" xyz="0.033292073 -0.126685661 -0.096488921" />
       <point kind="via" link="thorax" xyz="0.068406287 -0.12700169 -0.07516617" />
       <point kind="via" link="scapula" xyz="-0.0830462861697 -0.0471868045066 -0.0597147915449" />
@@ -414,7 +416,7 @@
       <point kind="insertion" link="humerus" xyz="-0.00771093935081 0.01381802829 -0.03320486621" />
     </muscle>
     <muscle name="latissimus_dorsi_thoracic_2" group="latissimus_dorsi_thoracic" pcsa_cm2="3.0595861985" max_force="100.999999999" optimal_fiber_length="0.211" tendon_slack_length="0.081" pennation="0" max_contraction_velocity="2.11">
-      <point kind="origin" link="thorax" xyz="0.020065795 -0.103827408 -0.12917336175" />
+      <point kind="origin" link="thorax" xyz="0.0241549375 -0.11580228625 -0.12529449075" />
       <point kind="via" link="thorax" xyz="0.033292073 -0.126685661 -0.096488921" />
       <point kind="via" link="thorax" xyz="0.068406287 -0.12700169 -0.07516617" />
       <point kind="via" link="scapula" xyz="-0.0830462861697 -0.0471868045066 -0.0597147915449" />
@@ -424,8 +426,8 @@
       <point kind="insertion" link="humerus" xyz="4.99144168829e-05 0.00810640994003 -0.0358781724048" />
     </muscle>
     <muscle name="latissimus_dorsi_lumbar_1" group="latissimus_dorsi_lumbar" pcsa_cm2="9.542273788" max_force="315.000000016" optimal_fiber_length="0.266" tendon_slack_length="0.095" pennation="0" max_contraction_velocity="2.66">
-      <point kind="origin" link="thorax" xyz="0.0081983525 -0.080110271 -0.1837801525" />
-      <point kind="via" link="thorax" xyz="0.028897411 -0.118297676 -0.164616215" />
+      <point kind="origin" link="thorax" xyz="0.0103908515 -0.113208312 -0.192346914" />
+      <point kind="via" link="thorax" xyz="0.029679512 -0.121106194 -0.164497888" />
       <point kind="via" link="thorax" xyz="0.077312975 -0.132142454 -0.119556202" />
       <point kind="via" link="scapula" xyz="-0.0879771282421 -0.0523217863576 -0.0670667611005" />
       <wrap obstacle="delt2hum_cylinder" />
@@ -434,7 +436,7 @@
       <point kind="insertion" link="humerus" xyz="-0.00321219225916 0.010053913937 -0.0410966199959" />
     </muscle>
     <muscle name="latissimus_dorsi_iliac_1" group="latissimus_dorsi_iliac" pcsa_cm2="8.179091818" max_force="270.000000004" optimal_fiber_length="0.306" tendon_slack_length="0.062" pennation="0" max_contraction_velocity="3.06">
-      <point kind="origin" link="thorax" xyz="0.0091214325 -0.0794179615 -0.2443823405" />
+      <point kind="origin" link="thorax" xyz="0.008397007 -0.097129534 -0.267038868" />
       <point kind="via" link="thorax" xyz="0.055526253 -0.1199532 -0.1894892" />
       <point kind="via" link="thorax" xyz="0.093074939 -0.12883953 -0.155049528" />
       <point kind="via" link="scapula" xyz="-0.106287986311 -0.0443610775498 -0.0880146695473" />
@@ -525,16 +527,14 @@
       <point kind="insertion" link="humerus" xyz="0.017689122657 0.000187426339716 -0.0750541467454" />
     </muscle>
     <muscle name="supraspinatus_1" group="supraspinatus" pcsa_cm2="10.42" max_force="343.97462" optimal_fiber_length="0.057" tendon_slack_length="0.028" pennation="0" max_contraction_velocity="0.57">
-      <point kind="origin" link="scapula" xyz="-0.0725068242212 -0.00951808039891 0.0120670805196" />
-      <point kind="via" link="scapula" xyz="0.00939148939543 -0.0116437825087 -0.000727875919339" />
+      <point kind="origin" link="scapula" xyz="-0.0692464205207 -0.0120055816966 0.0157107352855" />
       <wrap obstacle="supsp_ellipsoid_supsp" sidesite="0.0282268280079 -0.000794660507159 0.009761478238" />
-      <point kind="insertion" link="humerus" xyz="0.0255521374424 -0.00273372658103 0.0119620706209" />
+      <point kind="insertion" link="humerus" xyz="0.0261739100872 -0.00237290977886 0.0106194095306" />
     </muscle>
     <muscle name="supraspinatus_2" group="supraspinatus" pcsa_cm2="10.42" max_force="343.97462" optimal_fiber_length="0.057" tendon_slack_length="0.028" pennation="0" max_contraction_velocity="0.57">
-      <point kind="origin" link="scapula" xyz="-0.071457942189 -0.028648184912 0.00632783482339" />
-      <point kind="via" link="scapula" xyz="0.00939148939543 -0.0116437825087 -0.000727875919339" />
+      <point kind="origin" link="scapula" xyz="-0.0747183458997 -0.0261606824298 0.00268417928495" />
       <wrap obstacle="supsp_ellipsoid_supsp" sidesite="0.0282268280079 -0.000794660507159 0.009761478238" />
-      <point kind="insertion" link="humerus" xyz="0.025737616813 0.00225373471355 0.0116606987327" />
+      <point kind="insertion" link="humerus" xyz="0.0251158442124 0.00189291790467 0.013003358824" />
     </muscle>
     <muscle name="infraspinatus_1" group="infraspinatus" pcsa_cm2="11.1066666667" max_force="366.642173333" optimal_fiber_length="0.069" tendon_slack_length="0.067" pennation="0" max_contraction_velocity="0.69">
       <point kind="origin" link="scapula" xyz="-0.0890427832441 -0.040804150295 -0.0140792824546" />
