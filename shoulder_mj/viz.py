@@ -26,7 +26,14 @@ def _pose(xpos: np.ndarray, xmat: np.ndarray) -> np.ndarray:
 
 
 def draw_posture(vis: meshcat.Visualizer, mj_model: mujoco.MjModel, q: np.ndarray) -> None:
-    """Draw the model at posture q (COORDINATES order [rad]) into `vis`."""
+    """Draw the model at posture q (COORDINATES order [rad]) into `vis["shoulder"]`, centred
+    between IJ and the elbow, with the camera in front of the right shoulder."""
+    root = vis["shoulder"]
+    root.set_transform(tf.translation_matrix([-0.1, 0.0, 0.15]))
+    vis["/Grid"].set_property("visible", False)
+    vis["/Axes"].set_property("visible", False)
+    # meshcat's camera frame is y-up: (x, y, z)_camera = (x, z, -y)_thorax
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [0.45, 0.25, -0.95])
     data = mujoco.MjData(mj_model)
     for i, name in enumerate(COORDINATES):
         data.qpos[mj_model.joint(name).qposadr[0]] = q[i]
@@ -51,13 +58,13 @@ def draw_posture(vis: meshcat.Visualizer, mj_model: mujoco.MjModel, q: np.ndarra
             shape = g.Ellipsoid(size)
         else:
             continue
-        vis["bones"][geom.name].set_object(shape, material)
-        vis["bones"][geom.name].set_transform(pose)
+        root["bones"][geom.name].set_object(shape, material)
+        root["bones"][geom.name].set_transform(pose)
     for sid in range(mj_model.nsite):
         name = mj_model.site(sid).name
         if name.startswith("landmark_"):
-            vis["landmarks"][name].set_object(g.Sphere(0.005), g.MeshLambertMaterial(color=LANDMARK))
-            vis["landmarks"][name].set_transform(tf.translation_matrix(data.site_xpos[sid]))
+            root["landmarks"][name].set_object(g.Sphere(0.005), g.MeshLambertMaterial(color=LANDMARK))
+            root["landmarks"][name].set_transform(tf.translation_matrix(data.site_xpos[sid]))
     for t in range(mj_model.ntendon):
         start, count = data.ten_wrapadr[t], data.ten_wrapnum[t]
         points = data.wrap_xpos.reshape(-1, 3)[start:start + count]  # (nwrap, 6) in MuJoCo
@@ -65,7 +72,7 @@ def draw_posture(vis: meshcat.Visualizer, mj_model: mujoco.MjModel, q: np.ndarra
         if len(kept) < 2:
             continue
         segments = np.repeat(kept, 2, axis=0)[1:-1].T
-        vis["strings"][mj_model.tendon(t).name].set_object(
+        root["strings"][mj_model.tendon(t).name].set_object(
             g.LineSegments(g.PointsGeometry(segments), g.LineBasicMaterial(color=STRING)))
 
 
