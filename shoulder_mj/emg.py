@@ -18,10 +18,11 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-import ezc3d
 import numpy as np
 
 from shoulder_mj.errors import InputFileError, InvalidParameterError
+from shoulder_mj.c3d import open_c3d
+from shoulder_mj.sampled import checked_samples
 from shoulder_mj.filtering import FilterResult, highpass, lowpass, residual_analysis
 from shoulder_mj.names import MUSCLE_GROUPS, read_name_mapping
 from shoulder_mj.storage import Storage, read_storage, write_storage
@@ -47,28 +48,11 @@ class EmgRecording:
     source: str
 
     def __post_init__(self) -> None:
-        channels = tuple(self.channels)
-        duplicates = sorted({c for c in channels if channels.count(c) > 1})
-        if duplicates:
-            raise InvalidParameterError(f"{self.source}: duplicate channel names: "
-                                        f"{', '.join(duplicates)}")
-        time = np.array(self.time, dtype=float)
-        data = np.array(self.data, dtype=float)
-        if time.ndim != 1 or data.shape != (time.size, len(channels)):
-            raise InvalidParameterError(f"{self.source}: data of shape {data.shape} and time of "
-                                        f"shape {time.shape} do not match {len(channels)} "
-                                        "channels (need (n_samples, n_channels), (n_samples,))")
-        if time.size < 2 or not np.all(np.isfinite(time)) or np.any(np.diff(time) <= 0):
-            raise InvalidParameterError(f"{self.source}: time must hold at least 2 finite, "
-                                        "strictly increasing samples")
-        if not (np.isfinite(self.rate) and self.rate > 0):
-            raise InvalidParameterError(f"{self.source}: rate must be positive, got {self.rate}")
-        time.setflags(write=False)
-        data.setflags(write=False)
-        object.__setattr__(self, "channels", channels)
-        object.__setattr__(self, "time", time)
-        object.__setattr__(self, "data", data)
-        object.__setattr__(self, "rate", float(self.rate))
+        checked = checked_samples(self.channels, self.time, self.data, self.rate,
+                                  kind="channel", row_shape=(), min_samples=2,
+                                  where=self.source)
+        for name, value in zip(("channels", "time", "data", "rate"), checked):
+            object.__setattr__(self, name, value)
 
     def channel(self, name: str) -> np.ndarray:
         """Samples of channel ``name`` (read-only view)."""
@@ -273,16 +257,7 @@ def _time_range(recording: EmgRecording) -> str:
 
 
 def _read_c3d(path: Path) -> EmgRecording:
-    if not path.is_file():
-        raise InputFileError(f"{path}: no such C3D file")
-    try:
-        c3d = ezc3d.c3d(str(path))
-    except (RuntimeError, OSError) as exc:
-        raise InputFileError(f"{path}: cannot read C3D file: {exc}") from exc
-    analog = c3d["parameters"]["ANALOG"]
-    for key in ("LABELS", "RATE"):
-        if key not in analog or len(analog[key]["value"]) == 0:
-            raise InputFileError(f"{path}: parameter ANALOG:{key} is missing or empty")
+    c3d, analog = open_c3d(path, "ANALOG", ("LABELS", "RATE"))
     labels = list(analog["LABELS"]["value"])
     k = 2
     while f"LABELS{k}" in analog:  # C3D stores more than 255 labels in LABELS2, LABELS3, ...

@@ -12,11 +12,12 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-import ezc3d
 import numpy as np
 from scipy.interpolate import CubicSpline
 
 from shoulder_mj.errors import InputFileError, InvalidParameterError
+from shoulder_mj.c3d import open_c3d
+from shoulder_mj.sampled import checked_samples
 from shoulder_mj.filtering import lowpass
 from shoulder_mj.names import LANDMARKS, read_name_mapping
 
@@ -58,25 +59,10 @@ class MarkerTrajectories:
             if not isinstance(name, str) or not name.strip() or "\t" in name:
                 raise InvalidParameterError(f"bad marker name {name!r}: need a non-empty string "
                                             "without tabs")
-        duplicates = sorted({n for n in names if names.count(n) > 1})
-        if duplicates:
-            raise InvalidParameterError(f"duplicate marker names: {', '.join(duplicates)}")
-        time = np.array(self.time, dtype=float)
-        positions = np.array(self.positions, dtype=float)
-        if time.ndim != 1 or positions.shape != (time.size, len(names), 3):
-            raise InvalidParameterError(f"positions of shape {positions.shape} and time of shape "
-                                        f"{time.shape} do not match {len(names)} markers "
-                                        "(need (n_frames, n_markers, 3) and (n_frames,))")
-        if not np.all(np.isfinite(time)) or np.any(np.diff(time) <= 0):
-            raise InvalidParameterError("time must be finite and strictly increasing")
-        if not (np.isfinite(self.rate) and self.rate > 0):
-            raise InvalidParameterError(f"frame rate must be positive, got {self.rate} Hz")
-        time.setflags(write=False)
-        positions.setflags(write=False)
-        object.__setattr__(self, "names", names)
-        object.__setattr__(self, "time", time)
-        object.__setattr__(self, "positions", positions)
-        object.__setattr__(self, "rate", float(self.rate))
+        checked = checked_samples(names, self.time, self.positions, self.rate, kind="marker",
+                                  row_shape=(3,))
+        for name, value in zip(("names", "time", "positions", "rate"), checked):
+            object.__setattr__(self, name, value)
 
     def marker(self, name: str) -> np.ndarray:
         """Positions of marker ``name``, (n_frames, 3) [m] (read-only view)."""
@@ -249,16 +235,7 @@ def read_c3d(path: str | Path) -> MarkerTrajectories:
     """Read the POINT data of a C3D file (ezc3d): POINT:LABELS (and LABELS2, ...), POINT:UNITS,
     POINT:RATE. Time starts at the file's first frame, ``first_frame / rate``."""
     path = Path(path)
-    if not path.is_file():
-        raise InputFileError(f"{path}: no such C3D file")
-    try:
-        c3d = ezc3d.c3d(str(path))
-    except (RuntimeError, OSError) as exc:
-        raise InputFileError(f"{path}: cannot read C3D file: {exc}") from exc
-    point = c3d["parameters"]["POINT"]
-    for key in ("LABELS", "UNITS", "RATE"):
-        if key not in point or len(point[key]["value"]) == 0:
-            raise InputFileError(f"{path}: parameter POINT:{key} is missing or empty")
+    c3d, point = open_c3d(path, "POINT", ("LABELS", "UNITS", "RATE"))
     names = tuple(label.strip() for label in _c3d_labels(point))
     rate = float(point["RATE"]["value"][0])
     scale = _unit_scale(path, "parameter POINT:UNITS", point["UNITS"]["value"][0])
