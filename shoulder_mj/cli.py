@@ -116,7 +116,8 @@ def cmd_demo(args) -> None:
 def cmd_emg_process(args) -> None:
     from .emg import process_emg_files
 
-    process_emg_files([Path(p) for p in args.raw], Path(args.mvc), Path(args.map), Path(args.out))
+    process_emg_files([Path(p) for p in args.raw], Path(args.mvc), Path(args.map), Path(args.out),
+                      highpass_hz=args.highpass_hz, lowpass_hz=args.lowpass_hz)
     print(f"wrote {args.out}")
 
 
@@ -161,6 +162,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("raw", nargs="+", help="raw EMG trials (C3D, CSV or .sto)")
     p.add_argument("--mvc", required=True)
     p.add_argument("--map", required=True, help="TOML channel -> muscle group mapping")
+    p.add_argument("--highpass-hz", type=float, default=30.0)
+    p.add_argument("--lowpass-hz", type=float, default=None,
+                   help="envelope cut-off (default: Winter residual analysis per channel)")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_emg_process)
     return parser

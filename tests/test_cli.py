@@ -55,3 +55,30 @@ def test_view_writes_self_contained_html(tmp_path):
     assert main(["view", "--html", str(html)]) == 0
     text = html.read_text()
     assert "<html" in text.lower() and len(text) > 100_000  # three.js and the scene inlined
+
+
+def test_emg_process(tmp_path):
+    """Amplitude-modulated noise in, normalised envelopes in [0, 1] out."""
+    import numpy as np
+
+    from shoulder_mj.storage import read_storage
+
+    rng = np.random.default_rng(3)
+    rate, t = 1000.0, np.arange(0, 2.0, 1e-3)
+
+    def write(name, amplitude):
+        noise = rng.normal(size=(t.size, 2)) * amplitude[:, None]
+        rows = ["time,EMG 1,EMG 2"] + [f"{a:.6f},{b:.8g},{c:.8g}" for a, (b, c) in zip(t, noise)]
+        (tmp_path / name).write_text("\n".join(rows) + "\n")
+
+    write("trial.csv", 0.5 + 0.4 * np.sin(2 * np.pi * 0.5 * t))
+    write("mvc.csv", np.full(t.size, 1.0))
+    (tmp_path / "map.toml").write_text('[channels]\n"EMG 1" = "deltoid_acromial"\n'
+                                       '"EMG 2" = "biceps_long"\n')
+    out = tmp_path / "excitations.sto"
+    assert main(["emg", "process", str(tmp_path / "trial.csv"), "--mvc", str(tmp_path / "mvc.csv"),
+                 "--map", str(tmp_path / "map.toml"), "--lowpass-hz", "4", "--out", str(out)]) == 0
+    storage = read_storage(out)
+    envelope = storage.column("deltoid_acromial")
+    assert 0.0 <= envelope.min() and envelope.max() <= 1.0
+    assert np.corrcoef(envelope, np.interp(storage.time, t, 0.5 + 0.4 * np.sin(np.pi * t)))[0, 1] > 0.9
