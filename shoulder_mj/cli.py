@@ -1,5 +1,5 @@
-"""The command line: `shoulder-mj <command>` (issue 2: export, moment-arms, view, demo;
-issue 4: emg process)."""
+"""The command line: `shoulder-mj <command>`. The model commands (export, moment-arms, view,
+demo) and `emg process` are here; each other area registers its own from `cli_<area>.py`."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import cli_scaling
 from .errors import ShoulderModelError
 from .names import COORDINATES
 
@@ -167,6 +168,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="envelope cut-off (default: Winter residual analysis per channel)")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_emg_process)
+
+    for area in (cli_scaling,):
+        area.register(sub)
     return parser
 
 

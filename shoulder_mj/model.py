@@ -183,6 +183,18 @@ class MuscleGroup:
     parameter_source: str
     geometry_source: str
 
+    def rest_path_length(self) -> float:
+        """Polyline origin → via points → insertion through the regions' midpoints [m], wraps
+        ignored: the musculotendon length at the reference posture used for 'rest' slack lengths
+        and length scaling."""
+        return _polyline_length(self.origin, self.path, self.insertion)
+
+
+def _polyline_length(origin: Region, path: tuple[PathItem, ...], insertion: Region) -> float:
+    points = [origin.sample(1)[0]] + [p.point for p in path if p.kind == "site"] \
+        + [insertion.sample(1)[0]]
+    return float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
+
 
 @dataclass(frozen=True)
 class ShoulderModel:
@@ -481,11 +493,8 @@ def _muscle(r: _Reader, gname: str, entry: dict, k: float, vmax: float,
             raise r.fail(where, "two wraps in a row: MuJoCo needs a site between wrap geoms")
 
     slack = r.get(entry, "tendon_slack_length_m", where)
-    if slack == "rest":  # fibre at optimal length at the reference posture (polyline length)
-        points = [origin.sample(1)[0]] + [p.point for p in path if p.kind == "site"] \
-            + [insertion.sample(1)[0]]
-        rest_length = float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
-        slack = rest_length - l_opt * np.cos(penn)
+    if slack == "rest":  # fibre at optimal length at the reference posture
+        slack = _polyline_length(origin, tuple(path), insertion) - l_opt * np.cos(penn)
     else:
         slack = r.number(entry, "tendon_slack_length_m", where, positive=True)
     if slack <= 0:

@@ -175,23 +175,37 @@ def extract_landmarks(mobl: Mobl) -> tuple[dict[str, np.ndarray], dict[str, str]
 
 
 def glenoid_landmarks(scap: np.ndarray, lm: dict, how: dict) -> None:
-    """GC, IG, SG, PG, AG, SN from the scapula mesh vertices facing the humeral head."""
-    distance = np.linalg.norm(scap - lm["GH"], axis=1)
-    fossa = scap[distance < distance.min() + 0.004]
-    centre = fossa.mean(axis=0)
+    """GC, IG, SG, PG, AG, SN from the scapula mesh vertices of the glenoid fossa: those facing
+    GH within a 35° cone about the fossa axis and within 5 mm of the closest of them (the
+    articular surface, not the neck behind it); the axis starts as the mean direction of the
+    medial-facing vertices near the head and is refined three times."""
+    offset = scap - lm["GH"]
+    distance = np.linalg.norm(offset, axis=1)
+    direction = offset / distance[:, None]
+    medial = (direction[:, 0] < -0.6) & (distance < 0.045)
+    axis = direction[medial].mean(axis=0)
+    for _ in range(3):
+        axis /= np.linalg.norm(axis)
+        cone = direction @ axis > np.cos(np.radians(35.0))
+        fossa = cone & (distance < distance[cone].min() + 0.005)
+        axis = scap[fossa].mean(axis=0) - lm["GH"]
+    centre = scap[fossa].mean(axis=0)
     normal = (centre - lm["GH"]) / np.linalg.norm(centre - lm["GH"])  # head centre -> glenoid
+    # superior: the thorax vertical in the fossa plane (the mesh vertices are too sparse to give
+    # the fossa's long axis reliably)
     superior = np.array([0.0, 0.0, 1.0]) - normal[2] * normal
     superior /= np.linalg.norm(superior)
     anterior = np.cross(normal, superior)
     anterior *= np.sign(anterior[1])
     lm["GC"] = centre
-    how["GC"] = "centroid of the glenoid-fossa vertices (within 4 mm of the closest to GH)"
+    how["GC"] = ("centroid of the glenoid-fossa vertices of the scapula mesh (facing GH in a 35° "
+                 "cone, within 5 mm of the closest)")
     # Fossa extent: Iannotti et al. 1992 (height 39 mm, width 29 mm), centred on GC.
     lm["SG"], lm["IG"] = centre + 0.0195 * superior, centre - 0.0195 * superior
     lm["AG"], lm["PG"] = centre + 0.0145 * anterior, centre - 0.0145 * anterior
     for code in ("SG", "IG", "AG", "PG"):
         how[code] = ("GC ± half the mean glenoid height 39 mm / width 29 mm (Iannotti et al. "
-                     "1992) along the fossa's superior / anterior directions")
+                     "1992) along the thorax vertical in the fossa plane and across it")
     lm["SN"] = centre + 0.015 * normal - 0.010 * anterior
     how["SN"] = ("GC moved 15 mm medially (away from the head) and 10 mm posteriorly: the base of "
                  "the scapular spine behind the glenoid neck")

@@ -1,0 +1,35 @@
+"""`shoulder-mj scale subject.toml --out DIR`: the generic model scaled to a subject (SPEC §3),
+exported as URDF and MJCF (same names and contracts as `shoulder-mj export`) with
+DIR/subject_summary.json."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+SUMMARY_FILE = "subject_summary.json"
+
+
+def cmd_scale(args: argparse.Namespace) -> None:
+    from .export import export_model
+    from .model import load_model
+    from .scaling import scale, write_summary
+    from .subject import read_subject
+
+    model = load_model(args.model)
+    scaling = scale(model, read_subject(args.subject, model))
+    out = Path(args.out)
+    for path in export_model(scaling.model, out, args.strings).values():
+        print(path)
+    print(write_summary(scaling, out / SUMMARY_FILE))
+
+
+def register(subparsers) -> None:
+    """Add `scale` to the `shoulder-mj` sub-commands."""
+    p = subparsers.add_parser("scale", help="scale the model to a subject (subject.toml) and "
+                              "export it")
+    p.add_argument("subject", help="subject TOML file (see examples/subject.toml)")
+    p.add_argument("--out", required=True, help="folder for the URDF, MJCF and summary")
+    p.add_argument("--model", help="model data file to scale (default: the built-in generic)")
+    p.add_argument("--strings", type=int, help="strings per muscle group (1..20)")
+    p.set_defaults(func=cmd_scale)
