@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import cli_scaling
+from . import cli_kinematics, cli_scaling
 from .errors import ShoulderModelError
 from .names import COORDINATES
 
@@ -169,7 +169,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_emg_process)
 
-    for area in (cli_scaling,):
+    for area in (cli_kinematics, cli_scaling):
         area.register(sub)
     return parser
 

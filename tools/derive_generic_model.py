@@ -315,7 +315,7 @@ V_MAX = 10.0  # optimal fibre lengths per second (Zajac 1989; Thelen 2003)
 MOBL_GROUPS = {
     "DELT1": ("deltoid_clavicular", 30, 10), "DELT2": ("deltoid_acromial", 30, 10),
     "DELT3": ("deltoid_scapular", 40, 10), "SUPSP": ("supraspinatus", 40, 10),
-    "INFSP": ("infraspinatus", 60, 15), "SUBSC": ("subscapularis", 60, 15),
+    "INFSP": ("infraspinatus", 60, 8), "SUBSC": ("subscapularis", 60, 15),
     "TMIN": ("teres_minor", 25, 8), "TMAJ": ("teres_major", 30, 20),
     "PECM1": ("pectoralis_major_clavicular", 50, 20), "PECM2": ("pectoralis_major_sternal", 80, 30),
     "PECM3": ("pectoralis_major_ribs", 60, 30), "LAT1": ("latissimus_dorsi_thoracic", 80, 20),
@@ -411,6 +411,9 @@ CHAIN = ("thorax", "clavicle", "scapula", "humerus", "ulna", "radius")
 # turned the supraspinatus into an adductor beyond 45° of glenohumeral elevation (moment arm
 # -26 mm at 90°, against +10..+25 mm published): without it the string wraps the head sphere.
 DROPPED_SITES = {"SUPSP_SUPSP-P2_r"}
+# MoBL wraps left out: this humeral cylinder changed the infraspinatus moment arms by < 0.3 mm
+# but switched on and off in sagittal flexion with 9 mm moment-arm jumps.
+DROPPED_WRAPS = {"infsp_new_cylinder"}
 
 
 def mobl_muscles(mobl: Mobl, scaler: Scaler, lm: dict) -> tuple[dict, dict]:
@@ -421,7 +424,7 @@ def mobl_muscles(mobl: Mobl, scaler: Scaler, lm: dict) -> tuple[dict, dict]:
     for mobl_name, (group, o_width, i_width) in MOBL_GROUPS.items():
         items = []
         for kind, name, side in mobl.tendon_path(mobl_name):
-            if kind == "site" and name in DROPPED_SITES:
+            if name in DROPPED_SITES | DROPPED_WRAPS:
                 continue
             if kind == "site":
                 body = BODY_OF_MOBL.get(mobl.site_body(name), "radius")
@@ -514,26 +517,35 @@ def scapulothoracic_muscles(lm: dict, scap: np.ndarray, rib_centre: np.ndarray,
     border = lambda f: superior_angle + f * (ai - superior_angle)  # noqa: E731 medial border
     z_ij = ij[2]
     obstacles = {}
-    SERRATUS_CYLINDER_FRACTION = 0.85  # of 1.0, 0.85, 0.75 tried: the largest keeping strings out
 
     def serratus(part: str, heights, azimuth, insertion):
         """Strings from the ribs around a vertical cylinder touching the ribcage's cross-section
-        ellipse (a k, b k) at its lateral vertex, k at the group's widest section, radius
-        SERRATUS_CYLINDER_FRACTION · b k (a full b k would enclose the medial-border
-        insertions, and MuJoCo does not wrap a string whose end is inside); origins on the
-        cylinder, 5 mm out."""
+        ellipse (a k, b k) at its lateral vertex, k at the group's widest section. Its radius is
+        the cross-section's b k, reduced until every insertion point (the medial border lies
+        over the posterior ribs) is at least 1 cm outside it: MuJoCo does not wrap a string
+        whose end is inside, and a string that starts wrapping mid-motion jumps in length.
+        Origins on the cylinder, 5 mm out."""
         z = float(np.mean(heights))
         widest = float(np.clip(rib_centre[2], min(heights), max(heights)))  # largest section
         k = np.sqrt(1 - ((widest - rib_centre[2]) / rib_axes[2]) ** 2)
-        radius = SERRATUS_CYLINDER_FRACTION * rib_axes[1] * k
-        centre = np.array([rib_centre[0] + rib_axes[0] * k - radius, rib_centre[1], z])
+        vertex = rib_centre[0] + rib_axes[0] * k
+        radius = rib_axes[1] * k
+
+        def clearance(r: float) -> float:
+            axis_point = np.array([vertex - r, rib_centre[1]])
+            return min(np.linalg.norm(np.asarray(p)[:2] - axis_point) for p in insertion) - r
+
+        while clearance(radius) < 0.01:
+            radius *= 0.98
+        centre = np.array([vertex - radius, rib_centre[1], z])
         name = f"ribcage_serratus_{part}"
         obstacles[name] = {
             "type": "cylinder", "body": "thorax", "center": centre, "axis": up,
             "radius": radius, "half_length": 0.1,
             "source": "vertical cylinder tangent to the fitted ribcage ellipsoid's cross-section "
-                      "at its lateral vertex (radius 0.85 x the cross-section's antero-posterior "
-                      "semi-axis), at the widest section the origins span",
+                      "at its lateral vertex, at the widest section the origins span; radius "
+                      "the section's antero-posterior semi-axis, reduced to keep the insertions "
+                      "1 cm outside",
         }
         phi = np.radians(azimuth)
         origins = [centre + np.array([(radius + 0.005) * np.cos(phi),
@@ -764,7 +776,7 @@ COORDINATE_TABLE = [
     ("ac_protraction", "scapula", [0, 0, 1], (-40, 40), "protraction: scapula turns forward about z"),
     ("gh_plane_of_elevation", "humerus", [0, 0, 1], (-90, 160), "plane of elevation: 0 = frontal (abduction), 90 deg = sagittal (flexion)"),
     ("gh_elevation", "humerus", [0, -1, 0], (-10, 170), "elevation of the humerus in that plane"),
-    ("gh_axial_rotation", "humerus", [0, 0, 1], (-90, 90), "internal rotation about the shaft z (ISB)"),
+    ("gh_axial_rotation", "humerus", [0, 0, 1], (-120, 90), "internal rotation about the shaft z (ISB); an untwisted arm has axial = -plane, so sagittal flexion needs about -100 deg"),
     ("elbow_flexion", "ulna", [1, 0, 0], (0, 150), "flexion about the ulna x axis (Eq 2.1, 2.3)"),
     ("forearm_pronation", "radius", [0, 0, 1], (-90, 90), "pronation about the radius z axis (Eq 2.2, 2.3); 0 = the neutral reference posture"),
 ]

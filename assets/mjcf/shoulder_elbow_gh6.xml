@@ -37,7 +37,7 @@
             <joint name="gh_tz" type="slide" axis="-0.898052718385 -0.422189671359 0.123520024285" range="-0.01 0.01" limited="false" />
             <joint name="gh_plane_of_elevation" type="hinge" axis="0 0 1" range="-1.57079632679 2.79252680319" armature="1e-06" />
             <joint name="gh_elevation" type="hinge" axis="0 -1 0" range="-0.174532925199 2.96705972839" armature="1e-06" />
-            <joint name="gh_axial_rotation" type="hinge" axis="0 0 1" range="-1.57079632679 1.57079632679" armature="1e-06" />
+            <joint name="gh_axial_rotation" type="hinge" axis="0 0 1" range="-2.09439510239 1.57079632679" armature="1e-06" />
             <geom name="humerus_bone_GH_HU" type="capsule" size="0.006" fromto="0 0 0 -4.02796033886e-18 2.5575300888e-19 -0.283728813952" rgba="0.9 0.87 0.78 1" />
             <geom name="humerus_bone_EM_EL" type="capsule" size="0.006" fromto="-0.041726826498 4.96948844044e-10 -0.287481453787 0.0417268266083 4.96948843275e-10 -0.279976174119" rgba="0.9 0.87 0.78 1" />
             <body name="ulna" pos="-4.02796033886e-18 2.5575300888e-19 -0.283728813952" quat="0.99835326544 -0.0357901096213 -0.0448022969623 -0.00160612100399">
@@ -109,7 +109,6 @@
             <geom name="wrap_elbow_pt_ecrl_wrap" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0177193763758 -0.00755905754058 -0.300470924354" size="0.027090382" />
             <geom name="wrap_elbow_pt_fcu_wrap" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.0205808580641 -0.00329384457531 -0.292149002587" size="0.015050212" />
             <geom name="wrap_elbowbicbrd_ellipsoid_wrap" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0668114228454 -0.00601714860168 -0.287263511024" size="0.015050212 0.100334749" zaxis="0.984926521129 0.0289543924002 0.170532668827" />
-            <geom name="wrap_infsp_new_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.00750560658091 -0.00278494012788 -0.018732176383" size="0.023578666 0.057692481" zaxis="0.0432615490621 -0.346773661523 -0.936950620922" />
             <geom name="wrap_lat_tmaj2hh_sphere" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.00459579535534 -0.00210803908944 0.0094573227287" size="0.030100425" />
             <geom name="wrap_pec12hum_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.000778398288211 0.00184009646729 -0.0509989279351" size="0.009030127 0.035117162" zaxis="0.0471610509103 -0.0849267726397 -0.995270454985" />
             <geom name="wrap_pec1hh_ellipsoid_pecm1" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.00219001200127 0.00154825787136 -0.00392624490013" size="0.022228662" />
@@ -162,10 +161,9 @@
             <site name="supraspinatus_side1" pos="0.0282268280079 -0.000794660507159 0.009761478238" group="4" size="0.002" />
             <site name="supraspinatus_1_insertion" pos="0.0261739100872 -0.00237290977886 0.0106194095306" group="2" size="0.002" />
             <site name="supraspinatus_2_insertion" pos="0.0251158442124 0.00189291790467 0.013003358824" group="2" size="0.002" />
-            <site name="infraspinatus_side2" pos="0.0137170150678 -0.0217941237906 0.0216733600691" group="4" size="0.002" />
-            <site name="infraspinatus_1_insertion" pos="0.0244797635649 -0.0114251348004 0.00113310891695" group="2" size="0.002" />
+            <site name="infraspinatus_1_insertion" pos="0.0238788093892 -0.0114680472607 0.00338731752455" group="2" size="0.002" />
             <site name="infraspinatus_2_insertion" pos="0.0231920046263 -0.0115170907919 0.00596355608149" group="2" size="0.002" />
-            <site name="infraspinatus_3_insertion" pos="0.0219042456877 -0.0116090467834 0.010794003246" group="2" size="0.002" />
+            <site name="infraspinatus_3_insertion" pos="0.0225051998635 -0.0115661343231 0.00853979463843" group="2" size="0.002" />
             <site name="subscapularis_side2" pos="-0.00897120530584 0.0156002043051 0.010533627672" group="4" size="0.002" />
             <site name="subscapularis_1_insertion" pos="-0.0137165491368 0.0124417926399 0.0113840387803" group="2" size="0.002" />
             <site name="subscapularis_2_insertion" pos="-0.0120795731042 0.0155179954555 0.00779833287924" group="2" size="0.002" />
@@ -301,20 +299,20 @@
       <site name="landmark_PX" pos="-2.107e-05 0.059769412 -0.17888683" rgba="0.1 0.3 0.9 1" />
       <site name="landmark_C7" pos="2.107e-05 -0.086044068 0.05956172" rgba="0.1 0.3 0.9 1" />
       <site name="landmark_T8" pos="2.107e-05 -0.118337812 -0.17888683" rgba="0.1 0.3 0.9 1" />
-      <geom name="wrap_ribcage_serratus_lower" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.072748252 -0.02611208 -0.185" size="0.077716754 0.1" zaxis="0 0 1" />
-      <geom name="wrap_ribcage_serratus_middle" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.070675978 -0.02611208 -0.105" size="0.075400221 0.1" zaxis="0 0 1" />
-      <geom name="wrap_ribcage_serratus_upper" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.054010073 -0.02611208 -0.045" size="0.056769906 0.1" zaxis="0 0 1" />
+      <geom name="wrap_ribcage_serratus_lower" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.074234218 -0.02611208 -0.185" size="0.076230788 0.1" zaxis="0 0 1" />
+      <geom name="wrap_ribcage_serratus_middle" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.097688389 -0.02611208 -0.105" size="0.04838781 0.1" zaxis="0 0 1" />
+      <geom name="wrap_ribcage_serratus_upper" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.085961398 -0.02611208 -0.045" size="0.024818582 0.1" zaxis="0 0 1" />
       <geom name="wrap_thorax_ellipsoid_pecm2" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.071158407 -0.046738934 -0.122696357" size="0.080267799" />
       <geom name="wrap_thorax_ellipsoid_pecm3" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.071158407 -0.046738934 -0.122696357" size="0.080267799" />
       <site name="subclavius_1_origin" pos="0.04 0.01 -0.0275" group="2" size="0.002" />
-      <site name="serratus_anterior_upper_1_origin" pos="0.101328567 0.01359285 -0.045" group="2" size="0.002" />
+      <site name="serratus_anterior_upper_1_origin" pos="0.108803757 -0.006945066 -0.045" group="2" size="0.002" />
       <site name="serratus_anterior_upper_side1" pos="0.14077998 -0.05611208 -0.045" group="4" size="0.002" />
-      <site name="serratus_anterior_middle_1_origin" pos="0.12752752 0.030739461 -0.0925" group="2" size="0.002" />
+      <site name="serratus_anterior_middle_1_origin" pos="0.135439272 0.011638802 -0.0925" group="2" size="0.002" />
       <site name="serratus_anterior_middle_side1" pos="0.176076199 -0.05611208 -0.105" group="4" size="0.002" />
-      <site name="serratus_anterior_middle_2_origin" pos="0.12752752 0.030739461 -0.1175" group="2" size="0.002" />
-      <site name="serratus_anterior_lower_1_origin" pos="0.136112962 0.027057224 -0.1675" group="2" size="0.002" />
+      <site name="serratus_anterior_middle_2_origin" pos="0.135439272 0.011638802 -0.1175" group="2" size="0.002" />
+      <site name="serratus_anterior_lower_1_origin" pos="0.136460612 0.026102064 -0.1675" group="2" size="0.002" />
       <site name="serratus_anterior_lower_side1" pos="0.180465006 -0.05611208 -0.185" group="4" size="0.002" />
-      <site name="serratus_anterior_lower_2_origin" pos="0.136112962 0.027057224 -0.2025" group="2" size="0.002" />
+      <site name="serratus_anterior_lower_2_origin" pos="0.136460612 0.026102064 -0.2025" group="2" size="0.002" />
       <site name="trapezius_c1_c6_1_origin" pos="2.107e-05 -0.072044068 0.12256172" group="2" size="0.002" />
       <site name="trapezius_c7_1_origin" pos="2.107e-05 -0.086044068 0.05956172" group="2" size="0.002" />
       <site name="trapezius_t1_1_origin" pos="2.107e-05 -0.090080786 0.029755651" group="2" size="0.002" />
@@ -605,19 +603,16 @@
     <spatial name="infraspinatus_1">
       <site site="infraspinatus_1_origin" />
       <site site="infraspinatus_via1" />
-      <geom geom="wrap_infsp_new_cylinder" sidesite="infraspinatus_side2" />
       <site site="infraspinatus_1_insertion" />
     </spatial>
     <spatial name="infraspinatus_2">
       <site site="infraspinatus_2_origin" />
       <site site="infraspinatus_via1" />
-      <geom geom="wrap_infsp_new_cylinder" sidesite="infraspinatus_side2" />
       <site site="infraspinatus_2_insertion" />
     </spatial>
     <spatial name="infraspinatus_3">
       <site site="infraspinatus_3_origin" />
       <site site="infraspinatus_via1" />
-      <geom geom="wrap_infsp_new_cylinder" sidesite="infraspinatus_side2" />
       <site site="infraspinatus_3_insertion" />
     </spatial>
     <spatial name="subscapularis_1">

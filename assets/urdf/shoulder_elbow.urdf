@@ -83,7 +83,7 @@
     <parent link="humerus_gh_elevation_link" />
     <child link="humerus" />
     <axis xyz="0 0 1" />
-    <limit lower="-1.57079632679" upper="1.57079632679" effort="1000" velocity="20" />
+    <limit lower="-2.09439510239" upper="1.57079632679" effort="1000" velocity="20" />
   </joint>
   <link name="humerus">
     <inertial>
@@ -265,14 +265,13 @@
     <obstacle name="elbow_pt_fcu_wrap" type="sphere" link="humerus" radius="0.015050212" xyz="-0.0205808580641 -0.00329384457531 -0.292149002587" />
     <obstacle name="elbowbicbrd_ellipsoid_wrap" type="cylinder" link="humerus" radius="0.015050212" xyz="0.0668114228454 -0.00601714860168 -0.287263511024" axis="0.984926521129 0.0289543924002 0.170532668827" half_length="0.100334749" />
     <obstacle name="fcr_torus_wrap" type="sphere" link="radius" radius="0.001753854" xyz="0.0458982476178 0.0262571311902 -0.309690908186" />
-    <obstacle name="infsp_new_cylinder" type="cylinder" link="humerus" radius="0.023578666" xyz="0.00750560658091 -0.00278494012788 -0.018732176383" axis="0.0432615490621 -0.346773661523 -0.936950620922" half_length="0.057692481" />
     <obstacle name="lat_tmaj2hh_sphere" type="sphere" link="humerus" radius="0.030100425" xyz="0.00459579535534 -0.00210803908944 0.0094573227287" />
     <obstacle name="pec12hum_cylinder" type="cylinder" link="humerus" radius="0.009030127" xyz="0.000778398288211 0.00184009646729 -0.0509989279351" axis="0.0471610509103 -0.0849267726397 -0.995270454985" half_length="0.035117162" />
     <obstacle name="pec1hh_ellipsoid_pecm1" type="sphere" link="humerus" radius="0.022228662" xyz="-0.00219001200127 0.00154825787136 -0.00392624490013" />
     <obstacle name="pec23hh_sphere" type="sphere" link="humerus" radius="0.02006695" xyz="-0.00144321594568 -0.00851780134424 0.00210257741843" />
-    <obstacle name="ribcage_serratus_lower" type="cylinder" link="thorax" radius="0.077716754" xyz="0.072748252 -0.02611208 -0.185" axis="0 0 1" half_length="0.1" />
-    <obstacle name="ribcage_serratus_middle" type="cylinder" link="thorax" radius="0.075400221" xyz="0.070675978 -0.02611208 -0.105" axis="0 0 1" half_length="0.1" />
-    <obstacle name="ribcage_serratus_upper" type="cylinder" link="thorax" radius="0.056769906" xyz="0.054010073 -0.02611208 -0.045" axis="0 0 1" half_length="0.1" />
+    <obstacle name="ribcage_serratus_lower" type="cylinder" link="thorax" radius="0.076230788" xyz="0.074234218 -0.02611208 -0.185" axis="0 0 1" half_length="0.1" />
+    <obstacle name="ribcage_serratus_middle" type="cylinder" link="thorax" radius="0.04838781" xyz="0.097688389 -0.02611208 -0.105" axis="0 0 1" half_length="0.1" />
+    <obstacle name="ribcage_serratus_upper" type="cylinder" link="thorax" radius="0.024818582" xyz="0.085961398 -0.02611208 -0.045" axis="0 0 1" half_length="0.1" />
     <obstacle name="subscap_ellipsoid_subsc" type="sphere" link="humerus" radius="0.017230386" xyz="-0.00585715743078 0.00347933788276 -0.00343204511715" />
     <obstacle name="sup_cylinder" type="cylinder" link="radius" radius="0.009353889" xyz="0.0122011524279 0.0146607551225 -0.0744511916926" axis="0.3554213784 -0.0708248530446 -0.932019036269" half_length="0.023384722" />
     <obstacle name="supsp_ellipsoid_supsp" type="sphere" link="humerus" radius="0.02028277" xyz="0.00173122024358 0.00093894014866 0.00831086255818" />
@@ -287,27 +286,27 @@
       <point kind="insertion" link="clavicle" xyz="0.0644729663485 2.61759811119e-10 -0.00791460133279" />
     </muscle>
     <muscle name="serratus_anterior_upper_1" group="serratus_anterior_upper" pcsa_cm2="11.753657872" max_force="388.000000013" optimal_fiber_length="0.095" tendon_slack_length="0.005" pennation="0" max_contraction_velocity="0.95">
-      <point kind="origin" link="thorax" xyz="0.101328567 0.01359285 -0.045" />
+      <point kind="origin" link="thorax" xyz="0.108803757 -0.006945066 -0.045" />
       <wrap obstacle="ribcage_serratus_upper" sidesite="0.14077998 -0.05611208 -0.045" />
       <point kind="insertion" link="scapula" xyz="-0.0904930021393 -0.025876407545 0.0383386593852" />
     </muscle>
     <muscle name="serratus_anterior_middle_1" group="serratus_anterior_middle" pcsa_cm2="7.6944048955" max_force="254.000000005" optimal_fiber_length="0.154" tendon_slack_length="0.012" pennation="0" max_contraction_velocity="1.54">
-      <point kind="origin" link="thorax" xyz="0.12752752 0.030739461 -0.0925" />
+      <point kind="origin" link="thorax" xyz="0.135439272 0.011638802 -0.0925" />
       <wrap obstacle="ribcage_serratus_middle" sidesite="0.176076199 -0.05611208 -0.105" />
       <point kind="insertion" link="scapula" xyz="-0.112097197755 -0.0339452070544 -0.00255419019175" />
     </muscle>
     <muscle name="serratus_anterior_middle_2" group="serratus_anterior_middle" pcsa_cm2="7.6944048955" max_force="254.000000005" optimal_fiber_length="0.154" tendon_slack_length="0.012" pennation="0" max_contraction_velocity="1.54">
-      <point kind="origin" link="thorax" xyz="0.12752752 0.030739461 -0.1175" />
+      <point kind="origin" link="thorax" xyz="0.135439272 0.011638802 -0.1175" />
       <wrap obstacle="ribcage_serratus_middle" sidesite="0.176076199 -0.05611208 -0.105" />
       <point kind="insertion" link="scapula" xyz="-0.128501538266 -0.0368474764661 -0.0361863781324" />
     </muscle>
     <muscle name="serratus_anterior_lower_1" group="serratus_anterior_lower" pcsa_cm2="6.5129805215" max_force="214.999999995" optimal_fiber_length="0.159" tendon_slack_length="0.005" pennation="0" max_contraction_velocity="1.59">
-      <point kind="origin" link="thorax" xyz="0.136112962 0.027057224 -0.1675" />
+      <point kind="origin" link="thorax" xyz="0.136460612 0.026102064 -0.1675" />
       <wrap obstacle="ribcage_serratus_lower" sidesite="0.180465006 -0.05611208 -0.185" />
       <point kind="insertion" link="scapula" xyz="-0.145726095643 -0.0398948594683 -0.0715001747822" />
     </muscle>
     <muscle name="serratus_anterior_lower_2" group="serratus_anterior_lower" pcsa_cm2="6.5129805215" max_force="214.999999995" optimal_fiber_length="0.159" tendon_slack_length="0.005" pennation="0" max_contraction_velocity="1.59">
-      <point kind="origin" link="thorax" xyz="0.136112962 0.027057224 -0.2025" />
+      <point kind="origin" link="thorax" xyz="0.136460612 0.026102064 -0.2025" />
       <wrap obstacle="ribcage_serratus_lower" sidesite="0.180465006 -0.05611208 -0.185" />
       <point kind="insertion" link="scapula" xyz="-0.150647397769 -0.0407655406958 -0.0815898310723" />
     </muscle>
@@ -539,20 +538,17 @@
     <muscle name="infraspinatus_1" group="infraspinatus" pcsa_cm2="11.1066666667" max_force="366.642173333" optimal_fiber_length="0.069" tendon_slack_length="0.067" pennation="0" max_contraction_velocity="0.69">
       <point kind="origin" link="scapula" xyz="-0.0890427832441 -0.040804150295 -0.0140792824546" />
       <point kind="via" link="scapula" xyz="-0.0422473173181 -0.0303903709443 -0.0358515421466" />
-      <wrap obstacle="infsp_new_cylinder" sidesite="0.0137170150678 -0.0217941237906 0.0216733600691" />
-      <point kind="insertion" link="humerus" xyz="0.0244797635649 -0.0114251348004 0.00113310891695" />
+      <point kind="insertion" link="humerus" xyz="0.0238788093892 -0.0114680472607 0.00338731752455" />
     </muscle>
     <muscle name="infraspinatus_2" group="infraspinatus" pcsa_cm2="11.1066666667" max_force="366.642173333" optimal_fiber_length="0.069" tendon_slack_length="0.067" pennation="0" max_contraction_velocity="0.69">
       <point kind="origin" link="scapula" xyz="-0.0901356238952 -0.0390783666954 -0.0339746933719" />
       <point kind="via" link="scapula" xyz="-0.0422473173181 -0.0303903709443 -0.0358515421466" />
-      <wrap obstacle="infsp_new_cylinder" sidesite="0.0137170150678 -0.0217941237906 0.0216733600691" />
       <point kind="insertion" link="humerus" xyz="0.0231920046263 -0.0115170907919 0.00596355608149" />
     </muscle>
     <muscle name="infraspinatus_3" group="infraspinatus" pcsa_cm2="11.1066666667" max_force="366.642173333" optimal_fiber_length="0.069" tendon_slack_length="0.067" pennation="0" max_contraction_velocity="0.69">
       <point kind="origin" link="scapula" xyz="-0.0912284645463 -0.0373525830957 -0.0538701042892" />
       <point kind="via" link="scapula" xyz="-0.0422473173181 -0.0303903709443 -0.0358515421466" />
-      <wrap obstacle="infsp_new_cylinder" sidesite="0.0137170150678 -0.0217941237906 0.0216733600691" />
-      <point kind="insertion" link="humerus" xyz="0.0219042456877 -0.0116090467834 0.010794003246" />
+      <point kind="insertion" link="humerus" xyz="0.0225051998635 -0.0115661343231 0.00853979463843" />
     </muscle>
     <muscle name="subscapularis_1" group="subscapularis" pcsa_cm2="11.8933333333" max_force="392.610826667" optimal_fiber_length="0.071" tendon_slack_length="0.058" pennation="0.0872664625997" max_contraction_velocity="0.71">
       <point kind="origin" link="scapula" xyz="-0.0987191344646 -0.0461246154191 -0.0301448341289" />

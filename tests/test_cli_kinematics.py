@@ -1,0 +1,141 @@
+"""`shoulder-mj motion` and `shoulder-mj ik` through their argparse registration: files written,
+read back, and compared with the motion that generated the markers."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+import pytest
+
+from shoulder_mj.cli_kinematics import register
+from shoulder_mj.errors import InputFileError, InvalidParameterError, ShoulderModelError
+from shoulder_mj.kinematics import landmark_trajectories, read_motion
+from shoulder_mj.markers import MarkerTrajectories, read_trc, write_trc
+from shoulder_mj.names import COORDINATES
+from shoulder_mj.skeleton import Skeleton
+from shoulder_mj.storage import read_storage
+
+MEASURED = ("IJ", "PX", "C7", "T8", "SC", "AC", "AA", "EM", "EL", "US", "RS")
+pytestmark = pytest.mark.filterwarnings("ignore::shoulder_mj.kinematics.RangeWarning")
+
+
+def run(*argv: str) -> None:
+    parser = argparse.ArgumentParser(prog="shoulder-mj")
+    register(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    args.func(args)
+
+
+def test_motion_preset_writes_a_readable_mot(tmp_path, capsys):
+    out = tmp_path / "abd.mot"
+    run("motion", "scapular-abduction", "--duration", "2", "--samples", "41", "--out", str(out))
+    motion = read_motion(out)
+    assert motion.time.size == 41 and motion.time[-1] == 2.0
+    assert read_storage(out).columns[1:12] == COORDINATES
+    assert (tmp_path / "abd.png").stat().st_size > 10_000
+    assert "inDegrees=no" in capsys.readouterr().out
+
+
+def test_motion_spec_in_degrees(tmp_path, generic_model):
+    spec = tmp_path / "flex.toml"
+    spec.write_text("duration_s = 1.0\nsamples = 21\n"
+                    "[initial_deg]\ngh_elevation = 10\n"
+                    "[final_deg]\ngh_elevation = 60\nelbow_flexion = 90\n"
+                    "[final_velocity_deg_s]\nelbow_flexion = 10\n")
+    out = tmp_path / "flex.mot"
+    run("motion", "--spec", str(spec), "--out", str(out))
+    motion = read_motion(out)
+    np.testing.assert_allclose(np.degrees(motion.coordinate("gh_elevation")[[0, -1]]), [10, 60])
+    np.testing.assert_allclose(np.degrees(motion.qdot[-1, COORDINATES.index("elbow_flexion")]),
+                               10.0)
+    skeleton = Skeleton(generic_model)
+    assert max(np.abs(skeleton.constraints(q)).max() for q in motion.q) < 1e-11
+
+
+def test_motion_spec_with_a_preset(tmp_path):
+    spec = tmp_path / "preset.toml"
+    spec.write_text('preset = "frontal-abduction"\nsamples = 11\nend_elevation_deg = 90\n')
+    run("motion", "--spec", str(spec), "--out", str(tmp_path / "p.mot"), "--duration", "0.5")
+    motion = read_motion(tmp_path / "p.mot")
+    assert motion.time.size == 11 and motion.time[-1] == 0.5
+
+
+@pytest.mark.parametrize("text, error, match", [
+    ("samples = 11\n[final_deg]\nac_tilt = 5\n", InvalidParameterError, "ac_tilt is solved"),
+    ("sample = 11\n", InputFileError, "unknown key 'sample'"),
+    ('preset = "frontal-abduction"\n[final_deg]\ngh_elevation = 5\n', InputFileError,
+     r"cannot be combined with \[final_deg\]"),
+    ("[final_deg]\ngh_elevation = 'high'\n", InputFileError, "must be a number"),
+])
+def test_bad_motion_specs_name_the_problem(tmp_path, text, error, match):
+    spec = tmp_path / "bad.toml"
+    spec.write_text(text)
+    with pytest.raises(error, match=match):
+        run("motion", "--spec", str(spec), "--out", str(tmp_path / "x.mot"))
+
+
+def test_motion_needs_a_preset_or_a_spec(tmp_path):
+    with pytest.raises(ShoulderModelError, match="PRESET or --spec"):
+        run("motion", "--out", str(tmp_path / "x.mot"))
+
+
+@pytest.fixture(scope="module")
+def flexion_trc(tmp_path_factory, generic_model):
+    """Markers (mm, with a 4-frame gap in AC) of a flexion motion, and that motion."""
+    folder = tmp_path_factory.mktemp("ik")
+    run("motion", "sagittal-flexion", "--duration", "1", "--samples", "61",
+        "--out", str(folder / "truth.mot"))
+    truth = read_motion(folder / "truth.mot")
+    markers = landmark_trajectories(Skeleton(generic_model), truth, MEASURED)
+    positions = markers.positions.copy()
+    positions[20:24, MEASURED.index("AC")] = np.nan
+    write_trc(folder / "flex.trc", MarkerTrajectories(MEASURED, markers.time, positions,
+                                                      markers.rate), units="mm")
+    return folder, truth
+
+
+def test_ik_reconstructs_the_generating_motion(flexion_trc, capsys):
+    folder, truth = flexion_trc
+    (folder / "weights.toml").write_text("[weights]\nTS = 0.5\nAI = 0.5\n")
+    out = folder / "out" / "flex_ik.mot"
+    run("ik", str(folder / "flex.trc"), "--out", str(out), "--filter", "none",
+        "--weights", str(folder / "weights.toml"), "--landmarks-out",
+        str(folder / "completed.trc"), "--sensitivity", "0.002", "--clavicle-rotation",
+        "rhythm")
+    captured = capsys.readouterr()
+    assert "gaps: AC missing in frames 20-23 (4 frames)" in captured.err
+    assert "ik: frame 61/61 (100%)" in captured.err
+    motion = read_motion(out)
+    later = truth.coordinate("gh_elevation") > np.radians(10)
+    # measured: the AC gap filled by a spline, GH, TS, AI estimated, sc_axial_rotation from the
+    # rhythm at the long-axis elevation (the preset indexes it by the rotation angle, 0.4° apart)
+    error = np.degrees(np.abs(motion.q - truth.q))[later]
+    assert error[:, :6].max() < 0.2 and error[:, 6:].max() < 0.01
+    residuals = read_storage(folder / "out" / "flex_ik_residuals.sto")
+    assert residuals.columns == ("time", "IJ", "PX", "C7", "T8", "SC", "AC", "AA", "TS", "AI",
+                                 "GH", "EM", "EL", "US", "RS")
+    assert residuals.data[:, 1:].max() < 2e-3
+    completed = read_trc(folder / "completed.trc")
+    assert completed.names[-3:] == ("GH", "TS", "AI")
+    bands = read_storage(folder / "out" / "flex_ik_sensitivity.sto")
+    lower, upper = bands.column("elbow_flexion_lower"), bands.column("elbow_flexion_upper")
+    assert np.all(upper > lower)
+    assert (folder / "out" / "flex_ik.png").exists()
+
+
+def test_ik_reports_cutoffs_and_rejects_bad_filters(flexion_trc, capsys):
+    folder, _ = flexion_trc
+    out = folder / "auto" / "a.mot"
+    run("ik", str(folder / "flex.trc"), "--out", str(out), "--filter", "6")
+    assert "AC     6.00   6.00   6.00" in capsys.readouterr().out
+    with pytest.raises(InvalidParameterError, match="give auto, none or a cut-off in Hz"):
+        run("ik", str(folder / "flex.trc"), "--out", str(out), "--filter", "fast")
+
+
+def test_ik_rejects_unknown_weight_landmarks(flexion_trc):
+    folder, _ = flexion_trc
+    (folder / "bad_weights.toml").write_text("[weights]\nHU = 2.0\n")
+    with pytest.raises(InputFileError, match="'HU' is not an IK landmark"):
+        run("ik", str(folder / "flex.trc"), "--out", str(folder / "b.mot"), "--weights",
+            str(folder / "bad_weights.toml"))
