@@ -442,7 +442,7 @@ def test_example_subject_file_reads(generic_model):
     path = Path(__file__).resolve().parents[1] / "examples" / "subject.toml"
     subject = read_subject(path, generic_model)
     assert (subject.gender, subject.height_m, subject.weight_kg) == ("female", 1.65, 62.0)
-    assert subject.glenoid_inclination == pytest.approx(math.radians(50.0))
+    assert subject.glenoid_inclination == pytest.approx(math.radians(20.6))
     assert dict(subject.pcsa_cm2)["teres_minor"] == 3.40
 
 

@@ -414,6 +414,28 @@ DROPPED_SITES = {"SUPSP_SUPSP-P2_r"}
 # MoBL wraps left out: this humeral cylinder changed the infraspinatus moment arms by < 0.3 mm
 # but switched on and off in sagittal flexion with 9 mm moment-arm jumps.
 DROPPED_WRAPS = {"infsp_new_cylinder"}
+# The humeral head as a wrapping sphere about GH (radius 22 mm: Iannotti et al. 1992 radius of
+# curvature 24 ± 2.1 mm minus one SD, inside every cuff insertion). MoBL wraps these muscles
+# over smaller or off-centre objects that left their strings up to 15 mm inside the head in the
+# standard motions: the listed MoBL wrap is replaced by the head, or (None) the head is added
+# just before the insertion.
+HUMERAL_HEAD_RADIUS = 0.022
+HEAD_WRAPS = {"DELT2": "Deltoid2_ellipsoid_DELT2", "DELT3": "delt3hum_ellipsoid_DELT3",
+              "LAT1": "delt2hum_cylinder", "LAT2": "delt2hum_cylinder",
+              "LAT3": "delt2hum_cylinder", "INFSP": None, "TMIN": None}
+
+
+def with_head_wrap(items: list[dict], replaced: str | None, obstacles: dict,
+                   gh: np.ndarray) -> list[dict]:
+    """The path with the humeral-head sphere in place of the wrap `replaced` (None: added
+    before the insertion); no sidesite, so MuJoCo takes the shorter way round."""
+    obstacles["humeral_head"] = {
+        "type": "sphere", "body": "humerus", "center": gh, "radius": HUMERAL_HEAD_RADIUS,
+        "source": "sphere about GH, radius 24 ± 2.1 mm minus one SD (Iannotti et al. 1992)"}
+    head = {"type": "wrap", "obstacle": "humeral_head"}
+    if replaced is None:
+        return items[:-1] + [head, items[-1]]
+    return [head if item.get("obstacle") == replaced.lower() else item for item in items]
 
 
 def mobl_muscles(mobl: Mobl, scaler: Scaler, lm: dict) -> tuple[dict, dict]:
@@ -450,6 +472,8 @@ def mobl_muscles(mobl: Mobl, scaler: Scaler, lm: dict) -> tuple[dict, dict]:
                 items.append(item)
         if CHAIN.index(items[0]["body"]) > CHAIN.index(items[-1]["body"]):
             items.reverse()  # origin = the proximal attachment
+        if mobl_name in HEAD_WRAPS:
+            items = with_head_wrap(items, HEAD_WRAPS[mobl_name], obstacles, lm["GH"])
         first, last = items[0], items[-1]
         nxt = next(i for i in items[1:] if i["type"] == "site")
         prev = next(i for i in reversed(items[:-1]) if i["type"] == "site")
@@ -675,6 +699,9 @@ def main(models: pathlib.Path) -> None:
     st_muscles, st_obstacles = scapulothoracic_muscles(lm, scap, rib_centre, rib_axes)
     muscles.update(st_muscles)
     obstacles.update(st_obstacles)
+    used = {item["obstacle"] for mus in muscles.values() for item in mus["path"]
+            if item["type"] == "wrap"}
+    obstacles = {name: obs for name, obs in obstacles.items() if name in used}
     write_toml(lm, how, segments, mass, rib_centre, rib_axes, muscles, obstacles, scaler)
 
 

@@ -101,11 +101,11 @@
             <geom name="wrap_biclong_ellipsoid_biclong" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0017930841609 0.00313523988707 0.00156471361583" size="0.02006695" />
             <geom name="wrap_delt1hh_ellipsoid_delt1" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.0108018440193 -0.0270791431051 -0.00783163446769" size="0.029825507" />
             <geom name="wrap_delt2hum_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.00552839738993 0.000928525798949 -0.0959785872159" size="0.010936488 0.120401699" zaxis="0.0615894541669 -0.0287261309994 -0.99768810183" />
-            <geom name="wrap_delt3hum_ellipsoid_delt3" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.00767279208374 0.0034772483821 -0.0623556459787" size="0.012541844" />
             <geom name="wrap_elbow_bic_brd_ellipsoid_bicshort" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0436294781176 -0.00247189624217 -0.290073632004" size="0.016340417" />
             <geom name="wrap_elbow_pt_ecrl_wrap" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0177193763758 -0.00755905754058 -0.300470924354" size="0.027090382" />
             <geom name="wrap_elbow_pt_fcu_wrap" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.0205808580641 -0.00329384457531 -0.292149002587" size="0.015050212" />
             <geom name="wrap_elbowbicbrd_ellipsoid_wrap" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0668114228454 -0.00601714860168 -0.287263511024" size="0.015050212 0.100334749" zaxis="0.984926521129 0.0289543924002 0.170532668827" />
+            <geom name="wrap_humeral_head" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0 0 0" size="0.022" />
             <geom name="wrap_lat_tmaj2hh_sphere" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.00459579535534 -0.00210803908944 0.0094573227287" size="0.030100425" />
             <geom name="wrap_pec12hum_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.000778398288211 0.00184009646729 -0.0509989279351" size="0.009030127 0.035117162" zaxis="0.0471610509103 -0.0849267726397 -0.995270454985" />
             <geom name="wrap_pec1hh_ellipsoid_pecm1" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.00219001200127 0.00154825787136 -0.00392624490013" size="0.022228662" />
@@ -127,7 +127,6 @@
             <site name="pectoralis_major_ribs_via4" pos="-0.000511228570579 0.0160656441787 -0.0454311450536" group="2" size="0.002" />
             <site name="pectoralis_major_ribs_1_insertion" pos="0.0131180384452 0.0182688090092 -0.0411832436141" group="2" size="0.002" />
             <site name="pectoralis_major_ribs_2_insertion" pos="0.00851082583635 0.00479436793251 -0.0458963147873" group="2" size="0.002" />
-            <site name="latissimus_dorsi_thoracic_side4" pos="-0.0244892898898 -0.0160309648386 -0.0400955662881" group="4" size="0.002" />
             <site name="latissimus_dorsi_thoracic_via5" pos="-0.0123840276458 -0.00423562721906 -0.0269023928894" group="2" size="0.002" />
             <site name="latissimus_dorsi_thoracic_side6" pos="0.0642121606045 -0.0179687165439 -0.0228527948958" group="4" size="0.002" />
             <site name="latissimus_dorsi_thoracic_1_insertion" pos="-0.00771093935081 0.01381802829 -0.03320486621" group="2" size="0.002" />
@@ -135,7 +134,6 @@
             <site name="latissimus_dorsi_lumbar_via5" pos="-0.0145337595633 -0.0062361688424 -0.0428996009864" group="2" size="0.002" />
             <site name="latissimus_dorsi_lumbar_side6" pos="0.070942640669 0.06355157059 0.0285205026972" group="4" size="0.002" />
             <site name="latissimus_dorsi_lumbar_1_insertion" pos="-0.00321219225916 0.010053913937 -0.0410966199959" group="2" size="0.002" />
-            <site name="latissimus_dorsi_iliac_side4" pos="-0.0084254266747 -0.0133083087907 -0.0223183227858" group="4" size="0.002" />
             <site name="latissimus_dorsi_iliac_via5" pos="-0.0136552925474 -0.010353794081 -0.0442908159936" group="2" size="0.002" />
             <site name="latissimus_dorsi_iliac_side6" pos="0.070942640669 0.06355157059 0.0285205026972" group="4" size="0.002" />
             <site name="latissimus_dorsi_iliac_1_insertion" pos="-0.00106995048513 0.0122418724236 -0.0395201514516" group="2" size="0.002" />
@@ -150,7 +148,6 @@
             <site name="deltoid_acromial_2_insertion" pos="0.0124061624614 0.00427735861663 -0.13613408554" group="2" size="0.002" />
             <site name="deltoid_acromial_3_insertion" pos="0.0118327122178 0.00184631248436 -0.136239773759" group="2" size="0.002" />
             <site name="deltoid_acromial_4_insertion" pos="0.0112592619742 -0.0005847336479 -0.136345461979" group="2" size="0.002" />
-            <site name="deltoid_scapular_side3" pos="0.00696959152353 0.0100134435166 -0.0712358825307" group="4" size="0.002" />
             <site name="deltoid_scapular_1_insertion" pos="0.0103243666693 0.000588284283874 -0.0764141777533" group="2" size="0.002" />
             <site name="deltoid_scapular_2_insertion" pos="0.0127792853319 0.000454664969154 -0.075960834084" group="2" size="0.002" />
             <site name="deltoid_scapular_3_insertion" pos="0.0152342039944 0.000321045654435 -0.0755074904147" group="2" size="0.002" />
@@ -225,7 +222,6 @@
           <site name="landmark_AG" pos="-0.0374266728353 0.00279835740569 -0.0154703114805" rgba="0.1 0.3 0.9 1" />
           <site name="landmark_SN" pos="-0.0472620437776 -0.0242734527641 -0.0165504973727" rgba="0.1 0.3 0.9 1" />
           <geom name="wrap_delt3_torus" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.0853913601409 -0.0670983410148 -0.0309711618764" size="0.0401339" />
-          <geom name="wrap_deltoid2_ellipsoid_delt2" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.00768622048975 -0.00576138918873 -0.0377495323958" size="0.029833434" />
           <site name="serratus_anterior_upper_1_insertion" pos="-0.0904930021393 -0.025876407545 0.0383386593852" group="2" size="0.002" />
           <site name="serratus_anterior_middle_1_insertion" pos="-0.112097197755 -0.0339452070544 -0.00255419019175" group="2" size="0.002" />
           <site name="serratus_anterior_middle_2_insertion" pos="-0.128501538266 -0.0368474764661 -0.0361863781324" group="2" size="0.002" />
@@ -247,7 +243,6 @@
           <site name="deltoid_clavicular_via1" pos="0.00826340882619 0.0471132058938 -0.0259152137971" group="2" size="0.002" />
           <site name="deltoid_acromial_1_origin" pos="-0.000785504316675 -0.00119368646005 -0.000600848858013" group="2" size="0.002" />
           <site name="deltoid_acromial_via1" pos="0.0198928092364 -0.00736114440391 -0.00779529063948" group="2" size="0.002" />
-          <site name="deltoid_acromial_side2" pos="-0.0141510311042 -0.0333745623938 -0.0413262337717" group="4" size="0.002" />
           <site name="deltoid_acromial_2_origin" pos="0.000344625013857 -0.00817602422101 -0.00309479483737" group="2" size="0.002" />
           <site name="deltoid_acromial_3_origin" pos="0.00147475434439 -0.015158361982 -0.00558874081672" group="2" size="0.002" />
           <site name="deltoid_acromial_4_origin" pos="0.00260488367492 -0.0221406997429 -0.00808268679607" group="2" size="0.002" />
@@ -471,7 +466,7 @@
       <site site="latissimus_dorsi_thoracic_via1" />
       <site site="latissimus_dorsi_thoracic_via2" />
       <site site="latissimus_dorsi_thoracic_via3" />
-      <geom geom="wrap_delt2hum_cylinder" sidesite="latissimus_dorsi_thoracic_side4" />
+      <geom geom="wrap_humeral_head" />
       <site site="latissimus_dorsi_thoracic_via5" />
       <geom geom="wrap_tmaj_lathum_cylinder" sidesite="latissimus_dorsi_thoracic_side6" />
       <site site="latissimus_dorsi_thoracic_1_insertion" />
@@ -481,7 +476,7 @@
       <site site="latissimus_dorsi_thoracic_via1" />
       <site site="latissimus_dorsi_thoracic_via2" />
       <site site="latissimus_dorsi_thoracic_via3" />
-      <geom geom="wrap_delt2hum_cylinder" sidesite="latissimus_dorsi_thoracic_side4" />
+      <geom geom="wrap_humeral_head" />
       <site site="latissimus_dorsi_thoracic_via5" />
       <geom geom="wrap_tmaj_lathum_cylinder" sidesite="latissimus_dorsi_thoracic_side6" />
       <site site="latissimus_dorsi_thoracic_2_insertion" />
@@ -491,7 +486,7 @@
       <site site="latissimus_dorsi_lumbar_via1" />
       <site site="latissimus_dorsi_lumbar_via2" />
       <site site="latissimus_dorsi_lumbar_via3" />
-      <geom geom="wrap_delt2hum_cylinder" />
+      <geom geom="wrap_humeral_head" />
       <site site="latissimus_dorsi_lumbar_via5" />
       <geom geom="wrap_tmaj_lathum_cylinder" sidesite="latissimus_dorsi_lumbar_side6" />
       <site site="latissimus_dorsi_lumbar_1_insertion" />
@@ -501,7 +496,7 @@
       <site site="latissimus_dorsi_iliac_via1" />
       <site site="latissimus_dorsi_iliac_via2" />
       <site site="latissimus_dorsi_iliac_via3" />
-      <geom geom="wrap_delt2hum_cylinder" sidesite="latissimus_dorsi_iliac_side4" />
+      <geom geom="wrap_humeral_head" />
       <site site="latissimus_dorsi_iliac_via5" />
       <geom geom="wrap_tmaj_lathum_cylinder" sidesite="latissimus_dorsi_iliac_side6" />
       <site site="latissimus_dorsi_iliac_1_insertion" />
@@ -530,7 +525,7 @@
     <spatial name="deltoid_acromial_1">
       <site site="deltoid_acromial_1_origin" />
       <site site="deltoid_acromial_via1" />
-      <geom geom="wrap_deltoid2_ellipsoid_delt2" sidesite="deltoid_acromial_side2" />
+      <geom geom="wrap_humeral_head" />
       <site site="deltoid_acromial_via3" />
       <geom geom="wrap_delt2hum_cylinder" sidesite="deltoid_acromial_side4" />
       <site site="deltoid_acromial_1_insertion" />
@@ -538,7 +533,7 @@
     <spatial name="deltoid_acromial_2">
       <site site="deltoid_acromial_2_origin" />
       <site site="deltoid_acromial_via1" />
-      <geom geom="wrap_deltoid2_ellipsoid_delt2" sidesite="deltoid_acromial_side2" />
+      <geom geom="wrap_humeral_head" />
       <site site="deltoid_acromial_via3" />
       <geom geom="wrap_delt2hum_cylinder" sidesite="deltoid_acromial_side4" />
       <site site="deltoid_acromial_2_insertion" />
@@ -546,7 +541,7 @@
     <spatial name="deltoid_acromial_3">
       <site site="deltoid_acromial_3_origin" />
       <site site="deltoid_acromial_via1" />
-      <geom geom="wrap_deltoid2_ellipsoid_delt2" sidesite="deltoid_acromial_side2" />
+      <geom geom="wrap_humeral_head" />
       <site site="deltoid_acromial_via3" />
       <geom geom="wrap_delt2hum_cylinder" sidesite="deltoid_acromial_side4" />
       <site site="deltoid_acromial_3_insertion" />
@@ -554,7 +549,7 @@
     <spatial name="deltoid_acromial_4">
       <site site="deltoid_acromial_4_origin" />
       <site site="deltoid_acromial_via1" />
-      <geom geom="wrap_deltoid2_ellipsoid_delt2" sidesite="deltoid_acromial_side2" />
+      <geom geom="wrap_humeral_head" />
       <site site="deltoid_acromial_via3" />
       <geom geom="wrap_delt2hum_cylinder" sidesite="deltoid_acromial_side4" />
       <site site="deltoid_acromial_4_insertion" />
@@ -563,28 +558,28 @@
       <site site="deltoid_scapular_1_origin" />
       <geom geom="wrap_delt3_torus" sidesite="deltoid_scapular_side1" />
       <site site="deltoid_scapular_via2" />
-      <geom geom="wrap_delt3hum_ellipsoid_delt3" sidesite="deltoid_scapular_side3" />
+      <geom geom="wrap_humeral_head" />
       <site site="deltoid_scapular_1_insertion" />
     </spatial>
     <spatial name="deltoid_scapular_2">
       <site site="deltoid_scapular_2_origin" />
       <geom geom="wrap_delt3_torus" sidesite="deltoid_scapular_side1" />
       <site site="deltoid_scapular_via2" />
-      <geom geom="wrap_delt3hum_ellipsoid_delt3" sidesite="deltoid_scapular_side3" />
+      <geom geom="wrap_humeral_head" />
       <site site="deltoid_scapular_2_insertion" />
     </spatial>
     <spatial name="deltoid_scapular_3">
       <site site="deltoid_scapular_3_origin" />
       <geom geom="wrap_delt3_torus" sidesite="deltoid_scapular_side1" />
       <site site="deltoid_scapular_via2" />
-      <geom geom="wrap_delt3hum_ellipsoid_delt3" sidesite="deltoid_scapular_side3" />
+      <geom geom="wrap_humeral_head" />
       <site site="deltoid_scapular_3_insertion" />
     </spatial>
     <spatial name="deltoid_scapular_4">
       <site site="deltoid_scapular_4_origin" />
       <geom geom="wrap_delt3_torus" sidesite="deltoid_scapular_side1" />
       <site site="deltoid_scapular_via2" />
-      <geom geom="wrap_delt3hum_ellipsoid_delt3" sidesite="deltoid_scapular_side3" />
+      <geom geom="wrap_humeral_head" />
       <site site="deltoid_scapular_4_insertion" />
     </spatial>
     <spatial name="supraspinatus_1">
@@ -600,16 +595,19 @@
     <spatial name="infraspinatus_1">
       <site site="infraspinatus_1_origin" />
       <site site="infraspinatus_via1" />
+      <geom geom="wrap_humeral_head" />
       <site site="infraspinatus_1_insertion" />
     </spatial>
     <spatial name="infraspinatus_2">
       <site site="infraspinatus_2_origin" />
       <site site="infraspinatus_via1" />
+      <geom geom="wrap_humeral_head" />
       <site site="infraspinatus_2_insertion" />
     </spatial>
     <spatial name="infraspinatus_3">
       <site site="infraspinatus_3_origin" />
       <site site="infraspinatus_via1" />
+      <geom geom="wrap_humeral_head" />
       <site site="infraspinatus_3_insertion" />
     </spatial>
     <spatial name="subscapularis_1">
@@ -633,6 +631,7 @@
     <spatial name="teres_minor_1">
       <site site="teres_minor_1_origin" />
       <site site="teres_minor_via1" />
+      <geom geom="wrap_humeral_head" />
       <site site="teres_minor_1_insertion" />
     </spatial>
     <spatial name="teres_major_1">

@@ -255,8 +255,6 @@
     <obstacle name="delt1hh_ellipsoid_delt1" type="sphere" link="humerus" radius="0.029825507" xyz="-0.0108018440193 -0.0270791431051 -0.00783163446769" />
     <obstacle name="delt2hum_cylinder" type="cylinder" link="humerus" radius="0.010936488" xyz="0.00552839738993 0.000928525798949 -0.0959785872159" axis="0.0615894541669 -0.0287261309994 -0.99768810183" half_length="0.120401699" />
     <obstacle name="delt3_torus" type="sphere" link="scapula" radius="0.0401339" xyz="-0.0853913601409 -0.0670983410148 -0.0309711618764" />
-    <obstacle name="delt3hum_ellipsoid_delt3" type="sphere" link="humerus" radius="0.012541844" xyz="0.00767279208374 0.0034772483821 -0.0623556459787" />
-    <obstacle name="deltoid2_ellipsoid_delt2" type="sphere" link="scapula" radius="0.029833434" xyz="-0.00768622048975 -0.00576138918873 -0.0377495323958" />
     <obstacle name="ecrb_torus_wrap" type="sphere" link="radius" radius="0.002338472" xyz="0.0571768150967 -0.0174042232617 -0.31705471919" />
     <obstacle name="ecrl_torus_wrap" type="sphere" link="radius" radius="0.009353889" xyz="0.068385816967 -0.0200119458872 -0.316628476476" />
     <obstacle name="ecu_torus_wrap" type="sphere" link="radius" radius="0.003507708" xyz="0.0017615759017 -0.00759727840789 -0.30840226467" />
@@ -265,6 +263,7 @@
     <obstacle name="elbow_pt_fcu_wrap" type="sphere" link="humerus" radius="0.015050212" xyz="-0.0205808580641 -0.00329384457531 -0.292149002587" />
     <obstacle name="elbowbicbrd_ellipsoid_wrap" type="cylinder" link="humerus" radius="0.015050212" xyz="0.0668114228454 -0.00601714860168 -0.287263511024" axis="0.984926521129 0.0289543924002 0.170532668827" half_length="0.100334749" />
     <obstacle name="fcr_torus_wrap" type="sphere" link="radius" radius="0.001753854" xyz="0.0458982476178 0.0262571311902 -0.309690908186" />
+    <obstacle name="humeral_head" type="sphere" link="humerus" radius="0.022" xyz="0 0 0" />
     <obstacle name="lat_tmaj2hh_sphere" type="sphere" link="humerus" radius="0.030100425" xyz="0.00459579535534 -0.00210803908944 0.0094573227287" />
     <obstacle name="pec12hum_cylinder" type="cylinder" link="humerus" radius="0.009030127" xyz="0.000778398288211 0.00184009646729 -0.0509989279351" axis="0.0471610509103 -0.0849267726397 -0.995270454985" half_length="0.035117162" />
     <obstacle name="pec1hh_ellipsoid_pecm1" type="sphere" link="humerus" radius="0.022228662" xyz="-0.00219001200127 0.00154825787136 -0.00392624490013" />
@@ -409,7 +408,7 @@
       <point kind="via" link="thorax" xyz="0.033292073 -0.126685661 -0.096488921" />
       <point kind="via" link="thorax" xyz="0.068406287 -0.12700169 -0.07516617" />
       <point kind="via" link="scapula" xyz="-0.0830462861697 -0.0471868045066 -0.0597147915449" />
-      <wrap obstacle="delt2hum_cylinder" sidesite="-0.0244892898898 -0.0160309648386 -0.0400955662881" />
+      <wrap obstacle="humeral_head" />
       <point kind="via" link="humerus" xyz="-0.0123840276458 -0.00423562721906 -0.0269023928894" />
       <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.0642121606045 -0.0179687165439 -0.0228527948958" />
       <point kind="insertion" link="humerus" xyz="-0.00771093935081 0.01381802829 -0.03320486621" />
@@ -419,7 +418,7 @@
       <point kind="via" link="thorax" xyz="0.033292073 -0.126685661 -0.096488921" />
       <point kind="via" link="thorax" xyz="0.068406287 -0.12700169 -0.07516617" />
       <point kind="via" link="scapula" xyz="-0.0830462861697 -0.0471868045066 -0.0597147915449" />
-      <wrap obstacle="delt2hum_cylinder" sidesite="-0.0244892898898 -0.0160309648386 -0.0400955662881" />
+      <wrap obstacle="humeral_head" />
       <point kind="via" link="humerus" xyz="-0.0123840276458 -0.00423562721906 -0.0269023928894" />
       <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.0642121606045 -0.0179687165439 -0.0228527948958" />
       <point kind="insertion" link="humerus" xyz="4.99144168829e-05 0.00810640994003 -0.0358781724048" />
@@ -429,7 +428,7 @@
       <point kind="via" link="thorax" xyz="0.029679512 -0.121106194 -0.164497888" />
       <point kind="via" link="thorax" xyz="0.077312975 -0.132142454 -0.119556202" />
       <point kind="via" link="scapula" xyz="-0.0879771282421 -0.0523217863576 -0.0670667611005" />
-      <wrap obstacle="delt2hum_cylinder" />
+      <wrap obstacle="humeral_head" />
       <point kind="via" link="humerus" xyz="-0.0145337595633 -0.0062361688424 -0.0428996009864" />
       <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.070942640669 0.06355157059 0.0285205026972" />
       <point kind="insertion" link="humerus" xyz="-0.00321219225916 0.010053913937 -0.0410966199959" />
@@ -439,7 +438,7 @@
       <point kind="via" link="thorax" xyz="0.055526253 -0.1199532 -0.1894892" />
       <point kind="via" link="thorax" xyz="0.093074939 -0.12883953 -0.155049528" />
       <point kind="via" link="scapula" xyz="-0.106287986311 -0.0443610775498 -0.0880146695473" />
-      <wrap obstacle="delt2hum_cylinder" sidesite="-0.0084254266747 -0.0133083087907 -0.0223183227858" />
+      <wrap obstacle="humeral_head" />
       <point kind="via" link="humerus" xyz="-0.0136552925474 -0.010353794081 -0.0442908159936" />
       <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.070942640669 0.06355157059 0.0285205026972" />
       <point kind="insertion" link="humerus" xyz="-0.00106995048513 0.0122418724236 -0.0395201514516" />
@@ -468,7 +467,7 @@
     <muscle name="deltoid_acromial_1" group="deltoid_acromial" pcsa_cm2="19.675259762" max_force="649.500000003" optimal_fiber_length="0.075" tendon_slack_length="0.064" pennation="0.0872664625997" max_contraction_velocity="0.75">
       <point kind="origin" link="scapula" xyz="-0.000785504316675 -0.00119368646005 -0.000600848858013" />
       <point kind="via" link="scapula" xyz="0.0198928092364 -0.00736114440391 -0.00779529063948" />
-      <wrap obstacle="deltoid2_ellipsoid_delt2" sidesite="-0.0141510311042 -0.0333745623938 -0.0413262337717" />
+      <wrap obstacle="humeral_head" />
       <point kind="via" link="humerus" xyz="-0.0265371065176 0.00911638278895 -0.0657086648265" />
       <wrap obstacle="delt2hum_cylinder" sidesite="0.121351488179 0.0983189377477 0.0179606414401" />
       <point kind="insertion" link="humerus" xyz="0.012979612705 0.00670840474889 -0.13602839732" />
@@ -476,7 +475,7 @@
     <muscle name="deltoid_acromial_2" group="deltoid_acromial" pcsa_cm2="19.675259762" max_force="649.500000003" optimal_fiber_length="0.075" tendon_slack_length="0.064" pennation="0.0872664625997" max_contraction_velocity="0.75">
       <point kind="origin" link="scapula" xyz="0.000344625013857 -0.00817602422101 -0.00309479483737" />
       <point kind="via" link="scapula" xyz="0.0198928092364 -0.00736114440391 -0.00779529063948" />
-      <wrap obstacle="deltoid2_ellipsoid_delt2" sidesite="-0.0141510311042 -0.0333745623938 -0.0413262337717" />
+      <wrap obstacle="humeral_head" />
       <point kind="via" link="humerus" xyz="-0.0265371065176 0.00911638278895 -0.0657086648265" />
       <wrap obstacle="delt2hum_cylinder" sidesite="0.121351488179 0.0983189377477 0.0179606414401" />
       <point kind="insertion" link="humerus" xyz="0.0124061624614 0.00427735861663 -0.13613408554" />
@@ -484,7 +483,7 @@
     <muscle name="deltoid_acromial_3" group="deltoid_acromial" pcsa_cm2="19.675259762" max_force="649.500000003" optimal_fiber_length="0.075" tendon_slack_length="0.064" pennation="0.0872664625997" max_contraction_velocity="0.75">
       <point kind="origin" link="scapula" xyz="0.00147475434439 -0.015158361982 -0.00558874081672" />
       <point kind="via" link="scapula" xyz="0.0198928092364 -0.00736114440391 -0.00779529063948" />
-      <wrap obstacle="deltoid2_ellipsoid_delt2" sidesite="-0.0141510311042 -0.0333745623938 -0.0413262337717" />
+      <wrap obstacle="humeral_head" />
       <point kind="via" link="humerus" xyz="-0.0265371065176 0.00911638278895 -0.0657086648265" />
       <wrap obstacle="delt2hum_cylinder" sidesite="0.121351488179 0.0983189377477 0.0179606414401" />
       <point kind="insertion" link="humerus" xyz="0.0118327122178 0.00184631248436 -0.136239773759" />
@@ -492,7 +491,7 @@
     <muscle name="deltoid_acromial_4" group="deltoid_acromial" pcsa_cm2="19.675259762" max_force="649.500000003" optimal_fiber_length="0.075" tendon_slack_length="0.064" pennation="0.0872664625997" max_contraction_velocity="0.75">
       <point kind="origin" link="scapula" xyz="0.00260488367492 -0.0221406997429 -0.00808268679607" />
       <point kind="via" link="scapula" xyz="0.0198928092364 -0.00736114440391 -0.00779529063948" />
-      <wrap obstacle="deltoid2_ellipsoid_delt2" sidesite="-0.0141510311042 -0.0333745623938 -0.0413262337717" />
+      <wrap obstacle="humeral_head" />
       <point kind="via" link="humerus" xyz="-0.0265371065176 0.00911638278895 -0.0657086648265" />
       <wrap obstacle="delt2hum_cylinder" sidesite="0.121351488179 0.0983189377477 0.0179606414401" />
       <point kind="insertion" link="humerus" xyz="0.0112592619742 -0.0005847336479 -0.136345461979" />
@@ -501,28 +500,28 @@
       <point kind="origin" link="scapula" xyz="-0.0288719476185 -0.0494370303142 0.0117125404835" />
       <wrap obstacle="delt3_torus" sidesite="0.561940237305 0.0751786668907 0.178642823086" />
       <point kind="via" link="scapula" xyz="-0.0305605774922 -0.061537704181 -0.0424934208557" />
-      <wrap obstacle="delt3hum_ellipsoid_delt3" sidesite="0.00696959152353 0.0100134435166 -0.0712358825307" />
+      <wrap obstacle="humeral_head" />
       <point kind="insertion" link="humerus" xyz="0.0103243666693 0.000588284283874 -0.0764141777533" />
     </muscle>
     <muscle name="deltoid_scapular_2" group="deltoid_scapular" pcsa_cm2="10.02696071" max_force="330.999999998" optimal_fiber_length="0.095" tendon_slack_length="0.076" pennation="0.0872664625997" max_contraction_velocity="0.95">
       <point kind="origin" link="scapula" xyz="-0.0376423922952 -0.0459250509974 0.00843453791103" />
       <wrap obstacle="delt3_torus" sidesite="0.561940237305 0.0751786668907 0.178642823086" />
       <point kind="via" link="scapula" xyz="-0.0305605774922 -0.061537704181 -0.0424934208557" />
-      <wrap obstacle="delt3hum_ellipsoid_delt3" sidesite="0.00696959152353 0.0100134435166 -0.0712358825307" />
+      <wrap obstacle="humeral_head" />
       <point kind="insertion" link="humerus" xyz="0.0127792853319 0.000454664969154 -0.075960834084" />
     </muscle>
     <muscle name="deltoid_scapular_3" group="deltoid_scapular" pcsa_cm2="10.02696071" max_force="330.999999998" optimal_fiber_length="0.095" tendon_slack_length="0.076" pennation="0.0872664625997" max_contraction_velocity="0.95">
       <point kind="origin" link="scapula" xyz="-0.0464128369719 -0.0424130716805 0.00515653533852" />
       <wrap obstacle="delt3_torus" sidesite="0.561940237305 0.0751786668907 0.178642823086" />
       <point kind="via" link="scapula" xyz="-0.0305605774922 -0.061537704181 -0.0424934208557" />
-      <wrap obstacle="delt3hum_ellipsoid_delt3" sidesite="0.00696959152353 0.0100134435166 -0.0712358825307" />
+      <wrap obstacle="humeral_head" />
       <point kind="insertion" link="humerus" xyz="0.0152342039944 0.000321045654435 -0.0755074904147" />
     </muscle>
     <muscle name="deltoid_scapular_4" group="deltoid_scapular" pcsa_cm2="10.02696071" max_force="330.999999998" optimal_fiber_length="0.095" tendon_slack_length="0.076" pennation="0.0872664625997" max_contraction_velocity="0.95">
       <point kind="origin" link="scapula" xyz="-0.0551832816486 -0.0389010923637 0.001878532766" />
       <wrap obstacle="delt3_torus" sidesite="0.561940237305 0.0751786668907 0.178642823086" />
       <point kind="via" link="scapula" xyz="-0.0305605774922 -0.061537704181 -0.0424934208557" />
-      <wrap obstacle="delt3hum_ellipsoid_delt3" sidesite="0.00696959152353 0.0100134435166 -0.0712358825307" />
+      <wrap obstacle="humeral_head" />
       <point kind="insertion" link="humerus" xyz="0.017689122657 0.000187426339716 -0.0750541467454" />
     </muscle>
     <muscle name="supraspinatus_1" group="supraspinatus" pcsa_cm2="10.42" max_force="343.97462" optimal_fiber_length="0.057" tendon_slack_length="0.028" pennation="0" max_contraction_velocity="0.57">
@@ -538,16 +537,19 @@
     <muscle name="infraspinatus_1" group="infraspinatus" pcsa_cm2="11.1066666667" max_force="366.642173333" optimal_fiber_length="0.069" tendon_slack_length="0.067" pennation="0" max_contraction_velocity="0.69">
       <point kind="origin" link="scapula" xyz="-0.0890427832441 -0.040804150295 -0.0140792824546" />
       <point kind="via" link="scapula" xyz="-0.0422473173181 -0.0303903709443 -0.0358515421466" />
+      <wrap obstacle="humeral_head" />
       <point kind="insertion" link="humerus" xyz="0.0238788093892 -0.0114680472607 0.00338731752455" />
     </muscle>
     <muscle name="infraspinatus_2" group="infraspinatus" pcsa_cm2="11.1066666667" max_force="366.642173333" optimal_fiber_length="0.069" tendon_slack_length="0.067" pennation="0" max_contraction_velocity="0.69">
       <point kind="origin" link="scapula" xyz="-0.0901356238952 -0.0390783666954 -0.0339746933719" />
       <point kind="via" link="scapula" xyz="-0.0422473173181 -0.0303903709443 -0.0358515421466" />
+      <wrap obstacle="humeral_head" />
       <point kind="insertion" link="humerus" xyz="0.0231920046263 -0.0115170907919 0.00596355608149" />
     </muscle>
     <muscle name="infraspinatus_3" group="infraspinatus" pcsa_cm2="11.1066666667" max_force="366.642173333" optimal_fiber_length="0.069" tendon_slack_length="0.067" pennation="0" max_contraction_velocity="0.69">
       <point kind="origin" link="scapula" xyz="-0.0912284645463 -0.0373525830957 -0.0538701042892" />
       <point kind="via" link="scapula" xyz="-0.0422473173181 -0.0303903709443 -0.0358515421466" />
+      <wrap obstacle="humeral_head" />
       <point kind="insertion" link="humerus" xyz="0.0225051998635 -0.0115661343231 0.00853979463843" />
     </muscle>
     <muscle name="subscapularis_1" group="subscapularis" pcsa_cm2="11.8933333333" max_force="392.610826667" optimal_fiber_length="0.071" tendon_slack_length="0.058" pennation="0.0872664625997" max_contraction_velocity="0.71">
@@ -571,6 +573,7 @@
     <muscle name="teres_minor_1" group="teres_minor" pcsa_cm2="6.8" max_force="224.4748" optimal_fiber_length="0.055" tendon_slack_length="0.051" pennation="0" max_contraction_velocity="0.55">
       <point kind="origin" link="scapula" xyz="-0.113630179168 -0.0512599947349 -0.0573297027573" />
       <point kind="via" link="scapula" xyz="-0.107760763784 -0.0517069769353 -0.0586119025516" />
+      <wrap obstacle="humeral_head" />
       <point kind="insertion" link="humerus" xyz="0.0223345779023 -0.00378161287007 -0.0116321383159" />
     </muscle>
     <muscle name="teres_major_1" group="teres_major" pcsa_cm2="12.8896428465" max_force="425.500000006" optimal_fiber_length="0.141" tendon_slack_length="0.006" pennation="0" max_contraction_velocity="1.41">

@@ -1,0 +1,357 @@
+"""Deformable glenohumeral cartilage contact (SPEC §6, thesis Eq 3.5; docs/contact.md).
+
+A rigid humeral head sphere (radius r_h) sits in the concavity of a glenoid sphere (radius
+r_g > r_h) covered by a deformable layer of thickness b. A head surface element i at
+ˢh_i (from the glenoid-sphere centre, glenoid frame) penetrates the layer by
+u_i = |ˢh_i| - r_g > 0: the head is inside the glenoid sphere, so penetration happens where a
+head point lies FARTHER from the glenoid-sphere centre than r_g (SPEC §6, thesis 3.2.2). The
+layer pushes the head back towards that centre with the pressure of Blankevoort et al. (1991),
+p = -s ln(1 - u/b), plus a viscous pressure c u̇ whose sign dissipates (the printed sign of
+Eq 3.5 injects energy). A C¹ smooth step switches both on, and a smooth elliptical window
+restricts contact to the glenoid fossa. The elastic part derives from a potential, so the
+contact is exactly conservative without damping, including where the patch overlaps the rim.
+
+Everything is in the glenoid frame: axes inferior→superior, posterior→anterior, lateral→medial
+(`Glenoid.axes`), origin at the reference head centre (GH with zero GH translations), so the
+glenoid-sphere centre is (0, 0, -(r_g - r_h)), (r_g - r_h) lateral of GH (thesis 3.2.4).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from .errors import InvalidParameterError
+from .model import Glenoid
+
+GAUSS_NODES, GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(6)
+
+
+@dataclass(frozen=True)
+class ContactParameters:
+    """Layer constants and discretisation (defaults and sources: docs/contact.md).
+
+    aggregate_modulus s [Pa] and layer_thickness b [m] (humeral + glenoid cartilage) are
+    derived from the thesis's own results (ch. 3: 31 % strain ≈ 1.1 mm, 1.15 MPa peak pressure);
+    damping c [Pa s/m] is a viscous pressure per unit penetration rate; elements: humeral head
+    surface elements on the whole sphere; switch_width ε [m]: the smooth step rises over
+    0 ≤ u ≤ ε; strain_limit: beyond u/b = strain_limit the pressure continues linearly (C¹) so
+    that a crushed layer does not stop the integrator; rim_width: the fossa window falls from 1
+    to 0 over this fraction of the fossa radii.
+    """
+
+    aggregate_modulus: float = 3.1e6
+    layer_thickness: float = 3.5e-3
+    damping: float = 5.0e6
+    elements: int = 20_000
+    switch_width: float = 1e-5
+    strain_limit: float = 0.9
+    rim_width: float = 0.1
+
+    def __post_init__(self):
+        for name in ("aggregate_modulus", "layer_thickness", "switch_width", "rim_width"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise InvalidParameterError(f"ContactParameters.{name} must be positive, "
+                                            f"got {value!r}")
+        if not (np.isfinite(self.damping) and self.damping >= 0):
+            raise InvalidParameterError(f"ContactParameters.damping must be >= 0 [Pa s/m], "
+                                        f"got {self.damping!r}")
+        if isinstance(self.elements, bool) or not (isinstance(self.elements, (int, np.integer))
+                                                   and self.elements >= 100):
+            raise InvalidParameterError(f"ContactParameters.elements must be an integer >= 100, "
+                                        f"got {self.elements!r}")
+        if not 0 < self.strain_limit < 1:
+            raise InvalidParameterError(f"ContactParameters.strain_limit must be in (0, 1), "
+                                        f"got {self.strain_limit!r}")
+        if self.switch_width >= self.strain_limit * self.layer_thickness:
+            raise InvalidParameterError(
+                f"ContactParameters.switch_width {self.switch_width} m must be below "
+                f"strain_limit × layer_thickness = {self.strain_limit * self.layer_thickness} m")
+        if self.rim_width >= 1:
+            raise InvalidParameterError(f"ContactParameters.rim_width must be below 1 (a "
+                                        f"fraction of the fossa radii), got {self.rim_width!r}")
+
+
+def smooth_step(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """C¹ Heaviside approximation 3t² - 2t³ on [0, 1] (0 below, 1 above) and its derivative."""
+    t = np.minimum(np.maximum(t, 0.0), 1.0)
+    return t * t * (3.0 - 2.0 * t), 6.0 * t * (1.0 - t)
+
+
+class CartilageLayer:
+    """Constitutive law of the deformable layer (SPEC §6, Eq 3.5; Blankevoort et al. 1991):
+    pressure p(u) = H(u/ε) · (-s ln(1 - u/b)) [Pa] at penetration u [m], continued linearly
+    (C¹) beyond u = strain_limit · b, and the stored energy W(u) = ∫₀ᵘ p [J/m²]."""
+
+    def __init__(self, parameters: ContactParameters):
+        self.modulus = parameters.aggregate_modulus
+        self.thickness = parameters.layer_thickness
+        self.switch_width = parameters.switch_width
+        self.limit = parameters.strain_limit * parameters.layer_thickness
+        self.limit_pressure = -self.modulus * np.log1p(-parameters.strain_limit)
+        self.limit_stiffness = self.modulus / (self.thickness - self.limit)
+        # W(ε) from the smooth step's range, then the closed form s[(b - v) ln(1 - v/b) + v]
+        self._offset = self._log_energy(self.switch_width) - self._rising_energy(
+            np.array([self.switch_width]))[0]
+
+    def pressure(self, u: np.ndarray) -> np.ndarray:
+        return self.pressure_and_energy(np.asarray(u, dtype=float))[0]
+
+    def energy(self, u: np.ndarray) -> np.ndarray:
+        return self.pressure_and_energy(np.asarray(u, dtype=float))[1]
+
+    def pressure_and_energy(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """p(u) [Pa], W(u) [J/m²] and the smooth step H(u/ε), all 0 for u ≤ 0."""
+        s, b = self.modulus, self.thickness
+        clamped = np.minimum(u, self.limit)
+        log = np.log1p(-clamped / b)
+        beyond = np.maximum(u - self.limit, 0.0)
+        switch = smooth_step(u / self.switch_width)[0]
+        pressure = switch * (self.limit_stiffness * beyond - s * log)
+        energy = s * ((b - clamped) * log + clamped) - self._offset \
+            + beyond * (self.limit_pressure + 0.5 * self.limit_stiffness * beyond)
+        energy[u <= 0.0] = 0.0
+        rising = (u > 0.0) & (u < self.switch_width)
+        if rising.any():
+            energy[rising] = self._rising_energy(u[rising])
+        return pressure, energy, switch
+
+    def _log_energy(self, u: float) -> float:
+        return self.modulus * ((self.thickness - u) * np.log1p(-u / self.thickness) + u)
+
+    def _rising_energy(self, u: np.ndarray) -> np.ndarray:
+        """∫₀ᵘ p for 0 ≤ u ≤ ε by 6-point Gauss–Legendre: the integrand is a cubic times a log
+        analytic for |v| < b ≫ ε, so this is round-off accurate."""
+        nodes = 0.5 * u[:, None] * (GAUSS_NODES + 1.0)
+        step = smooth_step(nodes / self.switch_width)[0]
+        values = -self.modulus * step * np.log1p(-nodes / self.thickness)
+        return 0.5 * u * (values @ GAUSS_WEIGHTS)
+
+
+@dataclass(frozen=True)
+class HeadSurface:
+    """The humeral head sphere (humerus frame, centre at the origin) cut into K iso-latitude
+    rings of equal polar width π/K; ring k holds m_k ≈ 2K sin θ_k near-square elements that
+    share the band's exact area (midpoint rule), so that the elements of any spherical cap are
+    found ring by ring in closed form."""
+
+    radius: float
+    ring_cos: np.ndarray  # cos θ_k of the ring centres
+    ring_sin: np.ndarray
+    ring_count: np.ndarray  # m_k
+    ring_start: np.ndarray  # index of the first element of ring k
+    normals: np.ndarray  # (3, n) unit outward normals (humerus frame), one per column
+    areas: np.ndarray  # (n,) [m²]
+
+    @classmethod
+    def build(cls, radius: float, elements: int) -> HeadSurface:
+        """About `elements` elements: K = √(π n / 4) rings, near-square elements."""
+        rings = max(2, round(np.sqrt(np.pi * elements / 4.0)))
+        edges = np.linspace(0.0, np.pi, rings + 1)
+        theta = 0.5 * (edges[:-1] + edges[1:])
+        counts = np.maximum(1, np.round(2.0 * rings * np.sin(theta))).astype(int)
+        band_area = 2.0 * np.pi * radius**2 * (np.cos(edges[:-1]) - np.cos(edges[1:]))
+        ring = np.repeat(np.arange(rings), counts)
+        start = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        phi = 2.0 * np.pi * (np.arange(counts.sum()) - start[ring] + 0.5) / counts[ring]
+        normals = np.array([np.sin(theta[ring]) * np.cos(phi),
+                            np.sin(theta[ring]) * np.sin(phi), np.cos(theta[ring])])
+        return cls(radius, np.cos(theta), np.sin(theta), counts, start, normals,
+                   (band_area / counts)[ring])
+
+    def cap(self, axis: np.ndarray, cos_half_angle: float) -> np.ndarray:
+        """Indices of the elements whose normal n satisfies n·axis > cos_half_angle (unit axis
+        at polar angle α, azimuth φ₀): only the rings within α ± the cap's half-angle, and on
+        each, cos θ_k cos α + sin θ_k sin α cos(φ - φ₀) > κ bounds φ to one arc in closed form.
+        Cost O(rings + elements in the cap), not O(all elements)."""
+        rings = len(self.ring_count)
+        polar = math.acos(min(max(axis[2], -1.0), 1.0))
+        half_angle = math.acos(min(max(cos_half_angle, -1.0), 1.0))
+        first = max(0, int((polar - half_angle) * rings / math.pi))
+        last = min(rings, math.ceil((polar + half_angle) * rings / math.pi) + 1)
+        m = self.ring_count[first:last]
+        if math.sin(polar) < 1e-12:  # axis at a pole: whole rings or nothing
+            bound = np.where(self.ring_cos[first:last] * axis[2] > cos_half_angle, -2.0, 2.0)
+        else:
+            bound = (cos_half_angle - self.ring_cos[first:last] * math.cos(polar)) \
+                / (self.ring_sin[first:last] * math.sin(polar))
+        # half-width of the arc; beyond π (whole ring) or negative (none) where |bound| ≥ 1
+        arc = np.where(bound <= -1.0, 4.0, np.where(bound >= 1.0, -1.0,
+                                                     np.arccos(np.clip(bound, -1.0, 1.0))))
+        phi0 = math.atan2(axis[1], axis[0])
+        lo = np.ceil(m * (phi0 - arc) / (2.0 * math.pi) - 0.5)  # φ_j = 2π (j + ½) / m_k
+        hi = np.floor(m * (phi0 + arc) / (2.0 * math.pi) - 0.5)
+        count = np.clip(hi - lo + 1.0, 0.0, m).astype(np.intp)
+        offset = np.repeat(np.cumsum(count) - count - lo.astype(np.intp), count)
+        return np.repeat(self.ring_start[first:last], count) \
+            + (np.arange(offset.size) - offset) % np.repeat(m, count)
+
+
+@dataclass(frozen=True)
+class ContactResult:
+    """Contact state at one instant; vectors in the glenoid frame.
+
+    force [N] and moment [N m] (about the head centre) act on the humerus (the scapula gets
+    the opposite); area [m²]: window-weighted head area in contact; max_pressure [Pa]: largest
+    elastic + viscous pressure; center_of_pressure [m]: the glenoid-surface point in the
+    pressure-weighted mean direction of the contact; peak_pressure_point [m]: where
+    max_pressure acts (glenoid frame);
+    penetration [m] and max_strain: largest u and u/b in the fossa; elastic_energy [J] stored
+    in the layer; dissipation [W] ≥ 0: power taken by the damping; elements: elements in contact.
+    """
+
+    force: np.ndarray
+    moment: np.ndarray
+    area: float
+    max_pressure: float
+    center_of_pressure: np.ndarray
+    peak_pressure_point: np.ndarray
+    penetration: float
+    max_strain: float
+    elastic_energy: float
+    dissipation: float
+    elements: int
+
+
+class HumeralHeadContact:
+    """Contact of the humeral head with the cartilage-covered glenoid (SPEC §6, Eq 3.5)."""
+
+    def __init__(self, glenoid: Glenoid, parameters: ContactParameters | None = None):
+        self.parameters = ContactParameters() if parameters is None else parameters
+        self.head_radius = glenoid.humeral_head_radius
+        self.glenoid_radius = glenoid.glenoid_radius
+        if not self.glenoid_radius > self.head_radius:
+            raise InvalidParameterError(
+                f"glenoid radius {self.glenoid_radius} m must exceed the humeral head radius "
+                f"{self.head_radius} m: the contact model puts the head inside the concavity")
+        self.fossa_radii = np.array([glenoid.radius_inferior_superior,
+                                     glenoid.radius_posterior_anterior])
+        if np.any(self.fossa_radii >= self.glenoid_radius):
+            raise InvalidParameterError(f"fossa radii {self.fossa_radii} m must be smaller than "
+                                        f"the glenoid radius {self.glenoid_radius} m")
+        self.glenoid_center = np.array([0.0, 0.0, self.head_radius - self.glenoid_radius])
+        self.layer = CartilageLayer(self.parameters)
+
+    @cached_property
+    def surface(self) -> HeadSurface:
+        return HeadSurface.build(self.head_radius, self.parameters.elements)
+
+    def fossa_window(self, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Window w ∈ [0, 1] of unit directions ê (3, n) from the glenoid-sphere centre, and
+        ∂w/∂ê (2, n: its inferior–superior and posterior–anterior rows; the third is zero).
+
+        ρ² = (r_g ê_IS / a_IS)² + (r_g ê_PA / a_PA)² (the point's glenoid-plane position over
+        the fossa ellipse radii); w = 1 for ρ ≤ 1 - rim_width, a smooth step down to 0 at
+        ρ = 1, and 0 on the lateral half (ê_LM ≤ 0), where ρ > 1 anyway."""
+        scale = (self.glenoid_radius / self.fossa_radii)[:, None]
+        scaled = directions[:2] * scale
+        rho = np.hypot(scaled[0], scaled[1])
+        width = self.parameters.rim_width
+        window, slope = smooth_step((1.0 - rho) / width)
+        window *= directions[2] > 0.0
+        # slope > 0 only for ρ > 1 - rim_width > 0: the floor on ρ only avoids 0/0
+        return window, (-slope / (width * np.maximum(rho, 1.0 - width))) * scaled * scale
+
+    def evaluate(self, translation: np.ndarray, rotation: np.ndarray | None = None,
+                 velocity: np.ndarray | None = None,
+                 angular_velocity: np.ndarray | None = None) -> ContactResult:
+        """Contact at one state, everything in the glenoid frame (SPEC §6, Eq 3.5).
+
+        translation [m]: head centre (0 at the reference, so gh_tx, gh_ty, gh_tz);
+        rotation: humerus axes (columns) in the glenoid frame (identity by default);
+        velocity [m/s] and angular_velocity [rad/s]: of the humerus relative to the scapula.
+        Per element: pressure w (p(u) + c H(u) u̇) along -ê (Eq 3.5 with a dissipative damping
+        sign) plus the rim term -W(u) ∇w, so that the elastic force is -∇ of the stored energy.
+        """
+        p = self.parameters
+        r_h, r_g = self.head_radius, self.glenoid_radius
+        center = np.asarray(translation, dtype=float) - self.glenoid_center
+        distance = float(np.sqrt(center @ center))
+        if distance + r_h <= r_g:
+            return self._no_contact()
+        rotation = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
+        velocity = np.zeros(3) if velocity is None else np.asarray(velocity, dtype=float)
+        omega = np.zeros(3) if angular_velocity is None else np.asarray(angular_velocity, float)
+
+        index = self.surface.cap(*self._search_cap(center, distance, rotation))
+        arm = (r_h * rotation) @ self.surface.normals.take(index, axis=1)  # centre -> element
+        points = arm + center[:, None]  # from the glenoid-sphere centre, (3, n)
+        radius = np.sqrt(np.einsum("ij,ij->j", points, points))
+        u = np.maximum(radius - r_g, 0.0)  # the cap's edge elements do not touch: u = 0
+        if not (u > 0.0).any():
+            return self._no_contact()
+        directions = points / radius
+        area = self.surface.areas.take(index)
+        window, window_gradient = self.fossa_window(directions)
+        if not (window * u).any():  # penetration only outside the fossa
+            return self._no_contact()
+        elastic, energy, switch = self.layer.pressure_and_energy(u)
+
+        # u̇ = ê·(v + ω × a) = (v·x + (c × ω)·a) / |x|, a = arm, x = c + a
+        rate = (velocity @ points + _cross(center, omega) @ arm) / radius
+        viscous = p.damping * switch * rate
+        pressure = window * (elastic + viscous)
+        # ∂w/∂x = (I - ê êᵀ) ∂w/∂ê / |x|: the tangential rim term of -∇(a w W)
+        radial = np.einsum("ij,ij->j", window_gradient, directions[:2])
+        rim = area * energy / radius
+        forces = (rim * radial - area * pressure) * directions
+        forces[:2] -= rim * window_gradient
+        arm_force = arm @ forces.T  # Σ a_i f_iᵀ: the moment is its antisymmetric part
+        load = area * np.maximum(pressure, 0.0)
+        total_load = load.sum()
+        peak = int(np.argmax(pressure))
+        peak_point = self._on_glenoid(directions[:, peak])
+        weight = area * window
+        deepest = float(np.max(window * u))
+        return ContactResult(
+            force=forces.sum(axis=1),
+            moment=np.array([arm_force[1, 2] - arm_force[2, 1], arm_force[2, 0]
+                             - arm_force[0, 2], arm_force[0, 1] - arm_force[1, 0]]),
+            area=float(weight @ (u > 0.0)),
+            max_pressure=float(pressure[peak]),
+            center_of_pressure=self._on_glenoid(directions @ load) if total_load > 0
+            else peak_point,
+            peak_pressure_point=peak_point,
+            penetration=deepest,
+            max_strain=deepest / p.layer_thickness,
+            elastic_energy=float(weight @ energy),
+            dissipation=float(weight @ (viscous * rate)),
+            elements=int(np.count_nonzero(window * u)),
+        )
+
+    def _search_cap(self, center: np.ndarray, distance: float,
+                    rotation: np.ndarray) -> tuple[np.ndarray, float]:
+        """The smaller of two head caps (axis in the humerus frame, cos of the half-angle) that
+        hold every element in contact: the penetration cap |c + r_h n| > r_g ⇔ n·ĉ > (r_g² - d²
+        - r_h²) / (2 d r_h), and the fossa cap: a point within the fossa cone (half-angle β,
+        sin β = largest fossa radius / r_g) at |x| ≥ r_g has n·e_LM ≥ (r_g cos β - c·e_LM) / r_h.
+        """
+        r_h, r_g = self.head_radius, self.glenoid_radius
+        cos_penetration = (r_g**2 - distance**2 - r_h**2) / (2.0 * distance * r_h)
+        cos_fossa = (r_g * self._cos_fossa_cone - center[2]) / r_h
+        if cos_fossa > cos_penetration:
+            return rotation[2], cos_fossa  # e_LM in the humerus frame: row 2 of the rotation
+        return rotation.T @ (center / distance), cos_penetration
+
+    def _on_glenoid(self, direction: np.ndarray) -> np.ndarray:
+        """The glenoid-surface point in `direction` from the glenoid-sphere centre."""
+        return self.glenoid_center + self.glenoid_radius * direction / np.linalg.norm(direction)
+
+    @cached_property
+    def _cos_fossa_cone(self) -> float:
+        return float(np.sqrt(1.0 - (self.fossa_radii.max() / self.glenoid_radius) ** 2))
+
+    def _no_contact(self) -> ContactResult:
+        zero = np.zeros(3)
+        return ContactResult(zero, zero.copy(), 0.0, 0.0, np.full(3, np.nan), np.full(3, np.nan),
+                             0.0, 0.0, 0.0, 0.0, 0)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b for two 3-vectors (np.cross costs ~15 µs a call)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])

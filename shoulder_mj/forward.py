@@ -1,0 +1,386 @@
+"""Forward dynamics of the six-DOF glenohumeral model in MuJoCo (SPEC §6, thesis ch. 3).
+
+The six-DOF export (`MJCF_GH6_FILE`) has slide joints gh_tx, gh_ty, gh_tz along the glenoid axes
+in the humerus body, before the three GH hinges. Three pieces make it run (docs/contact.md):
+
+- `ContactForce`: the cartilage contact (`shoulder_mj.contact`) as a MuJoCo passive force,
+  installed with `mujoco.set_mjcb_passive` only while its context is open, for one model. MuJoCo
+  then evaluates it inside every `mj_forward` (at every stage of RK4), so the integrator sees
+  the stiff contact as part of the dynamics rather than a force held over a step. It adds the
+  wrench to `qfrc_passive` with `mj_applyFT`, equal and opposite on humerus and scapula at the
+  head centre, so only the six GH joints feel it.
+- `PrescribedMotion` and computed-torque tracking: prescribed joints (girdle, forearm, and the
+  GH rotations unless a controller drives them) get, before each step, the generalized force
+  that gives them q̈ = q̈_d + 2λ(q̇_d - q̇) + λ²(q_d - q) (the form of Eq 3.12) given every other
+  force, solved through M⁻¹: the free joints (the translations) feel exactly the coupling of the
+  prescribed motion, as with a kinematic drive, without overwriting qpos/qvel.
+- `Controller`: a protocol for string tensions per step, where the muscle-driven tracking
+  controller of Eq 3.10–3.13 plugs in.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING, Protocol
+
+import mujoco
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from .contact import ContactResult, HumeralHeadContact
+from .errors import InputFileError, InvalidParameterError, SolverError
+from .names import COORDINATES
+from .storage import Storage
+
+if TYPE_CHECKING:
+    from .kinematics import Motion
+
+GH_TRANSLATIONS: tuple[str, ...] = ("gh_tx", "gh_ty", "gh_tz")
+
+
+def welded_model(mjcf_path, free: Sequence[str] = GH_TRANSLATIONS) -> mujoco.MjModel:
+    """The MJCF model with every joint but `free` removed (bodies welded to their parents),
+    keyframes dropped: e.g. the head translations alone with the rotations locked."""
+    try:
+        spec = mujoco.MjSpec.from_file(str(mjcf_path))
+    except ValueError as exc:
+        raise InputFileError(f"{mjcf_path}: cannot read the MJCF model: {exc}") from None
+    names = {j.name for j in spec.joints}
+    missing = sorted(set(free) - names)
+    if missing:
+        raise InvalidParameterError(f"{mjcf_path}: no joint {', '.join(missing)}; known: "
+                                    + ", ".join(sorted(names)))
+    for element in [j for j in spec.joints if j.name not in free] + list(spec.keys):
+        spec.delete(element)
+    return spec.compile()
+
+
+def _joint_id(mj_model: mujoco.MjModel, name: str, what: str) -> int:
+    joint = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, name)
+    if joint < 0:
+        known = ", ".join(mj_model.joint(i).name for i in range(mj_model.njnt))
+        raise InvalidParameterError(f"{what}: the MuJoCo model has no joint '{name}' (known: "
+                                    f"{known}); the six-DOF GH export is shoulder_elbow_gh6.xml")
+    return joint
+
+
+class ContactForce:
+    """The GH contact as a passive force of one MuJoCo model (SPEC §6, Eq 3.4–3.5).
+
+    Use as a context manager: `mujoco.set_mjcb_passive` is process-wide, so it is installed on
+    entry (refused if another callback is installed) and reset to None on exit, also after an
+    error. The callback acts only on this model. `last` holds the latest evaluation.
+    """
+
+    def __init__(self, mj_model: mujoco.MjModel, contact: HumeralHeadContact):
+        self.mj_model = mj_model
+        self.contact = contact
+        slides = [_joint_id(mj_model, n, "contact") for n in GH_TRANSLATIONS]
+        self.humerus = int(mj_model.jnt_bodyid[slides[0]])
+        self.scapula = int(mj_model.body_parentid[self.humerus])
+        self.slide_qpos = mj_model.jnt_qposadr[slides]
+        self.slide_dof = mj_model.jnt_dofadr[slides]
+        hinges = [j for j in range(mj_model.njnt) if mj_model.jnt_bodyid[j] == self.humerus
+                  and mj_model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
+        self.hinges = np.array(hinges, dtype=int)
+        self.hinge_dof = mj_model.jnt_dofadr[self.hinges]
+        body_rotation = np.empty(9)
+        mujoco.mju_quat2Mat(body_rotation, mj_model.body_quat[self.humerus])
+        # glenoid axes (columns) in the scapula body frame: the slide axes, humerus -> scapula
+        self.glenoid_axes = body_rotation.reshape(3, 3) @ mj_model.jnt_axis[slides].T
+        if not np.allclose(self.glenoid_axes.T @ self.glenoid_axes, np.eye(3), atol=1e-9):
+            raise InvalidParameterError("contact: the axes of gh_tx, gh_ty, gh_tz are not "
+                                        "orthonormal; they must be the glenoid axes")
+        self.last: ContactResult | None = None
+        self._installed = False
+
+    def glenoid_state(self, data: mujoco.MjData) -> tuple[np.ndarray, ...]:
+        """Head-centre translation [m], humerus axes, velocity [m/s] and angular velocity
+        [rad/s] relative to the scapula, in the glenoid frame (after MuJoCo's kinematics)."""
+        axes = data.xmat[self.scapula].reshape(3, 3) @ self.glenoid_axes
+        omega = data.xaxis[self.hinges].T @ data.qvel[self.hinge_dof]  # slides do not rotate
+        rotation = axes.T @ data.xmat[self.humerus].reshape(3, 3)
+        return (data.qpos[self.slide_qpos].copy(), rotation, data.qvel[self.slide_dof].copy(),
+                axes.T @ omega)
+
+    def apply(self, data: mujoco.MjData) -> ContactResult:
+        """Evaluate the contact and add its wrench to data.qfrc_passive (humerus +, scapula -)."""
+        translation, rotation, velocity, omega = self.glenoid_state(data)
+        if not np.all(np.isfinite(translation)) or not np.all(np.isfinite(velocity)):
+            raise SolverError(f"contact at t = {data.time:.6g} s: non-finite GH translation "
+                              f"{translation} m or velocity {velocity} m/s")
+        result = self.contact.evaluate(translation, rotation, velocity, omega)
+        axes = data.xmat[self.scapula].reshape(3, 3) @ self.glenoid_axes
+        force, moment = axes @ result.force, axes @ result.moment
+        center = data.xpos[self.humerus]
+        mujoco.mj_applyFT(self.mj_model, data, force, moment, center, self.humerus,
+                          data.qfrc_passive)
+        mujoco.mj_applyFT(self.mj_model, data, -force, -moment, center, self.scapula,
+                          data.qfrc_passive)
+        self.last = result
+        return result
+
+    def _passive(self, mj_model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        if mj_model is self.mj_model:
+            self.apply(data)
+
+    def __enter__(self) -> ContactForce:
+        if mujoco.get_mjcb_passive() is not None:
+            raise SolverError("a MuJoCo passive callback is already installed (it is "
+                              "process-wide): close the other ContactForce first")
+        mujoco.set_mjcb_passive(self._passive)
+        self._installed = True
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._installed:
+            mujoco.set_mjcb_passive(None)
+            self._installed = False
+
+
+@dataclass(frozen=True)
+class PrescribedMotion:
+    """Trajectories imposed on MJCF joints: samples `positions` (n_samples × n_joints) [rad, m]
+    at `time` [s] of `joints`, interpolated by C² cubic splines (velocities, accelerations)."""
+
+    time: np.ndarray
+    positions: np.ndarray
+    joints: tuple[str, ...]
+
+    def __post_init__(self):
+        time = np.array(self.time, dtype=float)
+        positions = np.array(self.positions, dtype=float)
+        joints = tuple(self.joints)
+        if time.ndim != 1 or time.size < 2 or np.any(np.diff(time) <= 0):
+            raise InvalidParameterError("PrescribedMotion.time must be at least 2 increasing "
+                                        f"samples [s], got {time!r}")
+        if positions.shape != (time.size, len(joints)):
+            raise InvalidParameterError(f"PrescribedMotion.positions has shape {positions.shape};"
+                                        f" need {(time.size, len(joints))} (samples × joints)")
+        if not np.all(np.isfinite(positions)):
+            raise InvalidParameterError("PrescribedMotion.positions has non-finite values")
+        translations = [j for j in joints if j in GH_TRANSLATIONS]
+        if translations or len(set(joints)) != len(joints):
+            raise InvalidParameterError(
+                f"PrescribedMotion.joints {joints}: each joint once, and not the GH "
+                f"translations {', '.join(GH_TRANSLATIONS)} (they are free in forward dynamics)")
+        object.__setattr__(self, "time", time)
+        object.__setattr__(self, "positions", positions)
+        object.__setattr__(self, "joints", joints)
+
+    @classmethod
+    def hold(cls, joints: Sequence[str], values: Sequence[float], duration: float
+             ) -> PrescribedMotion:
+        """A constant posture `values` [rad] of `joints` over [0, duration] s."""
+        return cls(np.array([0.0, duration]), np.array([values, values], dtype=float), joints)
+
+    @classmethod
+    def from_motion(cls, motion: Motion, joints: Sequence[str] = COORDINATES
+                    ) -> PrescribedMotion:
+        """The `joints` coordinates of a `shoulder_mj.kinematics.Motion` (e.g. a preset; the
+        girdle and forearm alone when a controller drives the GH rotations)."""
+        unknown = [j for j in joints if j not in COORDINATES]
+        if unknown:
+            raise InvalidParameterError(f"unknown coordinates {', '.join(unknown)}; known: "
+                                        + ", ".join(COORDINATES))
+        return cls(motion.time, motion.q[:, [COORDINATES.index(j) for j in joints]], joints)
+
+    @classmethod
+    def from_storage(cls, storage: Storage, joints: Sequence[str]) -> PrescribedMotion:
+        """The `joints` columns of a motion storage (degrees converted to radians)."""
+        columns = np.column_stack([storage.column(j) for j in joints])
+        return cls(storage.time, np.radians(columns) if storage.in_degrees else columns, joints)
+
+    @cached_property
+    def _spline(self) -> CubicSpline:
+        return CubicSpline(self.time, self.positions, axis=0)
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """q_d, q̇_d, q̈_d at time t [s] (within the sampled span)."""
+        spline = self._spline
+        return spline(t), spline(t, 1), spline(t, 2)
+
+
+class Controller(Protocol):
+    """Muscle string tensions per step: the plug for the tracking controller of Eq 3.10–3.13."""
+
+    def tensions(self, time: float, mj_model: mujoco.MjModel, data: mujoco.MjData
+                 ) -> np.ndarray:
+        """Actuator commands (n_actuators,): string tensions [N], 0 ≤ f ≤ F_max. Called once
+        per step after mj_forward at the current state (kinematics, M, bias are up to date)."""
+
+
+@dataclass(frozen=True)
+class ForwardResult:
+    """Recorded samples of a forward simulation. Positions/velocities per MJCF joint [rad, m];
+    GH translation (= gh_tx, gh_ty, gh_tz) and contact vectors in the glenoid frame; contact
+    force [N] and moment [N m] (about the head centre) act on the humerus; energies [J]:
+    mechanical = kinetic + gravitational + elastic energy stored in the cartilage; dissipation
+    [W] by the cartilage damping; tracking_error = q_d - q of the prescribed joints [rad]."""
+
+    time: np.ndarray
+    joint_names: tuple[str, ...]
+    positions: np.ndarray
+    velocities: np.ndarray
+    gh_translation: np.ndarray
+    contact_force: np.ndarray
+    contact_moment: np.ndarray
+    contact_area: np.ndarray
+    max_pressure: np.ndarray
+    center_of_pressure: np.ndarray
+    max_strain: np.ndarray
+    elastic_energy: np.ndarray
+    mechanical_energy: np.ndarray
+    dissipation: np.ndarray
+    prescribed_joints: tuple[str, ...]
+    tracking_error: np.ndarray
+
+    def joint(self, name: str) -> np.ndarray:
+        """Position samples of one joint [rad or m]."""
+        if name not in self.joint_names:
+            raise InvalidParameterError(f"unknown joint '{name}'; known: "
+                                        + ", ".join(self.joint_names))
+        return self.positions[:, self.joint_names.index(name)]
+
+
+class ForwardSimulation:
+    """Six-DOF GH forward dynamics: contact, prescribed joints and an optional controller.
+
+    tracking_rate λ [1/s]: the critically damped feedback on the prescribed joints (keep
+    λ · timestep ≲ 0.5). The model's own options (timestep, integrator, gravity) are used; the
+    contact is evaluated in the step's mj_forward and at every integrator stage (RK4: 4, Euler
+    and implicitfast: 1). `data` is public: set external loads there (e.g. xfrc_applied)
+    between `reset` and `run`.
+    """
+
+    def __init__(self, mj_model: mujoco.MjModel, contact: HumeralHeadContact,
+                 motion: PrescribedMotion | None = None, controller: Controller | None = None,
+                 tracking_rate: float = 100.0):
+        if not tracking_rate > 0:
+            raise InvalidParameterError(f"tracking_rate must be positive [1/s], got "
+                                        f"{tracking_rate!r}")
+        self.mj_model = mj_model
+        self.data = mujoco.MjData(mj_model)
+        self.contact_force = ContactForce(mj_model, contact)
+        self.motion = motion
+        self.controller = controller
+        self.tracking_rate = tracking_rate
+        if motion is not None and mj_model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:
+            raise InvalidParameterError(
+                "prescribed motion needs the Euler, implicit or implicitfast integrator: RK4 "
+                "would hold the computed torque over its four stages (unstable near the GH "
+                "Z-Y-Z singularity); RK4 suits models without prescribed joints")
+        joints = () if motion is None else motion.joints
+        ids = [_joint_id(mj_model, j, "prescribed motion") for j in joints]
+        self.prescribed_qpos = mj_model.jnt_qposadr[ids].astype(int)
+        self.prescribed_dof = mj_model.jnt_dofadr[ids].astype(int)
+        self.joint_names = tuple(mj_model.joint(i).name for i in range(mj_model.njnt))
+        self._unit_rows = np.eye(mj_model.nv)[self.prescribed_dof]
+
+    def reset(self, translation: Sequence[float] = (0.0, 0.0, 0.0),
+              translation_velocity: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
+        """State at the motion's start: prescribed joints on their trajectory, the GH head
+        centre at `translation` [m] moving at `translation_velocity` [m/s] (glenoid frame),
+        every other joint at 0 and at rest."""
+        mujoco.mj_resetData(self.mj_model, self.data)
+        slides = self.contact_force
+        self.data.qpos[slides.slide_qpos] = translation
+        self.data.qvel[slides.slide_dof] = translation_velocity
+        if self.motion is not None:
+            self.data.time = self.motion.time[0]
+            self.data.qpos[self.prescribed_qpos] = self.motion.sample(self.data.time)[0]
+            self.data.qvel[self.prescribed_dof] = self._desired_velocity()
+
+    def run(self, duration: float, record_every: int = 1) -> ForwardResult:
+        """Integrate from the current state for `duration` [s], recording every
+        `record_every` steps (and the first and last states)."""
+        m, d = self.mj_model, self.data
+        steps = round(duration / m.opt.timestep)
+        if steps < 1 or not (isinstance(record_every, int) and record_every >= 1):
+            raise InvalidParameterError(f"need duration ≥ one timestep ({m.opt.timestep} s) and "
+                                        f"an integer record_every ≥ 1; got {duration}, "
+                                        f"{record_every!r}")
+        end = d.time + steps * m.opt.timestep
+        if self.motion is not None and not (self.motion.time[0] <= d.time
+                                            and end <= self.motion.time[-1] + 1e-12):
+            raise InvalidParameterError(
+                f"simulation span [{d.time:.6g}, {end:.6g}] s is outside the prescribed motion's "
+                f"[{self.motion.time[0]:.6g}, {self.motion.time[-1]:.6g}] s")
+        rows = []
+        with self.contact_force:
+            for step in range(steps + 1):
+                d.qfrc_applied[self.prescribed_dof] = 0.0
+                mujoco.mj_forward(m, d)
+                if step % record_every == 0 or step == steps:
+                    rows.append(self._record())
+                if step < steps:
+                    self._drive()
+                    mujoco.mj_step(m, d)
+        return self._result(rows)
+
+    def _drive(self) -> None:
+        """Controller tensions, then the computed torque of the prescribed joints (after an
+        mj_forward at the current state, with qfrc_applied = 0 on them)."""
+        m, d = self.mj_model, self.data
+        if self.controller is not None:
+            tensions = np.asarray(self.controller.tensions(d.time, m, d), dtype=float)
+            if tensions.shape != (m.nu,) or not np.all(np.isfinite(tensions)):
+                raise InvalidParameterError(
+                    f"controller at t = {d.time:.6g} s: need {m.nu} finite tensions [N] (one "
+                    f"per actuator), got shape {tensions.shape}")
+            d.ctrl[:] = tensions
+            mujoco.mj_fwdActuation(m, d)
+            mujoco.mj_fwdAcceleration(m, d)
+            mujoco.mj_fwdConstraint(m, d)
+        if self.motion is None:
+            return
+        q_d, _, qdd_d = self.motion.sample(d.time)
+        lam = self.tracking_rate
+        error = q_d - d.qpos[self.prescribed_qpos]
+        rate_error = self._desired_velocity() - d.qvel[self.prescribed_dof]
+        target = qdd_d + 2.0 * lam * rate_error + lam**2 * error  # SPEC §6, Eq 3.12 form
+        inverse_rows = np.empty_like(self._unit_rows)
+        mujoco.mj_solveM(m, d, inverse_rows, self._unit_rows)
+        mobility = inverse_rows[:, self.prescribed_dof]  # (M⁻¹)_pp
+        d.qfrc_applied[self.prescribed_dof] = np.linalg.solve(
+            mobility, target - d.qacc[self.prescribed_dof])
+
+    def _desired_velocity(self) -> np.ndarray:
+        """q̇_d half a step back: semi-implicit Euler's velocity after a step is the mean over
+        it, (q_k - q_k-1)/h = q̇(t_k - h/2) + O(h²); comparing with q̇_d(t_k) would make the
+        feedback fight an O(h) offset (tracking error ∝ h/λ)."""
+        return self.motion.sample(self.data.time - 0.5 * self.mj_model.opt.timestep)[1]
+
+    def _record(self) -> tuple:
+        m, d = self.mj_model, self.data
+        contact = self.contact_force.last
+        mujoco.mj_energyPos(m, d)
+        mujoco.mj_energyVel(m, d)
+        error = np.zeros(0)
+        if self.motion is not None:
+            error = self.motion.sample(d.time)[0] - d.qpos[self.prescribed_qpos]
+        return (d.time, d.qpos.copy(), d.qvel.copy(), contact,
+                d.energy[0] + d.energy[1] + contact.elastic_energy, error)
+
+    def _result(self, rows: list[tuple]) -> ForwardResult:
+        time, qpos, qvel, contacts, energy, error = zip(*rows)
+        qpos, qvel = np.array(qpos), np.array(qvel)
+        joints = [self.mj_model.joint(n) for n in self.joint_names]
+        slides = self.contact_force.slide_qpos
+
+        def field(name: str) -> np.ndarray:
+            return np.array([getattr(c, name) for c in contacts])
+
+        return ForwardResult(
+            time=np.array(time), joint_names=self.joint_names,
+            positions=qpos[:, [j.qposadr[0] for j in joints]],
+            velocities=qvel[:, [j.dofadr[0] for j in joints]],
+            gh_translation=qpos[:, slides], contact_force=field("force"),
+            contact_moment=field("moment"), contact_area=field("area"),
+            max_pressure=field("max_pressure"), center_of_pressure=field("center_of_pressure"),
+            max_strain=field("max_strain"), elastic_energy=field("elastic_energy"),
+            mechanical_energy=np.array(energy), dissipation=field("dissipation"),
+            prescribed_joints=() if self.motion is None else self.motion.joints,
+            tracking_error=np.array(error))

@@ -1,0 +1,195 @@
+"""The cartilage contact model (SPEC §6, Eq 3.5) against quadratures, finite differences and the
+thesis's own numbers; no MuJoCo here (tests/test_forward.py runs it in the simulation)."""
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+from scipy.spatial.transform import Rotation
+
+from shoulder_mj.contact import CartilageLayer, ContactParameters, HeadSurface, HumeralHeadContact
+from shoulder_mj.errors import InvalidParameterError
+
+R_H, R_G = 0.030, 0.032
+
+
+@pytest.fixture(scope="module")
+def contact(generic_model):
+    return HumeralHeadContact(generic_model.glenoid)
+
+
+@pytest.fixture(scope="module")
+def elastic(generic_model):
+    return HumeralHeadContact(generic_model.glenoid, ContactParameters(damping=0.0))
+
+
+def axisymmetric_force(layer: CartilageLayer, depth: float) -> float:
+    """Force [N] of the head pushed `depth` [m] into the layer along the fossa axis, by adaptive
+    quadrature over the polar angle t about that axis (fossa window 1: the patch stays inside):
+    ∫ p(u(t)) (ê·axis) 2π r_h² sin t dt with u = |c + r_h n(t)| - r_g."""
+    d = depth + R_G - R_H
+
+    def integrand(t):
+        radius = np.sqrt(d * d + R_H * R_H + 2.0 * d * R_H * np.cos(t))
+        return layer.pressure(np.array([radius - R_G]))[0] * (d + R_H * np.cos(t)) / radius \
+            * 2.0 * np.pi * R_H**2 * np.sin(t)
+
+    edge = np.arccos((R_G**2 - d * d - R_H**2) / (2.0 * d * R_H))
+    return quad(integrand, 0.0, edge, epsabs=0.0, epsrel=1e-11, limit=200)[0]
+
+
+def test_layer_pressure_is_blankevoort_and_c1(contact):
+    layer, p = contact.layer, contact.parameters
+    s, b = p.aggregate_modulus, p.layer_thickness
+    u = np.array([2e-5, 5e-4, 1e-3, 2e-3, 3e-3])
+    assert np.allclose(layer.pressure(u), -s * np.log(1.0 - u / b), rtol=1e-13)
+    assert np.all(layer.pressure(np.array([-1e-3, 0.0])) == 0.0)
+    # C¹ at the smooth switch (u = 0 and ε) and at the strain limit: one-sided slopes agree
+    h = 1e-4 * p.switch_width
+    for knot in (0.0, p.switch_width, p.strain_limit * b):
+        below, at, above = layer.pressure(knot + np.array([-h, 0.0, h]))
+        left, right = (at - below) / h, (above - at) / h
+        assert right == pytest.approx(left, rel=1e-3, abs=1e-6 * s / b)
+    assert (layer.pressure(np.array([h]))[0] - 0.0) / h < 1e-6 * s / b  # H'(0) = 0
+
+
+def test_layer_energy_integrates_pressure(contact):
+    layer, p = contact.layer, contact.parameters
+    limit = p.strain_limit * p.layer_thickness
+    for u in (3e-6, 1e-5, 4e-4, 2.5e-3, 3.4e-3):
+        reference = quad(lambda v: layer.pressure(np.array([v]))[0], 0.0, u,
+                         points=[x for x in (p.switch_width, limit) if x < u], epsabs=0.0,
+                         epsrel=1e-12, limit=200)[0]
+        assert layer.energy(np.array([u]))[0] == pytest.approx(reference, rel=1e-10)
+
+
+def test_default_layer_reproduces_the_thesis_strain_and_pressure(contact):
+    """Thesis ch. 3 at 90° abduction: 31 % strain is about 1.1 mm of the layer, and the peak
+    pressure is 130 % above 0.50 MPa, 1.15 MPa; the defaults b, s are derived from that pair."""
+    b = contact.parameters.layer_thickness
+    assert 0.31 * b == pytest.approx(1.1e-3, rel=0.02)
+    assert contact.layer.pressure(np.array([0.31 * b]))[0] == pytest.approx(1.15e6, rel=0.01)
+
+
+def test_surface_quadrature_moments():
+    surface = HeadSurface.build(R_H, 5000)
+    a, n = surface.areas, surface.normals
+    assert a.sum() == pytest.approx(4 * np.pi * R_H**2, rel=1e-12)
+    assert np.allclose(n @ a, 0.0, atol=1e-12 * a.sum())
+    # ∫ n nᵀ dA = (4π r²/3) I on a sphere (midpoint rule in θ: O(1/K²))
+    second_moment = (n * a) @ n.T
+    assert np.allclose(second_moment, a.sum() / 3 * np.eye(3), rtol=0, atol=2e-4 * a.sum())
+    assert np.allclose(np.linalg.norm(n, axis=0), 1.0)
+
+
+def test_cap_search_matches_brute_force():
+    rng = np.random.default_rng(7)
+    for elements in (300, 20_000):
+        surface = HeadSurface.build(R_H, elements)
+        axes = [np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, -1.0])]
+        axes += list(rng.normal(size=(200, 3)))
+        for axis in axes:
+            axis = axis / np.linalg.norm(axis)
+            for cos_half in (-1.5, -0.3, 0.4, 0.95, 0.9999, 1.01):
+                found = np.sort(surface.cap(axis, cos_half))
+                assert np.array_equal(found, np.flatnonzero(surface.normals.T @ axis > cos_half))
+
+
+@pytest.mark.parametrize("depth", [0.05e-3, 0.10e-3, 0.165e-3])
+def test_force_matches_axisymmetric_quadrature(contact, depth):
+    """Inside the fossa the normal force is the layer pressure integrated over the penetrating
+    cap: the element sum agrees with an adaptive quadrature, whatever the humerus rotation."""
+    reference = axisymmetric_force(contact.layer, depth)
+    for seed in range(3):
+        rotation = Rotation.random(random_state=seed).as_matrix()
+        result = contact.evaluate([0.0, 0.0, depth], rotation)
+        assert -result.force[2] == pytest.approx(reference, rel=6e-3)
+        assert np.linalg.norm(result.force[:2]) < 3e-3 * reference
+        assert np.linalg.norm(result.moment) < 1e-4 * reference * R_H
+        # the deepest element centre lies within a fraction of the 0.75 mm spacing of the axis
+        assert depth * 0.99 < result.penetration <= depth
+        assert result.max_strain == result.penetration / contact.parameters.layer_thickness
+
+
+def test_resolution_converges(generic_model):
+    """The default element count against four times as many, at the arm-weight load."""
+    coarse = HumeralHeadContact(generic_model.glenoid).evaluate([0.0, 0.0, 0.165e-3])
+    fine = HumeralHeadContact(generic_model.glenoid,
+                              ContactParameters(elements=80_000)).evaluate([0.0, 0.0, 0.165e-3])
+    assert coarse.force[2] == pytest.approx(fine.force[2], rel=5e-3)
+    assert coarse.area == pytest.approx(fine.area, rel=2e-2)
+
+
+@pytest.mark.parametrize("translation", [[0.3e-3, -0.2e-3, 0.1e-3], [4e-3, 2e-3, 0.8e-3],
+                                         [9e-3, -4e-3, 1.2e-3]])
+def test_elastic_force_and_moment_are_minus_the_energy_gradient(elastic, translation):
+    """Without damping the contact is conservative, also where the patch overlaps the fossa rim
+    (the last two states): force = -∂V/∂translation, moment = -∂V/∂rotation (central
+    differences of the stored energy V)."""
+    rotation = Rotation.from_rotvec([0.3, -0.2, 0.5]).as_matrix()
+    translation = np.array(translation)
+    result = elastic.evaluate(translation, rotation)
+    force, moment = np.zeros(3), np.zeros(3)
+    for k in range(3):
+        step = np.zeros(3)
+        step[k] = 1e-8
+        force[k] = -(elastic.evaluate(translation + step, rotation).elastic_energy
+                     - elastic.evaluate(translation - step, rotation).elastic_energy) / 2e-8
+        turn = Rotation.from_rotvec(step * 100.0).as_matrix()  # 1e-6 rad
+        moment[k] = -(elastic.evaluate(translation, turn @ rotation).elastic_energy
+                      - elastic.evaluate(translation, turn.T @ rotation).elastic_energy) / 2e-6
+    assert np.allclose(result.force, force, rtol=1e-6, atol=1e-6 * np.linalg.norm(force))
+    assert np.allclose(result.moment, moment, rtol=1e-4, atol=1e-4 * np.abs(moment).max())
+
+
+def test_damping_dissipates(contact, elastic):
+    """The viscous wrench's power is minus the reported dissipation, which is never negative:
+    the damping sign of Eq 3.5 as printed would make this power positive."""
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        translation = np.array([*rng.uniform(-4e-3, 4e-3, 2), rng.uniform(0.05e-3, 0.8e-3)])
+        rotation = Rotation.random(random_state=rng.integers(1 << 30)).as_matrix()
+        velocity, omega = rng.normal(scale=0.02, size=3), rng.normal(scale=2.0, size=3)
+        moving = contact.evaluate(translation, rotation, velocity, omega)
+        still = elastic.evaluate(translation, rotation, velocity, omega)
+        power = (moving.force - still.force) @ velocity + (moving.moment - still.moment) @ omega
+        assert moving.dissipation >= 0.0
+        assert power == pytest.approx(-moving.dissipation, rel=1e-9, abs=1e-15)
+    pressing = contact.evaluate([0.0, 0.0, 0.2e-3], velocity=[0.0, 0.0, 0.01])
+    leaving = contact.evaluate([0.0, 0.0, 0.2e-3], velocity=[0.0, 0.0, -0.01])
+    resting = contact.evaluate([0.0, 0.0, 0.2e-3])
+    assert pressing.force[2] < resting.force[2] < leaving.force[2] < 0.0
+
+
+def test_penetration_sign_and_fossa_restriction(contact):
+    # the reference posture just touches: r_g - r_h between the centres, no force
+    assert contact.evaluate([0.0, 0.0, 0.0]).elements == 0
+    # head moved medially (into the fossa): the layer pushes it back laterally (-z)
+    pushed = contact.evaluate([0.0, 0.0, 0.3e-3])
+    assert pushed.force[2] < 0 and pushed.elements > 0
+    assert pushed.center_of_pressure[2] == pytest.approx(R_H, abs=1e-4)  # on the fossa, medial
+    # beyond the glenoid-sphere centre laterally, the mirror cap is not glenoid: no contact
+    assert contact.evaluate([0.0, 0.0, -6e-3]).elements == 0
+    # a head dislocated inferiorly and laterally touches nothing, although the mirror cap of
+    # its penetration test (|ˢh| > r_g) is large: only the fossa counts
+    assert contact.evaluate([-25e-3, 0.0, -10e-3]).elements == 0
+    # elements searched stay within a few times those in contact, not the whole sphere
+    axis, cos_half = contact._search_cap(np.array([0, 0, 2.8e-3]), 2.8e-3, np.eye(3))
+    searched = contact.surface.cap(axis, cos_half).size
+    assert searched < 2 * contact.evaluate([0.0, 0.0, 0.8e-3]).elements
+    assert searched < 0.2 * contact.surface.areas.size
+
+
+@pytest.mark.parametrize("field, value", [("aggregate_modulus", 0.0), ("layer_thickness", -1.0),
+                                          ("damping", -1.0), ("elements", 10),
+                                          ("elements", 2.5e4), ("strain_limit", 1.0),
+                                          ("switch_width", 4e-3), ("rim_width", 1.5)])
+def test_parameter_errors_name_the_field(field, value):
+    with pytest.raises(InvalidParameterError, match=field):
+        ContactParameters(**{field: value})
+
+
+def test_head_must_fit_in_the_glenoid(generic_model):
+    from dataclasses import replace
+
+    with pytest.raises(InvalidParameterError, match="glenoid radius"):
+        HumeralHeadContact(replace(generic_model.glenoid, glenoid_radius=0.029))
