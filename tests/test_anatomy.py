@@ -41,6 +41,13 @@ def test_strings_stay_out_of_the_humeral_head(motion_check):
     assert motion_check.head_depth < 0.003, motion_check
 
 
+def frame_at(samples: int, degrees: float) -> int:
+    """The sample of a 0→150° preset (rest-to-rest quintic in time) nearest `degrees`."""
+    s = np.linspace(0.0, 1.0, samples)
+    elevation = 150.0 * (10 * s**3 - 15 * s**4 + 6 * s**5)
+    return int(np.argmin(np.abs(elevation - degrees)))
+
+
 # (muscle, coordinate, sign, band at 0-30° and 60-90° humerothoracic elevation, mm):
 # reference/moment_arms.md, glenohumeral rows (scapular plane; "external rotation" = -internal)
 BANDS = [
@@ -61,9 +68,10 @@ def test_glenohumeral_moment_arms_in_published_bands(paths, muscle, coordinate, 
     motion = preset_motion("scapular-abduction", samples=151)  # 1° of elevation per sample
     cols = [i for i, n in enumerate(paths.string_names) if n.rsplit("_", 1)[0] == muscle]
     row = COORDINATES.index(coordinate)
-    for frames, (lo, hi) in (((0, 30), early), ((60, 90), late)):
-        mean = np.mean([sign * paths.moment_arms(motion.q[f])[row, cols].mean() * 1e3
-                        for f in frames])
+    # elevation 0 is the Z-Y-Z singularity, where the elevation axis is undefined: start at 15°
+    for frames, (lo, hi) in (((15, 30), early), ((60, 90), late)):
+        mean = np.mean([sign * paths.moment_arms(motion.q[frame_at(151, a)])[row, cols].mean()
+                        * 1e3 for a in frames])
         assert lo - TOLERANCE_MM <= mean <= hi + TOLERANCE_MM, (muscle, frames, mean)
 
 
