@@ -21,6 +21,7 @@ from shoulder_mj.export import MJCF_FILE, URDF_FILE, export_model
 from shoulder_mj.export.mjcf import mjcf_string
 from shoulder_mj.export.urdf import urdf_string
 from shoulder_mj.markers import MarkerTrajectories, write_trc
+from shoulder_mj.model import load_model
 from shoulder_mj.names import COORDINATES
 from shoulder_mj.scaling import (
     GLENOID_POINTS,
@@ -34,7 +35,7 @@ from shoulder_mj.scaling import (
 from shoulder_mj.skeleton import Skeleton
 from shoulder_mj.subject import Subject, generic_subject, read_subject
 
-GENERIC_WIDTH = 0.329178242  # the data file's shoulder width, 2 |AA_x|
+GENERIC_WIDTH = load_model().subject["shoulder_width_m"]  # the data file's, 2 |AA_x|
 
 
 def _subject(**changes) -> Subject:

@@ -92,6 +92,11 @@ class Mobl:
     def site(self, name: str) -> np.ndarray:
         return self._to_thorax(self.data.site_xpos[self.model.site(name).id])
 
+    def joint_axis(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """A hinge's anchor and unit axis in the thorax frame."""
+        j = self.model.joint(name).id
+        return self._to_thorax(self.data.xanchor[j]), self._to_thorax(self.data.xaxis[j])
+
     def site_body(self, name: str) -> str:
         return self.model.body(self.model.site_bodyid[self.model.site(name).id]).name
 
@@ -160,10 +165,16 @@ def extract_landmarks(mobl: Mobl) -> tuple[dict[str, np.ndarray], dict[str, str]
     how["TS"] = "most medial vertex of the scapula mesh above the spine root level (medial border)"
     lm["GH"] = mobl.body("humerus_r")
     how["GH"] = f"glenohumeral rotation centre (humeral head sphere centre) of {MYO}"
-    lm["EL"] = mobl.site("Elbow_Lateral_marker_r")
-    how["EL"] = f"lateral epicondyle marker of {MYO}"
-    lm["EM"] = mobl.site("Elbow_Medial_marker_r")
-    how["EM"] = f"medial epicondyle marker of {MYO}"
+    # The epicondyles lie on the humero-ulnar flexion axis within a few millimetres; putting
+    # them on MoBL's axis makes this model's elbow hinge (through HU along EM->EL, Eq 2.1)
+    # MoBL's, whose elbow muscle paths were built and validated about it (Holzbaur 2005).
+    axis_point, axis = mobl.joint_axis("elbow_flexion_r")
+    for code, marker, side in (("EL", "Elbow_Lateral_marker_r", "lateral"),
+                               ("EM", "Elbow_Medial_marker_r", "medial")):
+        p = mobl.site(marker)
+        lm[code] = axis_point + axis * ((p - axis_point) @ axis)
+        how[code] = (f"{side} epicondyle marker of {MYO} projected onto MoBL's elbow flexion "
+                     "axis")
     lm["HU"] = 0.5 * (lm["EM"] + lm["EL"])
     how["HU"] = "midpoint of EM and EL (SPEC §1)"
     lm["US"] = mobl.site("Ulna_marker_r")
@@ -654,7 +665,7 @@ def fmt(v) -> str:
     if isinstance(v, (int, np.integer)):
         return str(int(v))
     if isinstance(v, (float, np.floating)):
-        return repr(round(float(v), 9))
+        return repr(round(float(v), 12))
     if isinstance(v, dict):
         return "{ " + ", ".join(f"{k} = {fmt(x)}" for k, x in v.items()) + " }"
     return "[" + ", ".join(fmt(x) for x in v) + "]"

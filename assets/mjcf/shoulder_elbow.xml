@@ -13,328 +13,328 @@
   </visual>
   <worldbody>
     <body name="thorax" pos="0 0 0">
-      <geom name="thorax_bone_IJ_PX" type="capsule" size="0.006" fromto="0 0 0 -2.107e-05 0.059769412 -0.17888683" rgba="0.9 0.87 0.78 1" />
-      <geom name="thorax_bone_C7_T8" type="capsule" size="0.006" fromto="2.107e-05 -0.086044068 0.05956172 2.107e-05 -0.118337812 -0.17888683" rgba="0.9 0.87 0.78 1" />
-      <body name="clavicle" pos="0.025571314 0.000353181 0.011982976" quat="0.995944049767 -0.00384705828284 -0.0729560185069 -0.0525173232355">
-        <inertial pos="0.0558865060403 -0.00743059036819 -0.00107933761304" mass="0.1539" fullinertia="1.60948157093e-05 0.000177270825886 0.000184281358405 2.37944195966e-05 -1.00778480625e-05 3.06030925605e-06" />
+      <geom name="thorax_bone_IJ_PX" type="capsule" size="0.006" fromto="0 0 0 -2.0492978e-05 0.058131802452 -0.173985548694" rgba="0.9 0.87 0.78 1" />
+      <geom name="thorax_bone_C7_T8" type="capsule" size="0.006" fromto="2.0492988e-05 -0.083686565174 0.057929801118 2.0492988e-05 -0.115095500004 -0.173985548694" rgba="0.9 0.87 0.78 1" />
+      <body name="clavicle" pos="0.024870691185 0.000343504138 0.011654657171" quat="0.995944049816 -0.0038470581891 -0.072956019038 -0.0525173215761">
+        <inertial pos="0.054355283596 -0.0072270018827 -0.00104976492749" mass="0.1539" fullinertia="1.52251020684e-05 0.000167690065103 0.000174321192829 2.25087262343e-05 -9.53309850125e-06 2.89514325128e-06" />
         <joint name="sc_axial_rotation" type="hinge" axis="1 0 0" range="-0.523598775598 1.0471975512" />
         <joint name="sc_elevation" type="hinge" axis="0 -1 0" range="-0.349065850399 0.872664625997" />
         <joint name="sc_protraction" type="hinge" axis="0 0 1" range="-0.698131700798 0.698131700798" />
-        <geom name="clavicle_bone_SC_AC" type="capsule" size="0.006" fromto="0 0 0 0.138186864336 -5.51668776519e-19 -2.08829277362e-18" rgba="0.9 0.87 0.78 1" />
-        <body name="scapula" pos="0.138186864336 -5.51668776519e-19 -2.08829277362e-18" quat="0.956435062564 -0.0692762866107 -0.160505160976 0.233818007245">
-          <inertial pos="-0.077196331465 -0.0230559208013 -0.0175534764747" mass="0.7011" fullinertia="0.000626222997128 0.00122844513054 0.000998638872332 -0.000207671812674 -0.00023259793431 -2.49677765352e-05" />
+        <geom name="clavicle_bone_SC_AC" type="capsule" size="0.006" fromto="0 0 0 0.134400712026 -3.3241040607e-19 -3.22010436001e-18" rgba="0.9 0.87 0.78 1" />
+        <body name="scapula" pos="0.134400712026 -3.3241040607e-19 -3.22010436001e-18" quat="0.95643506345 -0.0692762851248 -0.160505159037 0.233818005392">
+          <inertial pos="-0.0750812458016 -0.0224242181241 -0.0170725318665" mass="0.7011" fullinertia="0.000592378005836 0.00116205128344 0.000944665715726 -0.000196447658502 -0.000220026949424 -2.36185824698e-05" />
           <joint name="ac_tilt" type="hinge" axis="1 0 0" range="-0.698131700798 0.698131700798" />
           <joint name="ac_upward_rotation" type="hinge" axis="0 -1 0" range="-0.523598775598 1.2217304764" />
           <joint name="ac_protraction" type="hinge" axis="0 0 1" range="-0.698131700798 0.698131700798" />
-          <geom name="scapula_bone_AA_TS" type="capsule" size="0.006" fromto="-0.0168011604201 -0.0412008813096 -0.0106140855104 -0.147556159154 -0.0412008813096 -0.0106140855104" rgba="0.9 0.87 0.78 1" />
-          <geom name="scapula_bone_TS_AI" type="capsule" size="0.006" fromto="-0.147556159154 -0.0412008813096 -0.0106140855104 -0.153108048831 -0.0412008813096 -0.0866346592173" rgba="0.9 0.87 0.78 1" />
-          <geom name="scapula_bone_AI_GC" type="capsule" size="0.006" fromto="-0.153108048831 -0.0412008813096 -0.0866346592173 -0.0357895707612 -0.0108125812901 -0.0203408549899" rgba="0.9 0.87 0.78 1" />
-          <geom name="scapula_bone_AC_AA" type="capsule" size="0.006" fromto="0 0 0 -0.0168011604201 -0.0412008813096 -0.0106140855104" rgba="0.9 0.87 0.78 1" />
-          <body name="humerus" pos="-0.00957616829578 -0.00233789540116 -0.0352127939232" quat="0.955789900274 0.11640744074 0.240083974791 -0.123590692703">
-            <inertial pos="-1.89785318372e-10 -2.62135691879e-10 -0.163768272005" mass="2.052" fullinertia="0.0163909958705 0.0163909957052 0.00323772742423 3.39426015136e-10 1.2878532629e-11 -3.30827086521e-10" />
+          <geom name="scapula_bone_AA_TS" type="capsule" size="0.006" fromto="-0.0163408289139 -0.0400720277287 -0.0103232727254 -0.143513299419 -0.0400720277287 -0.0103232727254" rgba="0.9 0.87 0.78 1" />
+          <geom name="scapula_bone_TS_AI" type="capsule" size="0.006" fromto="-0.143513299419 -0.0400720277287 -0.0103232727254 -0.14891307445 -0.0400720277287 -0.0842609754889" rgba="0.9 0.87 0.78 1" />
+          <geom name="scapula_bone_AI_GC" type="capsule" size="0.006" fromto="-0.14891307445 -0.0400720277287 -0.0842609754889 -0.0348089799605 -0.0105163305847 -0.019783540855" rgba="0.9 0.87 0.78 1" />
+          <geom name="scapula_bone_AC_AA" type="capsule" size="0.006" fromto="0 0 0 -0.0163408289139 -0.0400720277287 -0.0103232727254" rgba="0.9 0.87 0.78 1" />
+          <body name="humerus" pos="-0.00931379297518 -0.0022738404794 -0.0342480069662" quat="0.950898261213 0.118127028369 0.240904130292 -0.154284483986">
+            <inertial pos="3.48424822073e-13 7.12512864472e-13 -0.163768271187" mass="2.052" fullinertia="0.0163909961413 0.0163909961416 0.00323772763315 3.23527700495e-13 8.33357524645e-14 -2.63113599931e-13" />
             <joint name="gh_plane_of_elevation" type="hinge" axis="0 0 1" range="-1.57079632679 2.79252680319" armature="1e-06" />
             <joint name="gh_elevation" type="hinge" axis="0 -1 0" range="-0.174532925199 2.96705972839" armature="1e-06" />
             <joint name="gh_axial_rotation" type="hinge" axis="0 0 1" range="-2.09439510239 1.57079632679" armature="1e-06" />
-            <geom name="humerus_bone_GH_HU" type="capsule" size="0.006" fromto="0 0 0 -4.02796033886e-18 2.5575300888e-19 -0.283728813952" rgba="0.9 0.87 0.78 1" />
-            <geom name="humerus_bone_EM_EL" type="capsule" size="0.006" fromto="-0.041726826498 4.96948844044e-10 -0.287481453787 0.0417268266083 4.96948843275e-10 -0.279976174119" rgba="0.9 0.87 0.78 1" />
-            <body name="ulna" pos="-4.02796033886e-18 2.5575300888e-19 -0.283728813952" quat="0.99835326544 -0.0357901096213 -0.0448022969623 -0.00160612100399">
-              <inertial pos="0.0205934951783 1.62311582229e-10 -0.147261962794" mass="0.90117" fullinertia="0.00593020935026 0.00602732099621 0.00106148265353 -5.23609048598e-11 0.000694435694154 -4.40803774604e-11" />
+            <geom name="humerus_bone_GH_HU" type="capsule" size="0.006" fromto="0 0 0 -2.07271350983e-19 2.88403173739e-19 -0.283728813559" rgba="0.9 0.87 0.78 1" />
+            <geom name="humerus_bone_EM_EL" type="capsule" size="0.006" fromto="-0.0405446800398 4.87684526489e-13 -0.286933636521 0.0405446800399 4.87683744492e-13 -0.280523990598" rgba="0.9 0.87 0.78 1" />
+            <body name="ulna" pos="-2.07271350983e-19 2.88403173739e-19 -0.283728813559" quat="0.997939380885 -0.0506189308738 -0.0393792597882 -0.00199745201419">
+              <inertial pos="0.0231064988927 -2.29438666116e-13 -0.14688862288" mass="0.90117" fullinertia="0.0059050625828 0.00602732125664 0.00108663007556 3.62545461586e-13 0.00077720161799 -4.17506595054e-13" />
               <joint name="elbow_flexion" type="hinge" axis="1 0 0" range="0 2.61799387799" />
-              <geom name="ulna_bone_HU_US" type="capsule" size="0.006" fromto="0 0 0 0.0411869893182 4.96091177511e-10 -0.294523926532" rgba="0.9 0.87 0.78 1" />
-              <body name="radius" pos="0.0418952308087 4.96091174649e-10 6.86769858018e-19" quat="0.743571183117 0.000803956801466 0.000894031267863 0.668655703631">
-                <inertial pos="0.0434386601905 1.9786696573e-12 -0.14295147776" mass="0.55233" fullinertia="0.00343185535782 0.00369416490131 0.000853375740872 -4.57714589052e-11 0.000863230118926 -1.57812186696e-10" />
+              <geom name="ulna_bone_HU_US" type="capsule" size="0.006" fromto="0 0 0 0.0462129977854 5.36983178931e-13 -0.293777245759" rgba="0.9 0.87 0.78 1" />
+              <body name="radius" pos="0.0406711441903 5.36984510771e-13 -1.80433025942e-19" quat="0.723630718644 -0.00650870692987 -0.00682472664745 0.690122918671">
+                <inertial pos="0.0446736139122 5.00937484904e-13 -0.141776410351" mass="0.55233" fullinertia="0.00341389342655 0.00369416464135 0.000871337558093 1.49152906055e-13 0.000889470166147 -2.55535603953e-13" />
                 <joint name="forearm_pronation" type="hinge" axis="0 0 1" range="-1.57079632679 1.57079632679" />
-                <geom name="radius_bone_EL_RS" type="capsule" size="0.006" fromto="0 0 0 0.0868773213792 2.41049918313e-18 -0.285902955461" rgba="0.9 0.87 0.78 1" />
-                <site name="landmark_RS" pos="0.0868773213792 2.41049918313e-18 -0.285902955461" rgba="0.1 0.3 0.9 1" />
-                <geom name="wrap_ecrb_torus_wrap" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0571768150967 -0.0174042232617 -0.31705471919" size="0.002338472" />
-                <geom name="wrap_ecrl_torus_wrap" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.068385816967 -0.0200119458872 -0.316628476476" size="0.009353889" />
-                <geom name="wrap_ecu_torus_wrap" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0017615759017 -0.00759727840789 -0.30840226467" size="0.003507708" />
-                <geom name="wrap_fcr_torus_wrap" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0458982476178 0.0262571311902 -0.309690908186" size="0.001753854" />
-                <geom name="wrap_sup_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0122011524279 0.0146607551225 -0.0744511916926" size="0.009353889 0.023384722" zaxis="0.3554213784 -0.0708248530446 -0.932019036269" />
-                <site name="biceps_short_via6" pos="-0.00333705345216 0.0358614973353 -0.053051270268" group="2" size="0.002" />
-                <site name="biceps_short_1_insertion" pos="0.00418944798932 0.0235558408159 -0.0672176643234" group="2" size="0.002" />
-                <site name="biceps_long_via9" pos="-0.0018711029384 0.0356182074161 -0.0572034753333" group="2" size="0.002" />
-                <site name="biceps_long_1_insertion" pos="0.00418944798932 0.0235558408159 -0.0672176643234" group="2" size="0.002" />
-                <site name="brachioradialis_via2" pos="0.0545424075439 -0.000760818586636 -0.170862411743" group="2" size="0.002" />
-                <site name="brachioradialis_1_insertion" pos="0.0682530374844 0.00552722588049 -0.279475139936" group="2" size="0.002" />
-                <site name="supinator_side1" pos="0.0129274809273 0.00334642219244 -0.0752122663399" group="4" size="0.002" />
-                <site name="supinator_via2" pos="0.0227046379454 0.0261453673512 -0.082629584313" group="2" size="0.002" />
-                <site name="supinator_1_insertion" pos="0.0197886222508 0.0216530266288 -0.0938889617505" group="2" size="0.002" />
-                <site name="pronator_teres_via4" pos="0.0379709196098 0.0133746142677 -0.131254720154" group="2" size="0.002" />
-                <site name="pronator_teres_1_insertion" pos="0.0411387011192 0.00211669571463 -0.149686902581" group="2" size="0.002" />
-                <site name="flexor_carpi_radialis_via2" pos="0.0438885358165 0.0301706181031 -0.277833721216" group="2" size="0.002" />
-                <site name="flexor_carpi_radialis_side3" pos="0.0458982476178 0.0262571311902 -0.309690908186" group="4" size="0.002" />
-                <site name="flexor_carpi_radialis_1_insertion" pos="0.0620038461412 0.00784779948183 -0.343621825991" group="2" size="0.002" />
-                <site name="flexor_carpi_ulnaris_via2" pos="0.0278779263032 0.029106238016 -0.237449230966" group="2" size="0.002" />
-                <site name="flexor_carpi_ulnaris_via3" pos="0.0321306840518 0.0206356584021 -0.283589741436" group="2" size="0.002" />
-                <site name="flexor_carpi_ulnaris_via4" pos="0.0278738923157 0.0283282495071 -0.313469039518" group="2" size="0.002" />
-                <site name="flexor_carpi_ulnaris_1_insertion" pos="0.0249800154727 0.0118636053114 -0.344782059885" group="2" size="0.002" />
-                <site name="extensor_carpi_radialis_longus_via2" pos="0.0506399760929 -0.00575612250815 -0.179766734695" group="2" size="0.002" />
-                <site name="extensor_carpi_radialis_longus_via3" pos="0.0699276974036 -0.00967187715141 -0.298662731997" group="2" size="0.002" />
-                <site name="extensor_carpi_radialis_longus_side4" pos="0.068385816967 -0.0200119458872 -0.316628476476" group="4" size="0.002" />
-                <site name="extensor_carpi_radialis_longus_1_insertion" pos="0.069074712785 -0.00369451985406 -0.347056414499" group="2" size="0.002" />
-                <site name="extensor_carpi_radialis_brevis_via1" pos="0.0468839352576 -0.00128622964209 -0.175430166186" group="2" size="0.002" />
-                <site name="extensor_carpi_radialis_brevis_via2" pos="0.0612543882187 -0.0138884642599 -0.289073631733" group="2" size="0.002" />
-                <site name="extensor_carpi_radialis_brevis_side3" pos="0.0571768150967 -0.0174042232617 -0.31705471919" group="4" size="0.002" />
-                <site name="extensor_carpi_radialis_brevis_1_insertion" pos="0.0541311581396 -0.00730127582385 -0.33654590482" group="2" size="0.002" />
-                <site name="extensor_carpi_ulnaris_via4" pos="0.0031829454891 -0.00834484815885 -0.291114033809" group="2" size="0.002" />
-                <site name="extensor_carpi_ulnaris_side5" pos="0.0017615759017 -0.00759727840789 -0.30840226467" group="4" size="0.002" />
-                <site name="extensor_carpi_ulnaris_1_insertion" pos="0.0222627985833 0.00441797065033 -0.340977347813" group="2" size="0.002" />
+                <geom name="radius_bone_EL_RS" type="capsule" size="0.006" fromto="0 0 0 0.0893472278254 2.58045398328e-18 -0.283552820703" rgba="0.9 0.87 0.78 1" />
+                <site name="landmark_RS" pos="0.0893472278254 2.58045398328e-18 -0.283552820703" rgba="0.1 0.3 0.9 1" />
+                <geom name="wrap_ecrb_torus_wrap" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0592744960699 -0.0176587122602 -0.316281904729" size="0.002408976716" />
+                <geom name="wrap_ecrl_torus_wrap" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0708160512699 -0.0203383854446 -0.315687592559" size="0.009635906865" />
+                <geom name="wrap_ecu_torus_wrap" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.00204572207897 -0.00769173750569 -0.308167200256" size="0.003613465074" />
+                <geom name="wrap_fcr_torus_wrap" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0474911126656 0.0272360225524 -0.308462157067" size="0.001806732537" />
+                <geom name="wrap_sup_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.00901622390574 0.0130110831937 -0.066822115576" size="0.009635906865 0.024089767162" zaxis="0.369986778761 -0.0618506582397 -0.92697587866" />
+                <site name="biceps_short_via6" pos="-0.00735551860352 0.0346308864688 -0.0448281490272" group="2" size="0.002" />
+                <site name="biceps_short_1_insertion" pos="0.000638021532444 0.0220972501044 -0.0594156548581" group="2" size="0.002" />
+                <site name="biceps_long_via9" pos="-0.00577858827403 0.0344213329212 -0.0490835964761" group="2" size="0.002" />
+                <site name="biceps_long_1_insertion" pos="0.000638021531946 0.0220972501039 -0.0594156548581" group="2" size="0.002" />
+                <site name="brachioradialis_via2" pos="0.054194361758 -0.00191348951514 -0.165590308593" group="2" size="0.002" />
+                <site name="brachioradialis_1_insertion" pos="0.0700544508218 0.00561455290484 -0.277178927121" group="2" size="0.002" />
+                <site name="supinator_side1" pos="0.00978899789668 0.00136409156775 -0.0677022502171" group="4" size="0.002" />
+                <site name="supinator_via2" pos="0.0199538409481 0.0249295365772 -0.0749673332349" group="2" size="0.002" />
+                <site name="supinator_1_insertion" pos="0.0171360691417 0.0204067624461 -0.0866539873669" group="2" size="0.002" />
+                <site name="pronator_teres_via4" pos="0.0364735821321 0.0122533639026 -0.124926696863" group="2" size="0.002" />
+                <site name="pronator_teres_1_insertion" pos="0.0400449107918 0.000835630776334 -0.143967944531" group="2" size="0.002" />
+                <site name="flexor_carpi_radialis_via2" pos="0.0449050265764 0.0309610528016 -0.275644857983" group="2" size="0.002" />
+                <site name="flexor_carpi_radialis_side3" pos="0.0474911126656 0.0272360225524 -0.308462157067" group="4" size="0.002" />
+                <site name="flexor_carpi_radialis_1_insertion" pos="0.0646455140459 0.00861192570935 -0.343327057913" group="2" size="0.002" />
+                <site name="flexor_carpi_ulnaris_via2" pos="0.0277661629246 0.0294636113915 -0.234317121698" group="2" size="0.002" />
+                <site name="flexor_carpi_ulnaris_via3" pos="0.0328970803857 0.0211828874062 -0.281853376503" group="2" size="0.002" />
+                <site name="flexor_carpi_ulnaris_via4" pos="0.0289840122495 0.0293884987892 -0.312623510107" group="2" size="0.002" />
+                <site name="flexor_carpi_ulnaris_1_insertion" pos="0.0265243118848 0.0127246084836 -0.34507885847" group="2" size="0.002" />
+                <site name="extensor_carpi_radialis_longus_via2" pos="0.0503232792708 -0.00697780468856 -0.174871955604" group="2" size="0.002" />
+                <site name="extensor_carpi_radialis_longus_via3" pos="0.0721042863497 -0.00985721205428 -0.297059822345" group="2" size="0.002" />
+                <site name="extensor_carpi_radialis_longus_side4" pos="0.0708160512699 -0.0203383854446 -0.315687592559" group="4" size="0.002" />
+                <site name="extensor_carpi_radialis_longus_1_insertion" pos="0.0719965108861 -0.00323835681695 -0.346861058127" group="2" size="0.002" />
+                <site name="extensor_carpi_radialis_brevis_via1" pos="0.0463799021928 -0.00241833926368 -0.170423112758" group="2" size="0.002" />
+                <site name="extensor_carpi_radialis_brevis_via2" pos="0.0630211613907 -0.0143005792514 -0.287362863734" group="2" size="0.002" />
+                <site name="extensor_carpi_radialis_brevis_side3" pos="0.0592744960699 -0.0176587122602 -0.316281904729" group="4" size="0.002" />
+                <site name="extensor_carpi_radialis_brevis_1_insertion" pos="0.0564394112323 -0.00706828230915 -0.336310030757" group="2" size="0.002" />
+                <site name="extensor_carpi_ulnaris_via4" pos="0.00323287574124 -0.00862563906122 -0.290344947785" group="2" size="0.002" />
+                <site name="extensor_carpi_ulnaris_side5" pos="0.00204572207897 -0.00769173750569 -0.308167200256" group="4" size="0.002" />
+                <site name="extensor_carpi_ulnaris_1_insertion" pos="0.0236725641326 0.00501589567556 -0.341274772133" group="2" size="0.002" />
               </body>
-              <site name="landmark_US" pos="0.0411869893182 4.96091177511e-10 -0.294523926532" rgba="0.1 0.3 0.9 1" />
-              <site name="triceps_long_1_insertion" pos="-0.00248958530144 -0.019057870228 0.00187680990945" group="2" size="0.002" />
-              <site name="triceps_medial_1_insertion" pos="-0.00248958530144 -0.019057870228 0.00187680990945" group="2" size="0.002" />
-              <site name="triceps_lateral_1_insertion" pos="-0.00248958530144 -0.019057870228 0.00187680990945" group="2" size="0.002" />
-              <site name="brachialis_1_insertion" pos="3.10096007328e-05 0.00503119144383 -0.036973090479" group="2" size="0.002" />
-              <site name="supinator_1_origin" pos="0.0204936867471 -0.00867785846024 -0.0504576043483" group="2" size="0.002" />
-              <site name="pronator_teres_via2" pos="-0.016636506762 0.0212423452583 -0.0466525455248" group="2" size="0.002" />
-              <site name="pronator_teres_via3" pos="-0.00379025443806 0.0264140086008 -0.083849594095" group="2" size="0.002" />
-              <site name="extensor_carpi_ulnaris_via1" pos="0.0314313279119 -0.0103336175788 -0.0489063827583" group="2" size="0.002" />
-              <site name="extensor_carpi_ulnaris_via2" pos="0.0289185407265 -0.0121396670485 -0.0750652941752" group="2" size="0.002" />
-              <site name="extensor_carpi_ulnaris_via3" pos="0.0313604271588 -0.0105565149594 -0.123632735893" group="2" size="0.002" />
+              <site name="landmark_US" pos="0.0462129977854 5.36983178931e-13 -0.293777245759" rgba="0.1 0.3 0.9 1" />
+              <site name="triceps_long_1_insertion" pos="-0.00141064098969 -0.0272096396115 0.0105782228722" group="2" size="0.002" />
+              <site name="triceps_medial_1_insertion" pos="-0.00141064098969 -0.0272096396115 0.0105782228722" group="2" size="0.002" />
+              <site name="triceps_lateral_1_insertion" pos="-0.00141064098969 -0.0272096396115 0.0105782228722" group="2" size="0.002" />
+              <site name="brachialis_1_insertion" pos="0.000207014467213 -0.00164023011827 -0.0290176094284" group="2" size="0.002" />
+              <site name="supinator_1_origin" pos="0.0222684831174 -0.0142552471376 -0.0428345114271" group="2" size="0.002" />
+              <site name="pronator_teres_via2" pos="-0.017802426977 0.0141659347712 -0.0389649321648" group="2" size="0.002" />
+              <site name="pronator_teres_via3" pos="-0.00442419734661 0.0208910166986 -0.0770124898028" group="2" size="0.002" />
+              <site name="extensor_carpi_ulnaris_via1" pos="0.0335964533676 -0.0153121627272 -0.0411089822432" group="2" size="0.002" />
+              <site name="extensor_carpi_ulnaris_via2" pos="0.0314671411203 -0.0168879090191 -0.0681148728714" group="2" size="0.002" />
+              <site name="extensor_carpi_ulnaris_via3" pos="0.0345175447155 -0.0143018125728 -0.118076557281" group="2" size="0.002" />
             </body>
             <geom name="humeral_head" type="sphere" pos="0 0 0" size="0.03" rgba="0.9 0.87 0.78 0.6" />
             <site name="landmark_GH" pos="0 0 0" rgba="0.1 0.3 0.9 1" />
-            <site name="landmark_EM" pos="-0.041726826498 4.96948844044e-10 -0.287481453787" rgba="0.1 0.3 0.9 1" />
-            <site name="landmark_EL" pos="0.0417268266083 4.96948843275e-10 -0.279976174119" rgba="0.1 0.3 0.9 1" />
-            <site name="landmark_HU" pos="-4.02796033886e-18 2.5575300888e-19 -0.283728813952" rgba="0.1 0.3 0.9 1" />
-            <geom name="wrap_biclong_ellipsoid_biclong" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0017930841609 0.00313523988707 0.00156471361583" size="0.02006695" />
-            <geom name="wrap_delt1hh_ellipsoid_delt1" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.0108018440193 -0.0270791431051 -0.00783163446769" size="0.029825507" />
-            <geom name="wrap_delt2hum_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.00552839738993 0.000928525798949 -0.0959785872159" size="0.010936488 0.120401699" zaxis="0.0615894541669 -0.0287261309994 -0.99768810183" />
-            <geom name="wrap_elbow_bic_brd_ellipsoid_bicshort" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0436294781176 -0.00247189624217 -0.290073632004" size="0.016340417" />
-            <geom name="wrap_elbow_pt_ecrl_wrap" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0177193763758 -0.00755905754058 -0.300470924354" size="0.027090382" />
-            <geom name="wrap_elbow_pt_fcu_wrap" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.0205808580641 -0.00329384457531 -0.292149002587" size="0.015050212" />
-            <geom name="wrap_elbowbicbrd_ellipsoid_wrap" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0668114228454 -0.00601714860168 -0.287263511024" size="0.015050212 0.100334749" zaxis="0.984926521129 0.0289543924002 0.170532668827" />
+            <site name="landmark_EM" pos="-0.0405446800398 4.87684526489e-13 -0.286933636521" rgba="0.1 0.3 0.9 1" />
+            <site name="landmark_EL" pos="0.0405446800399 4.87683744492e-13 -0.280523990598" rgba="0.1 0.3 0.9 1" />
+            <site name="landmark_HU" pos="-2.07271350983e-19 2.88403173739e-19 -0.283728813559" rgba="0.1 0.3 0.9 1" />
+            <geom name="wrap_biclong_ellipsoid_biclong" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.00156363838916 0.00317563576795 0.00145815676315" size="0.019517139758" />
+            <geom name="wrap_delt1hh_ellipsoid_delt1" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.00894410691283 -0.0270531115839 -0.0070833480506" size="0.029008324822" />
+            <geom name="wrap_delt2hum_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.00510474592203 -0.000557312557925 -0.0933668739459" size="0.010636841168 0.117102838546" zaxis="0.060946953707 -0.0440162035616 -0.997170016927" />
+            <geom name="wrap_elbow_bic_brd_ellipsoid_bicshort" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0418695617069 -0.00525808464873 -0.282171552604" size="0.015892709319" />
+            <geom name="wrap_elbow_pt_ecrl_wrap" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0169841653067 -0.0118804501632 -0.292103963253" size="0.026348138673" />
+            <geom name="wrap_elbow_pt_fcu_wrap" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.0204287933121 -0.00979103400414 -0.283964477978" size="0.014637854818" />
+            <geom name="wrap_elbowbicbrd_ellipsoid_wrap" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0645870990406 -0.0073128981171 -0.279449726619" size="0.014637854818 0.097585698788" zaxis="0.981860718813 0.0904449640815 0.166641043335" />
             <geom name="wrap_humeral_head" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0 0 0" size="0.022" />
-            <geom name="wrap_lat_tmaj2hh_sphere" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.00459579535534 -0.00210803908944 0.0094573227287" size="0.030100425" />
-            <geom name="wrap_pec12hum_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.000778398288211 0.00184009646729 -0.0509989279351" size="0.009030127 0.035117162" zaxis="0.0471610509103 -0.0849267726397 -0.995270454985" />
-            <geom name="wrap_pec1hh_ellipsoid_pecm1" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.00219001200127 0.00154825787136 -0.00392624490013" size="0.022228662" />
-            <geom name="wrap_pec23hh_sphere" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.00144321594568 -0.00851780134424 0.00210257741843" size="0.02006695" />
-            <geom name="wrap_subscap_ellipsoid_subsc" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.00585715743078 0.00347933788276 -0.00343204511715" size="0.017230386" />
-            <geom name="wrap_supsp_ellipsoid_supsp" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.00173122024358 0.00093894014866 0.00831086255818" size="0.02028277" />
-            <geom name="wrap_tmaj_lat_pec_corbhh_sphere" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0045042411687 0.000270971754409 0.0353495143083" size="0.030100425" />
-            <geom name="wrap_tmaj_lathum_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.00343916007866 0.00100726930052 -0.0446514789416" size="0.007023432 0.02006695" zaxis="0.0714930524791 -0.073785562692 -0.994708215602" />
-            <geom name="wrap_tri_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.407071929332 0.0474334964611 -0.311481496004" size="0.01605356 0.050167374" zaxis="0.976310926276 -0.114327760783 0.183701220322" />
-            <geom name="wrap_trilonghh_ellipsoid_trilong" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0 0 0" size="0.02006695" />
-            <site name="pectoralis_major_clavicular_side2" pos="-0.00252064517601 0.00285211921237 -0.0255297835756" group="4" size="0.002" />
-            <site name="pectoralis_major_clavicular_via3" pos="0.0111192076211 0.0199827525363 -0.0196896138931" group="2" size="0.002" />
-            <site name="pectoralis_major_clavicular_1_insertion" pos="0.010921123051 0.0105136156489 -0.0416802193344" group="2" size="0.002" />
-            <site name="pectoralis_major_sternal_via4" pos="0.0046615936188 0.0201698655679 -0.0399348451181" group="2" size="0.002" />
-            <site name="pectoralis_major_sternal_side5" pos="0.0964121424093 0.0822541983796 0.0430793344696" group="4" size="0.002" />
-            <site name="pectoralis_major_sternal_1_insertion" pos="0.019134200015 0.0164718980914 -0.0392412951905" group="2" size="0.002" />
-            <site name="pectoralis_major_sternal_2_insertion" pos="0.0111305473772 0.0115485771876 -0.0426621797136" group="2" size="0.002" />
-            <site name="pectoralis_major_sternal_3_insertion" pos="0.00312689473942 0.00662525628371 -0.0460830642368" group="2" size="0.002" />
-            <site name="pectoralis_major_ribs_via4" pos="-0.000511228570579 0.0160656441787 -0.0454311450536" group="2" size="0.002" />
-            <site name="pectoralis_major_ribs_1_insertion" pos="0.0131180384452 0.0182688090092 -0.0411832436141" group="2" size="0.002" />
-            <site name="pectoralis_major_ribs_2_insertion" pos="0.00851082583635 0.00479436793251 -0.0458963147873" group="2" size="0.002" />
-            <site name="latissimus_dorsi_thoracic_via5" pos="-0.0123840276458 -0.00423562721906 -0.0269023928894" group="2" size="0.002" />
-            <site name="latissimus_dorsi_thoracic_side6" pos="0.0642121606045 -0.0179687165439 -0.0228527948958" group="4" size="0.002" />
-            <site name="latissimus_dorsi_thoracic_1_insertion" pos="-0.00771093935081 0.01381802829 -0.03320486621" group="2" size="0.002" />
-            <site name="latissimus_dorsi_thoracic_2_insertion" pos="4.99144168829e-05 0.00810640994003 -0.0358781724048" group="2" size="0.002" />
-            <site name="latissimus_dorsi_lumbar_via5" pos="-0.0145337595633 -0.0062361688424 -0.0428996009864" group="2" size="0.002" />
-            <site name="latissimus_dorsi_lumbar_side6" pos="0.070942640669 0.06355157059 0.0285205026972" group="4" size="0.002" />
-            <site name="latissimus_dorsi_lumbar_1_insertion" pos="-0.00321219225916 0.010053913937 -0.0410966199959" group="2" size="0.002" />
-            <site name="latissimus_dorsi_iliac_via5" pos="-0.0136552925474 -0.010353794081 -0.0442908159936" group="2" size="0.002" />
-            <site name="latissimus_dorsi_iliac_side6" pos="0.070942640669 0.06355157059 0.0285205026972" group="4" size="0.002" />
-            <site name="latissimus_dorsi_iliac_1_insertion" pos="-0.00106995048513 0.0122418724236 -0.0395201514516" group="2" size="0.002" />
-            <site name="deltoid_clavicular_side2" pos="-0.00446371697552 0.00124225508338 -0.0387461665752" group="4" size="0.002" />
-            <site name="deltoid_clavicular_via3" pos="0.00226819802358 0.0159443401157 -0.10375621406" group="2" size="0.002" />
-            <site name="deltoid_clavicular_1_insertion" pos="0.0145692282747 0.00967570205334 -0.118472635941" group="2" size="0.002" />
-            <site name="deltoid_clavicular_2_insertion" pos="0.0120842816849 0.00748853070855 -0.118863064168" group="2" size="0.002" />
-            <site name="deltoid_clavicular_3_insertion" pos="0.00959933509509 0.00530135936377 -0.119253492395" group="2" size="0.002" />
-            <site name="deltoid_acromial_via3" pos="-0.0265371065176 0.00911638278895 -0.0657086648265" group="2" size="0.002" />
-            <site name="deltoid_acromial_side4" pos="0.121351488179 0.0983189377477 0.0179606414401" group="4" size="0.002" />
-            <site name="deltoid_acromial_1_insertion" pos="0.012979612705 0.00670840474889 -0.13602839732" group="2" size="0.002" />
-            <site name="deltoid_acromial_2_insertion" pos="0.0124061624614 0.00427735861663 -0.13613408554" group="2" size="0.002" />
-            <site name="deltoid_acromial_3_insertion" pos="0.0118327122178 0.00184631248436 -0.136239773759" group="2" size="0.002" />
-            <site name="deltoid_acromial_4_insertion" pos="0.0112592619742 -0.0005847336479 -0.136345461979" group="2" size="0.002" />
-            <site name="deltoid_scapular_1_insertion" pos="0.0103243666693 0.000588284283874 -0.0764141777533" group="2" size="0.002" />
-            <site name="deltoid_scapular_2_insertion" pos="0.0127792853319 0.000454664969154 -0.075960834084" group="2" size="0.002" />
-            <site name="deltoid_scapular_3_insertion" pos="0.0152342039944 0.000321045654435 -0.0755074904147" group="2" size="0.002" />
-            <site name="deltoid_scapular_4_insertion" pos="0.017689122657 0.000187426339716 -0.0750541467454" group="2" size="0.002" />
-            <site name="supraspinatus_side1" pos="0.0282268280079 -0.000794660507159 0.009761478238" group="4" size="0.002" />
-            <site name="supraspinatus_1_insertion" pos="0.0261739100872 -0.00237290977886 0.0106194095306" group="2" size="0.002" />
-            <site name="supraspinatus_2_insertion" pos="0.0251158442124 0.00189291790467 0.013003358824" group="2" size="0.002" />
-            <site name="infraspinatus_1_insertion" pos="0.0238788093892 -0.0114680472607 0.00338731752455" group="2" size="0.002" />
-            <site name="infraspinatus_2_insertion" pos="0.0231920046263 -0.0115170907919 0.00596355608149" group="2" size="0.002" />
-            <site name="infraspinatus_3_insertion" pos="0.0225051998635 -0.0115661343231 0.00853979463843" group="2" size="0.002" />
-            <site name="subscapularis_side2" pos="-0.00897120530584 0.0156002043051 0.010533627672" group="4" size="0.002" />
-            <site name="subscapularis_1_insertion" pos="-0.0137165491368 0.0124417926399 0.0113840387803" group="2" size="0.002" />
-            <site name="subscapularis_2_insertion" pos="-0.0120795731042 0.0155179954555 0.00779833287924" group="2" size="0.002" />
-            <site name="subscapularis_3_insertion" pos="-0.0104425970716 0.018594198271 0.00421262697813" group="2" size="0.002" />
-            <site name="teres_minor_1_insertion" pos="0.0223345779023 -0.00378161287007 -0.0116321383159" group="2" size="0.002" />
-            <site name="teres_major_side2" pos="-0.0115441777576 -0.0117958366245 -0.0213701904724" group="4" size="0.002" />
-            <site name="teres_major_via3" pos="-0.0143520546779 -0.00481502734842 -0.0508104739539" group="2" size="0.002" />
-            <site name="teres_major_side4" pos="0.070942640669 0.06355157059 0.0285205026972" group="4" size="0.002" />
-            <site name="teres_major_1_insertion" pos="-0.00589731407908 0.0134424772043 -0.0538378845872" group="2" size="0.002" />
-            <site name="teres_major_2_insertion" pos="0.00159055389921 0.00698709872254 -0.0553411867113" group="2" size="0.002" />
-            <site name="coracobrachialis_1_insertion" pos="-0.000301403087657 0.00725973095949 -0.151196659871" group="2" size="0.002" />
-            <site name="triceps_long_via2" pos="-0.0250641089532 -0.0340753281435 -0.00529803301258" group="2" size="0.002" />
-            <site name="triceps_long_via3" pos="-0.00454944306586 -0.0271017420904 -0.114926639743" group="2" size="0.002" />
-            <site name="triceps_long_via4" pos="-0.00561838749984 -0.031931880677 -0.227388432982" group="2" size="0.002" />
-            <site name="triceps_long_via5" pos="-0.00210874776802 -0.0178493081781 -0.268707142234" group="2" size="0.002" />
-            <site name="triceps_long_side6" pos="0.0287897174155 -0.0195265795643 -0.293584830752" group="4" size="0.002" />
-            <site name="triceps_medial_1_origin" pos="-0.00388572776028 -0.00827828193776 -0.137661830899" group="2" size="0.002" />
-            <site name="triceps_medial_via1" pos="-0.00693036773134 -0.0257643930754 -0.152181720603" group="2" size="0.002" />
-            <site name="triceps_medial_via2" pos="-0.00561838749984 -0.031931880677 -0.227388432982" group="2" size="0.002" />
-            <site name="triceps_medial_via3" pos="-0.00210874776802 -0.0178493081781 -0.268707142234" group="2" size="0.002" />
-            <site name="triceps_medial_side4" pos="0.00221683504554 -0.0105433071197 -0.307604115232" group="4" size="0.002" />
-            <site name="triceps_lateral_1_origin" pos="0.00920385656382 -0.00729793108251 -0.126554213586" group="2" size="0.002" />
-            <site name="triceps_lateral_via1" pos="0.013087860423 -0.0253786107004 -0.14516290631" group="2" size="0.002" />
-            <site name="triceps_lateral_via2" pos="-0.00561838749984 -0.031931880677 -0.227388432982" group="2" size="0.002" />
-            <site name="triceps_lateral_via3" pos="-0.00210874776802 -0.0178493081781 -0.268707142234" group="2" size="0.002" />
-            <site name="triceps_lateral_side4" pos="0.0415285108842 -0.021950842189 -0.28470652808" group="4" size="0.002" />
-            <site name="biceps_short_via2" pos="-0.00637600643719 0.01184501014 -0.0764509595383" group="2" size="0.002" />
-            <site name="biceps_short_via3" pos="-0.00349293328939 0.0173580566526 -0.122048440587" group="2" size="0.002" />
-            <site name="biceps_short_via4" pos="0.00401781212359 0.0222513178797 -0.176134878214" group="2" size="0.002" />
-            <site name="biceps_short_side5" pos="-0.00417525121975 0.0159507478745 -0.277463146299" group="4" size="0.002" />
-            <site name="biceps_long_side2" pos="0.00373073288959 0.0231983049063 0.01107695583" group="4" size="0.002" />
-            <site name="biceps_long_via3" pos="0.00945179531455 0.0183822913609 0.0212148663704" group="2" size="0.002" />
-            <site name="biceps_long_via4" pos="0.0148227645468 0.0223528421328 -0.00462724404709" group="2" size="0.002" />
-            <site name="biceps_long_via5" pos="0.00409577022053 0.0130720275903 -0.0282997685606" group="2" size="0.002" />
-            <site name="biceps_long_via6" pos="0.00296548078348 0.0103115945464 -0.0776347105326" group="2" size="0.002" />
-            <site name="biceps_long_via7" pos="0.00749561298791 0.0161395724885 -0.121554546124" group="2" size="0.002" />
-            <site name="biceps_long_via8" pos="0.00401781212359 0.0222513178797 -0.176134878214" group="2" size="0.002" />
-            <site name="brachialis_1_origin" pos="0.00487064162598 0.00600755517177 -0.174481507036" group="2" size="0.002" />
-            <site name="brachialis_side1" pos="0.0314758891748 0.0150967559938 -0.259750723147" group="4" size="0.002" />
-            <site name="brachioradialis_1_origin" pos="0.00998173479924 -0.0113637142056 -0.199980784188" group="2" size="0.002" />
-            <site name="brachioradialis_side1" pos="-0.00417525121975 0.0159507478745 -0.277463146299" group="4" size="0.002" />
-            <site name="pronator_teres_1_origin" pos="-0.0237407238802 0.00576390124663 -0.278188204214" group="2" size="0.002" />
-            <site name="pronator_teres_side1" pos="-0.0238054913877 0.0324011702463 -0.28971920888" group="4" size="0.002" />
-            <site name="flexor_carpi_radialis_1_origin" pos="-0.0236987328988 0.00979321720531 -0.280422992745" group="2" size="0.002" />
-            <site name="flexor_carpi_radialis_side1" pos="-0.0238054913877 0.0324011702463 -0.28971920888" group="4" size="0.002" />
-            <site name="flexor_carpi_ulnaris_1_origin" pos="-0.0261205472143 0.0046117647057 -0.279792178388" group="2" size="0.002" />
-            <site name="flexor_carpi_ulnaris_side1" pos="-0.0238054913877 0.0324011702463 -0.28971920888" group="4" size="0.002" />
-            <site name="extensor_carpi_radialis_longus_1_origin" pos="0.0198171269812 -0.0100422518936 -0.261091439242" group="2" size="0.002" />
-            <site name="extensor_carpi_radialis_longus_side1" pos="0.055893845446 0.0235635699515 -0.286137018822" group="4" size="0.002" />
-            <site name="extensor_carpi_radialis_brevis_1_origin" pos="0.0313005964149 0.00962794587463 -0.290444783724" group="2" size="0.002" />
-            <site name="extensor_carpi_ulnaris_1_origin" pos="0.0316441402122 -0.00322891954042 -0.289338856523" group="2" size="0.002" />
+            <geom name="wrap_lat_tmaj2hh_sphere" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.00460409928805 -0.00160663955163 0.00922016119509" size="0.029275709636" />
+            <geom name="wrap_pec12hum_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.000538539087143 0.000886848075353 -0.0496288240081" size="0.008782712891 0.034154994576" zaxis="0.0498790058942 -0.100916135477 -0.993643808601" />
+            <geom name="wrap_pec1hh_ellipsoid_pecm1" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.00222403484404 0.00130415304628 -0.00383921601647" size="0.021619623638" />
+            <geom name="wrap_pec23hh_sphere" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.000905803215915 -0.0083125541608 0.00220563739555" size="0.019517139758" />
+            <geom name="wrap_subscap_ellipsoid_subsc" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.00589462734124 0.00297671840193 -0.00338208318165" size="0.016758294467" />
+            <geom name="wrap_supsp_ellipsoid_supsp" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.00164483668879 0.00116498108361 0.00805877316166" size="0.019727046596" />
+            <geom name="wrap_tmaj_lat_pec_corbhh_sphere" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.00443456617221 0.0011768034914 0.0343549519479" size="0.029275709636" />
+            <geom name="wrap_tmaj_lathum_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.003494421839 -4.68864565844e-05 -0.0434273357403" size="0.006830998915 0.019517139758" zaxis="0.0735093947999 -0.0883455039857 -0.993373766918" />
+            <geom name="wrap_tri_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.398634415968 0.0168424234859 -0.302430001714" size="0.015613711806 0.048792849394" zaxis="0.981778669185 -0.0528192608019 0.182539777641" />
+            <geom name="wrap_trilonghh_ellipsoid_trilong" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0 0 0" size="0.019517139758" />
+            <site name="pectoralis_major_clavicular_side2" pos="-0.00266726731583 0.00215083960751 -0.0248698303741" group="4" size="0.002" />
+            <site name="pectoralis_major_clavicular_via3" pos="0.00960115217227 0.0196732573534 -0.0195497386633" group="2" size="0.002" />
+            <site name="pectoralis_major_clavicular_1_insertion" pos="0.00990653454211 0.0100628507501 -0.0407594717334" group="2" size="0.002" />
+            <site name="pectoralis_major_sternal_via4" pos="0.00327660380557 0.0191083056844 -0.0392189591722" group="2" size="0.002" />
+            <site name="pectoralis_major_sternal_side5" pos="0.0889598206909 0.0861938310235 0.0400662669244" group="4" size="0.002" />
+            <site name="pectoralis_major_sternal_1_insertion" pos="0.0177536391744 0.0165140551742 -0.0384336037752" group="2" size="0.002" />
+            <site name="pectoralis_major_sternal_2_insertion" pos="0.0100480847978 0.0110613852093 -0.0417340313239" group="2" size="0.002" />
+            <site name="pectoralis_major_sternal_3_insertion" pos="0.00234253042122 0.00560871524436 -0.0450344588727" group="2" size="0.002" />
+            <site name="pectoralis_major_ribs_via4" pos="-0.00152112400209 0.0147246977963 -0.0444714357965" group="2" size="0.002" />
+            <site name="pectoralis_major_ribs_1_insertion" pos="0.0116459204024 0.017915845183 -0.0403648561306" group="2" size="0.002" />
+            <site name="pectoralis_major_ribs_2_insertion" pos="0.00783455428357 0.00410504856842 -0.0448073087398" group="2" size="0.002" />
+            <site name="latissimus_dorsi_thoracic_via5" pos="-0.011838107691 -0.00532262929927 -0.0260422338771" group="2" size="0.002" />
+            <site name="latissimus_dorsi_thoracic_side6" pos="0.0633285538874 -0.0141689202928 -0.0221029409028" group="4" size="0.002" />
+            <site name="latissimus_dorsi_thoracic_1_insertion" pos="-0.00846577389155 0.0124272524425 -0.0324820199346" group="2" size="0.002" />
+            <site name="latissimus_dorsi_thoracic_2_insertion" pos="-0.000386174244721 0.00713518406621 -0.035073174474" group="2" size="0.002" />
+            <site name="latissimus_dorsi_lumbar_via5" pos="-0.0138448568776 -0.00768452365503 -0.0415545302118" group="2" size="0.002" />
+            <site name="latissimus_dorsi_lumbar_side6" pos="0.0652776860746 0.0663029891695 0.0263355127615" group="4" size="0.002" />
+            <site name="latissimus_dorsi_lumbar_1_insertion" pos="-0.00378760315712 0.00881374660027 -0.0401372790309" group="2" size="0.002" />
+            <site name="latissimus_dorsi_iliac_via5" pos="-0.0127577256057 -0.0116567647432 -0.0428346869839" group="2" size="0.002" />
+            <site name="latissimus_dorsi_iliac_side6" pos="0.0652776860746 0.0663029891695 0.0263355127615" group="4" size="0.002" />
+            <site name="latissimus_dorsi_iliac_1_insertion" pos="-0.0018303606916 0.0110901572313 -0.0386514494438" group="2" size="0.002" />
+            <site name="deltoid_clavicular_side2" pos="-0.00448982221979 0.000231563384922 -0.0376858359423" group="4" size="0.002" />
+            <site name="deltoid_clavicular_via3" pos="0.00105724478567 0.0136871425359 -0.101194917645" group="2" size="0.002" />
+            <site name="deltoid_clavicular_1_insertion" pos="0.0133937704594 0.0081018237261 -0.115421375003" group="2" size="0.002" />
+            <site name="deltoid_clavicular_2_insertion" pos="0.0110419011614 0.00576436182547 -0.115762100373" group="2" size="0.002" />
+            <site name="deltoid_clavicular_3_insertion" pos="0.00869003186341 0.00342689992484 -0.116102825743" group="2" size="0.002" />
+            <site name="deltoid_acromial_via3" pos="-0.0264331642838 0.00610516943343 -0.0639770502526" group="2" size="0.002" />
+            <site name="deltoid_acromial_side4" pos="0.112192742531 0.102758922345 0.0152638472936" group="4" size="0.002" />
+            <site name="deltoid_acromial_1_insertion" pos="0.0119363215459 0.0048420237976 -0.132440291654" group="2" size="0.002" />
+            <site name="deltoid_acromial_2_insertion" pos="0.0115076725282 0.00237972581342 -0.132498159225" group="2" size="0.002" />
+            <site name="deltoid_acromial_3_insertion" pos="0.0110790235104 -8.25721707589e-05 -0.132556026796" group="2" size="0.002" />
+            <site name="deltoid_acromial_4_insertion" pos="0.0106503744926 -0.00254487015494 -0.132613894367" group="2" size="0.002" />
+            <site name="deltoid_scapular_1_insertion" pos="0.00972227619276 -0.000250117529705 -0.0743698439097" group="2" size="0.002" />
+            <site name="deltoid_scapular_2_insertion" pos="0.0121818088415 -0.000229535677321 -0.0739223223594" group="2" size="0.002" />
+            <site name="deltoid_scapular_3_insertion" pos="0.0146413414902 -0.000208953824936 -0.0734748008091" group="2" size="0.002" />
+            <site name="deltoid_scapular_4_insertion" pos="0.0171008741389 -0.000188371972551 -0.0730272792589" group="2" size="0.002" />
+            <site name="supraspinatus_side1" pos="0.0274722229415 0.00103437268413 0.00941449414611" group="4" size="0.002" />
+            <site name="supraspinatus_1_insertion" pos="0.0255897358759 -0.000658058443134 0.0102528496674" group="2" size="0.002" />
+            <site name="supraspinatus_2_insertion" pos="0.0242861418748 0.0035822642597 0.0125594285317" group="2" size="0.002" />
+            <site name="infraspinatus_1_insertion" pos="0.0238704536853 -0.00969370713417 0.00335556327004" group="2" size="0.002" />
+            <site name="infraspinatus_2_insertion" pos="0.0231935366265 -0.00973426986826 0.00593456483476" group="2" size="0.002" />
+            <site name="infraspinatus_3_insertion" pos="0.0225166195676 -0.00977483260236 0.00851356639949" group="2" size="0.002" />
+            <site name="subscapularis_side2" pos="-0.00958601912257 0.0148219564501 0.00998619816179" group="4" size="0.002" />
+            <site name="subscapularis_1_insertion" pos="-0.0140489369832 0.0114136696981 0.0109866168232" group="2" size="0.002" />
+            <site name="subscapularis_2_insertion" pos="-0.0126051293666 0.0145125622597 0.00733801648088" group="2" size="0.002" />
+            <site name="subscapularis_3_insertion" pos="-0.01116132175 0.0176114548214 0.0036894161386" group="2" size="0.002" />
+            <site name="teres_minor_1_insertion" pos="0.0218769754196 -0.00260041761218 -0.0113150422453" group="2" size="0.002" />
+            <site name="teres_major_side2" pos="-0.0105750072927 -0.0125106973134 -0.0205265979404" group="4" size="0.002" />
+            <site name="teres_major_via3" pos="-0.0137675756424 -0.00644099338835 -0.0492739169339" group="2" size="0.002" />
+            <site name="teres_major_side4" pos="0.0652776860746 0.0663029891695 0.0263355127615" group="4" size="0.002" />
+            <site name="teres_major_1_insertion" pos="-0.00672518600314 0.0117952001744 -0.052561305275" group="2" size="0.002" />
+            <site name="teres_major_2_insertion" pos="0.00112859576641 0.00576692379033 -0.0539677176438" group="2" size="0.002" />
+            <site name="coracobrachialis_1_insertion" pos="-0.00104053793841 0.00423058941997 -0.147159286525" group="2" size="0.002" />
+            <site name="triceps_long_via2" pos="-0.0223825408966 -0.0346186275279 -0.00444454877918" group="2" size="0.002" />
+            <site name="triceps_long_via3" pos="-0.00310585899004 -0.0286978241299 -0.111244991587" group="2" size="0.002" />
+            <site name="triceps_long_via4" pos="-0.00411050963337 -0.0355301643311 -0.220513234471" group="2" size="0.002" />
+            <site name="triceps_long_via5" pos="-0.00160457766133 -0.0224228508398 -0.260962409602" group="2" size="0.002" />
+            <site name="triceps_long_side6" pos="0.0284368625322 -0.022732738629 -0.285224367745" group="4" size="0.002" />
+            <site name="triceps_medial_1_origin" pos="-0.00359567991669 -0.010808230996 -0.133700827795" group="2" size="0.002" />
+            <site name="triceps_medial_via1" pos="-0.00557574681757 -0.028226437717 -0.147489424117" group="2" size="0.002" />
+            <site name="triceps_medial_via2" pos="-0.00411050963337 -0.0355301643311 -0.220513234471" group="2" size="0.002" />
+            <site name="triceps_medial_via3" pos="-0.00160457766133 -0.0224228508398 -0.260962409602" group="2" size="0.002" />
+            <site name="triceps_medial_side4" pos="0.00208930902673 -0.0158018762362 -0.298934939487" group="4" size="0.002" />
+            <site name="triceps_lateral_1_origin" pos="0.0090805931891 -0.00889736320799 -0.122960357583" group="2" size="0.002" />
+            <site name="triceps_lateral_via1" pos="0.0138528267518 -0.0265695394309 -0.140736759958" group="2" size="0.002" />
+            <site name="triceps_lateral_via2" pos="-0.00411050963337 -0.0355301643311 -0.220513234471" group="2" size="0.002" />
+            <site name="triceps_lateral_via3" pos="-0.00160457766133 -0.0224228508398 -0.260962409602" group="2" size="0.002" />
+            <site name="triceps_lateral_side4" pos="0.0409638795292 -0.0241882624672 -0.276588103725" group="4" size="0.002" />
+            <site name="biceps_short_via2" pos="-0.00703959373531 0.00971571298802 -0.0745391529633" group="2" size="0.002" />
+            <site name="biceps_short_via3" pos="-0.00465751767166 0.0143891330212 -0.118989783155" group="2" size="0.002" />
+            <site name="biceps_short_via4" pos="0.00223473044592 0.0185701728536 -0.171699034979" group="2" size="0.002" />
+            <site name="biceps_short_side5" pos="-0.00557765906458 0.0101064387949 -0.270090487271" group="4" size="0.002" />
+            <site name="biceps_long_side2" pos="0.00230953119638 0.0229388998989 0.0103335340131" group="4" size="0.002" />
+            <site name="biceps_long_via3" pos="0.00816366623002 0.0187809605243 0.020261528915" group="2" size="0.002" />
+            <site name="biceps_long_via4" pos="0.0130931623412 0.0224660275755 -0.0049583664959" group="2" size="0.002" />
+            <site name="biceps_long_via5" pos="0.00316161005947 0.0124011311106 -0.0277726359933" group="2" size="0.002" />
+            <site name="biceps_long_via6" pos="0.00211574427406 0.0087430786559 -0.0756926874858" group="2" size="0.002" />
+            <site name="biceps_long_via7" pos="0.00608244416469 0.0138480911355 -0.118523107061" group="2" size="0.002" />
+            <site name="biceps_long_via8" pos="0.00223473044592 0.0185701728536 -0.171699034979" group="2" size="0.002" />
+            <site name="brachialis_1_origin" pos="0.00400234659278 0.00288174780742 -0.169795942458" group="2" size="0.002" />
+            <site name="brachialis_side1" pos="0.029123507626 0.011657843826 -0.252967522734" group="4" size="0.002" />
+            <site name="brachioradialis_1_origin" pos="0.00991005032566 -0.0141587163565 -0.194289940005" group="2" size="0.002" />
+            <site name="brachioradialis_side1" pos="-0.00557765906458 0.0101064387949 -0.270090487271" group="4" size="0.002" />
+            <site name="pronator_teres_1_origin" pos="-0.0239881753078 -0.000921955232827 -0.27054457139" group="2" size="0.002" />
+            <site name="pronator_teres_side1" pos="-0.0256111021271 0.0247181455482 -0.282246220133" group="4" size="0.002" />
+            <site name="flexor_carpi_radialis_1_origin" pos="-0.0241844575525 0.00295042307357 -0.272791814217" group="2" size="0.002" />
+            <site name="flexor_carpi_radialis_side1" pos="-0.0256111021271 0.0247181455482 -0.282246220133" group="4" size="0.002" />
+            <site name="flexor_carpi_ulnaris_1_origin" pos="-0.0262358297792 -0.0022070605407 -0.272075379641" group="2" size="0.002" />
+            <site name="flexor_carpi_ulnaris_side1" pos="-0.0256111021271 0.0247181455482 -0.282246220133" group="4" size="0.002" />
+            <site name="extensor_carpi_radialis_longus_1_origin" pos="0.0192497802254 -0.0134411031957 -0.253771756486" group="2" size="0.002" />
+            <site name="extensor_carpi_radialis_longus_side1" pos="0.0522852665881 0.0207939976915 -0.278861443388" group="4" size="0.002" />
+            <site name="extensor_carpi_radialis_brevis_1_origin" pos="0.0292015361434 0.00577080978841 -0.282714180921" group="2" size="0.002" />
+            <site name="extensor_carpi_ulnaris_1_origin" pos="0.0302783363132 -0.00666934424005 -0.281403925786" group="2" size="0.002" />
           </body>
-          <geom name="glenoid_fossa" type="ellipsoid" pos="-0.0357895707612 -0.0108125812901 -0.0203408549899" quat="0.858141787669 0.176390982264 -0.481008871506 -0.0333070437694" size="0.0195 0.0145 0.001" rgba="0.3 0.5 0.9 0.8" />
+          <geom name="glenoid_fossa" type="ellipsoid" pos="-0.0348089799605 -0.0105163305847 -0.019783540855" quat="0.858141790641 0.176390968816 -0.481008870863 -0.0333070476904" size="0.0195 0.0145 0.001" rgba="0.3 0.5 0.9 0.8" />
           <site name="landmark_AC" pos="0 0 0" rgba="0.1 0.3 0.9 1" />
-          <site name="landmark_AA" pos="-0.0168011604201 -0.0412008813096 -0.0106140855104" rgba="0.1 0.3 0.9 1" />
-          <site name="landmark_TS" pos="-0.147556159154 -0.0412008813096 -0.0106140855104" rgba="0.1 0.3 0.9 1" />
-          <site name="landmark_AI" pos="-0.153108048831 -0.0412008813096 -0.0866346592173" rgba="0.1 0.3 0.9 1" />
-          <site name="landmark_GC" pos="-0.0357895707612 -0.0108125812901 -0.0203408549899" rgba="0.1 0.3 0.9 1" />
-          <site name="landmark_IG" pos="-0.0462578192124 -0.00637408968043 -0.0362630281708" rgba="0.1 0.3 0.9 1" />
-          <site name="landmark_SG" pos="-0.0253213218586 -0.0152510741125 -0.00441868237974" rgba="0.1 0.3 0.9 1" />
-          <site name="landmark_PG" pos="-0.0341524682357 -0.0244235211986 -0.0252113990701" rgba="0.1 0.3 0.9 1" />
-          <site name="landmark_AG" pos="-0.0374266728353 0.00279835740569 -0.0154703114805" rgba="0.1 0.3 0.9 1" />
-          <site name="landmark_SN" pos="-0.0472620437776 -0.0242734527641 -0.0165504973727" rgba="0.1 0.3 0.9 1" />
-          <geom name="wrap_delt3_torus" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.0853913601409 -0.0670983410148 -0.0309711618764" size="0.0401339" />
-          <site name="serratus_anterior_upper_1_insertion" pos="-0.0904930021393 -0.025876407545 0.0383386593852" group="2" size="0.002" />
-          <site name="serratus_anterior_middle_1_insertion" pos="-0.112097197755 -0.0339452070544 -0.00255419019175" group="2" size="0.002" />
-          <site name="serratus_anterior_middle_2_insertion" pos="-0.128501538266 -0.0368474764661 -0.0361863781324" group="2" size="0.002" />
-          <site name="serratus_anterior_lower_1_insertion" pos="-0.145726095643 -0.0398948594683 -0.0715001747822" group="2" size="0.002" />
-          <site name="serratus_anterior_lower_2_insertion" pos="-0.150647397769 -0.0407655406958 -0.0815898310723" group="2" size="0.002" />
-          <site name="trapezius_c7_1_insertion" pos="-0.00420028991057 -0.0103002201649 -0.00265352113104" group="2" size="0.002" />
-          <site name="trapezius_t1_1_insertion" pos="-0.0527587847335 -0.0412008817771 -0.0106140855198" group="2" size="0.002" />
-          <site name="trapezius_t2_t7_1_insertion" pos="-0.103971159501 -0.0412008815117 -0.0106140856055" group="2" size="0.002" />
-          <site name="trapezius_t2_t7_2_insertion" pos="-0.121405159362 -0.0412008814308 -0.0106140855675" group="2" size="0.002" />
-          <site name="trapezius_t2_t7_3_insertion" pos="-0.138839159223 -0.04120088135 -0.0106140855294" group="2" size="0.002" />
-          <site name="levator_scapulae_1_insertion" pos="-0.0907715547963 -0.0301722567922 0.0411676537803" group="2" size="0.002" />
-          <site name="rhomboid_minor_1_insertion" pos="-0.124085159005 -0.0365572500491 0.00518712787154" group="2" size="0.002" />
-          <site name="rhomboid_major_t1_t2_1_insertion" pos="-0.137208631707 -0.0388790656055 -0.0217186221302" group="2" size="0.002" />
-          <site name="rhomboid_major_t3_t4_1_insertion" pos="-0.139984576546 -0.0388790656055 -0.0597289089836" group="2" size="0.002" />
-          <site name="pectoralis_minor_1_insertion" pos="-0.0326524924834 0.0299923507133 -0.0211058478672" group="2" size="0.002" />
-          <site name="latissimus_dorsi_thoracic_via3" pos="-0.0830462861697 -0.0471868045066 -0.0597147915449" group="2" size="0.002" />
-          <site name="latissimus_dorsi_lumbar_via3" pos="-0.0879771282421 -0.0523217863576 -0.0670667611005" group="2" size="0.002" />
-          <site name="latissimus_dorsi_iliac_via3" pos="-0.106287986311 -0.0443610775498 -0.0880146695473" group="2" size="0.002" />
-          <site name="deltoid_clavicular_via1" pos="0.00826340882619 0.0471132058938 -0.0259152137971" group="2" size="0.002" />
-          <site name="deltoid_acromial_1_origin" pos="-0.000785504316675 -0.00119368646005 -0.000600848858013" group="2" size="0.002" />
-          <site name="deltoid_acromial_via1" pos="0.0198928092364 -0.00736114440391 -0.00779529063948" group="2" size="0.002" />
-          <site name="deltoid_acromial_2_origin" pos="0.000344625013857 -0.00817602422101 -0.00309479483737" group="2" size="0.002" />
-          <site name="deltoid_acromial_3_origin" pos="0.00147475434439 -0.015158361982 -0.00558874081672" group="2" size="0.002" />
-          <site name="deltoid_acromial_4_origin" pos="0.00260488367492 -0.0221406997429 -0.00808268679607" group="2" size="0.002" />
-          <site name="deltoid_scapular_1_origin" pos="-0.0288719476185 -0.0494370303142 0.0117125404835" group="2" size="0.002" />
-          <site name="deltoid_scapular_side1" pos="0.561940237305 0.0751786668907 0.178642823086" group="4" size="0.002" />
-          <site name="deltoid_scapular_via2" pos="-0.0305605774922 -0.061537704181 -0.0424934208557" group="2" size="0.002" />
-          <site name="deltoid_scapular_2_origin" pos="-0.0376423922952 -0.0459250509974 0.00843453791103" group="2" size="0.002" />
-          <site name="deltoid_scapular_3_origin" pos="-0.0464128369719 -0.0424130716805 0.00515653533852" group="2" size="0.002" />
-          <site name="deltoid_scapular_4_origin" pos="-0.0551832816486 -0.0389010923637 0.001878532766" group="2" size="0.002" />
-          <site name="supraspinatus_1_origin" pos="-0.0692464205207 -0.0120055816966 0.0157107352855" group="2" size="0.002" />
-          <site name="supraspinatus_2_origin" pos="-0.0747183458997 -0.0261606824298 0.00268417928495" group="2" size="0.002" />
-          <site name="infraspinatus_1_origin" pos="-0.0890427832441 -0.040804150295 -0.0140792824546" group="2" size="0.002" />
-          <site name="infraspinatus_via1" pos="-0.0422473173181 -0.0303903709443 -0.0358515421466" group="2" size="0.002" />
-          <site name="infraspinatus_2_origin" pos="-0.0901356238952 -0.0390783666954 -0.0339746933719" group="2" size="0.002" />
-          <site name="infraspinatus_3_origin" pos="-0.0912284645463 -0.0373525830957 -0.0538701042892" group="2" size="0.002" />
-          <site name="subscapularis_1_origin" pos="-0.0987191344646 -0.0461246154191 -0.0301448341289" group="2" size="0.002" />
-          <site name="subscapularis_via1" pos="-0.0482856983047 0.00443975758326 -0.0366098995307" group="2" size="0.002" />
-          <site name="subscapularis_2_origin" pos="-0.0977468164236 -0.0369170619114 -0.0124170154748" group="2" size="0.002" />
-          <site name="subscapularis_3_origin" pos="-0.0967744983826 -0.0277095084038 0.00531080317921" group="2" size="0.002" />
-          <site name="teres_minor_1_origin" pos="-0.113630179168 -0.0512599947349 -0.0573297027573" group="2" size="0.002" />
-          <site name="teres_minor_via1" pos="-0.107760763784 -0.0517069769353 -0.0586119025516" group="2" size="0.002" />
-          <site name="teres_major_1_origin" pos="-0.146689239465 -0.0529596300455 -0.0713056748526" group="2" size="0.002" />
-          <site name="teres_major_via1" pos="-0.122102422508 -0.0436070225357 -0.0830153868373" group="2" size="0.002" />
-          <site name="teres_major_2_origin" pos="-0.149705731967 -0.0390959265865 -0.0761737855709" group="2" size="0.002" />
-          <site name="coracobrachialis_1_origin" pos="-0.0337228388433 0.0304323798258 -0.0227288387483" group="2" size="0.002" />
-          <site name="coracobrachialis_via1" pos="-0.0387420798622 0.0277384182459 -0.0535993980075" group="2" size="0.002" />
-          <site name="triceps_long_1_origin" pos="-0.0452180696267 -0.0270061879351 -0.0344213903034" group="2" size="0.002" />
-          <site name="biceps_short_1_origin" pos="-0.0326524920607 0.0299923499734 -0.0211058477129" group="2" size="0.002" />
-          <site name="biceps_short_via1" pos="-0.0394912256577 0.0235570232121 -0.0516366990665" group="2" size="0.002" />
-          <site name="biceps_long_1_origin" pos="-0.0322627199198 -0.0185619476849 -0.0180344922705" group="2" size="0.002" />
-          <site name="biceps_long_via1" pos="-0.0171010230992 -0.0143937547134 -0.0116486378853" group="2" size="0.002" />
+          <site name="landmark_AA" pos="-0.0163408289139 -0.0400720277287 -0.0103232727254" rgba="0.1 0.3 0.9 1" />
+          <site name="landmark_TS" pos="-0.143513299419 -0.0400720277287 -0.0103232727254" rgba="0.1 0.3 0.9 1" />
+          <site name="landmark_AI" pos="-0.14891307445 -0.0400720277287 -0.0842609754889" rgba="0.1 0.3 0.9 1" />
+          <site name="landmark_GC" pos="-0.0348089799605 -0.0105163305847 -0.019783540855" rgba="0.1 0.3 0.9 1" />
+          <site name="landmark_IG" pos="-0.0449904112752 -0.00619944781562 -0.0352694654596" rgba="0.1 0.3 0.9 1" />
+          <site name="landmark_SG" pos="-0.0246275486458 -0.0148332133538 -0.00429761625034" rgba="0.1 0.3 0.9 1" />
+          <site name="landmark_PG" pos="-0.0332167325819 -0.0237543469843 -0.0245206375465" rgba="0.1 0.3 0.9 1" />
+          <site name="landmark_AG" pos="-0.0364012273387 0.00272168581576 -0.0150464441633" rgba="0.1 0.3 0.9 1" />
+          <site name="landmark_SN" pos="-0.045967121259 -0.023608390487 -0.0160970343737" rgba="0.1 0.3 0.9 1" />
+          <geom name="wrap_delt3_torus" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.083051741105 -0.0652599287366 -0.0301225900612" size="0.039034279515" />
+          <site name="serratus_anterior_upper_1_insertion" pos="-0.087961025926 -0.0250417728551 0.0373028634155" group="2" size="0.002" />
+          <site name="serratus_anterior_middle_1_insertion" pos="-0.109025870699 -0.0330151501329 -0.00248420888269" group="2" size="0.002" />
+          <site name="serratus_anterior_middle_2_insertion" pos="-0.124980752199 -0.0358379011709 -0.035194915525" group="2" size="0.002" />
+          <site name="serratus_anterior_lower_1_insertion" pos="-0.141733377774 -0.0388017897611 -0.0695411574998" group="2" size="0.002" />
+          <site name="serratus_anterior_lower_2_insertion" pos="-0.146519842225 -0.0396486150728 -0.0793543694925" group="2" size="0.002" />
+          <site name="trapezius_c7_1_insertion" pos="-0.00408520722816 -0.010018006932 -0.00258081818144" group="2" size="0.002" />
+          <site name="trapezius_t1_1_insertion" pos="-0.0513132583025 -0.0400720277288 -0.0103232727255" group="2" size="0.002" />
+          <site name="trapezius_t2_t7_1_insertion" pos="-0.101122475917 -0.0400720277287 -0.0103232727248" group="2" size="0.002" />
+          <site name="trapezius_t2_t7_2_insertion" pos="-0.118078805318 -0.0400720277287 -0.0103232727251" group="2" size="0.002" />
+          <site name="trapezius_t2_t7_3_insertion" pos="-0.135035134719 -0.0400720277287 -0.0103232727253" group="2" size="0.002" />
+          <site name="levator_scapulae_1_insertion" pos="-0.088284524748 -0.0293455737828 0.0400397097526" group="2" size="0.002" />
+          <site name="rhomboid_minor_1_insertion" pos="-0.120685376534 -0.0355556260672 0.00504500652064" group="2" size="0.002" />
+          <site name="rhomboid_major_t1_t2_1_insertion" pos="-0.133449281734 -0.037813826898 -0.021123558793" group="2" size="0.002" />
+          <site name="rhomboid_major_t3_t4_1_insertion" pos="-0.136149169249 -0.037813826898 -0.0580924101748" group="2" size="0.002" />
+          <site name="pectoralis_minor_1_insertion" pos="-0.0317578537956 0.0291705957275 -0.020527573572" group="2" size="0.002" />
+          <site name="latissimus_dorsi_thoracic_via3" pos="-0.0807709185248 -0.0458939442031 -0.0580786789061" group="2" size="0.002" />
+          <site name="latissimus_dorsi_lumbar_via3" pos="-0.0855666616116 -0.0508882339962 -0.0652292137109" group="2" size="0.002" />
+          <site name="latissimus_dorsi_iliac_via3" pos="-0.103375824429 -0.043145639112 -0.0856031746828" group="2" size="0.002" />
+          <site name="deltoid_clavicular_via1" pos="0.00803700096001 0.0458223608307 -0.0252051691917" group="2" size="0.002" />
+          <site name="deltoid_acromial_1_origin" pos="-0.000810428771218 -0.000874019482412 -0.00048188949825" group="2" size="0.002" />
+          <site name="deltoid_acromial_via1" pos="0.0193477704438 -0.00715945858646 -0.00758170967813" group="2" size="0.002" />
+          <site name="deltoid_acromial_2_origin" pos="0.000319700559064 -0.00785635722471 -0.00297583563785" group="2" size="0.002" />
+          <site name="deltoid_acromial_3_origin" pos="0.00144982988934 -0.014838694967 -0.00546978177746" group="2" size="0.002" />
+          <site name="deltoid_acromial_4_origin" pos="0.00257995921963 -0.0218210327093 -0.00796372791706" group="2" size="0.002" />
+          <site name="deltoid_scapular_1_origin" pos="-0.0277204418555 -0.0482268519179 0.0115263505758" group="2" size="0.002" />
+          <site name="deltoid_scapular_side1" pos="0.54654375814 0.0731188640238 0.17374822744" group="4" size="0.002" />
+          <site name="deltoid_scapular_via2" pos="-0.029723254445 -0.0598516467473 -0.0413291529135" group="2" size="0.002" />
+          <site name="deltoid_scapular_2_origin" pos="-0.0364908865019 -0.0447148725521 0.00824834788582" group="2" size="0.002" />
+          <site name="deltoid_scapular_3_origin" pos="-0.0452613311484 -0.0412028931862 0.00497034519586" group="2" size="0.002" />
+          <site name="deltoid_scapular_4_origin" pos="-0.0540317757949 -0.0376909138204 0.0016923425059" group="2" size="0.002" />
+          <site name="supraspinatus_1_origin" pos="-0.0672741911151 -0.0114827276697 0.0154587360578" group="2" size="0.002" />
+          <site name="supraspinatus_2_origin" pos="-0.072746116132 -0.0256378282534 0.00243217994839" group="2" size="0.002" />
+          <site name="infraspinatus_1_origin" pos="-0.0865731767806 -0.0397334509837 -0.0131484173307" group="2" size="0.002" />
+          <site name="infraspinatus_via1" pos="-0.0410897927177 -0.0295577124212 -0.0348692537098" group="2" size="0.002" />
+          <site name="infraspinatus_2_origin" pos="-0.0876660173087 -0.0380076673559 -0.0330438281194" group="2" size="0.002" />
+          <site name="infraspinatus_3_origin" pos="-0.0887588578369 -0.0362818837281 -0.0529392389081" group="2" size="0.002" />
+          <site name="subscapularis_1_origin" pos="-0.0960409901404 -0.0451131337029 -0.0298046233656" group="2" size="0.002" />
+          <site name="subscapularis_via1" pos="-0.0469627290016 0.00431811298528 -0.0356068333432" group="2" size="0.002" />
+          <site name="subscapularis_2_origin" pos="-0.0950686721733 -0.0359055801446 -0.0120768046831" group="2" size="0.002" />
+          <site name="subscapularis_3_origin" pos="-0.0940963542061 -0.0266980265864 0.00565101399941" group="2" size="0.002" />
+          <site name="teres_minor_1_origin" pos="-0.110516850605 -0.0498555337676 -0.0557589391536" group="2" size="0.002" />
+          <site name="teres_minor_via1" pos="-0.104808249545 -0.050290269746 -0.0570060078063" group="2" size="0.002" />
+          <site name="teres_major_1_origin" pos="-0.142628807921 -0.0516985256827 -0.0692852961108" group="2" size="0.002" />
+          <site name="teres_major_via1" pos="-0.118756963983 -0.0424122437212 -0.0807408663062" group="2" size="0.002" />
+          <site name="teres_major_2_origin" pos="-0.145645300604 -0.0378348223739 -0.0741534068793" group="2" size="0.002" />
+          <site name="coracobrachialis_1_origin" pos="-0.0327988742793 0.0295985692155 -0.0221060967822" group="2" size="0.002" />
+          <site name="coracobrachialis_via1" pos="-0.0376805944789 0.0269784186397 -0.05213084005" group="2" size="0.002" />
+          <site name="triceps_long_1_origin" pos="-0.04397914917 -0.0262662518592 -0.0334782865279" group="2" size="0.002" />
+          <site name="biceps_short_1_origin" pos="-0.0317578537956 0.0291705957275 -0.020527573572" group="2" size="0.002" />
+          <site name="biceps_short_via1" pos="-0.0384092141987 0.0229115884489 -0.050221917343" group="2" size="0.002" />
+          <site name="biceps_long_1_origin" pos="-0.0313787607305 -0.0180533734905 -0.0175403696307" group="2" size="0.002" />
+          <site name="biceps_long_via1" pos="-0.0166324761607 -0.0139993836379 -0.0113294799619" group="2" size="0.002" />
         </body>
         <site name="landmark_SC" pos="0 0 0" rgba="0.1 0.3 0.9 1" />
-        <site name="subclavius_1_insertion" pos="0.0644729663485 2.61759811119e-10 -0.00791460133279" group="2" size="0.002" />
-        <site name="trapezius_c1_c6_1_insertion" pos="0.110549491461 4.97227130552e-10 3.04460474924e-10" group="2" size="0.002" />
-        <site name="pectoralis_major_clavicular_1_origin" pos="0.0501179462048 0.00859822488672 -0.00751404827041" group="2" size="0.002" />
-        <site name="pectoralis_major_clavicular_via1" pos="0.0543201108249 0.0324282067745 -0.00393940530664" group="2" size="0.002" />
-        <site name="deltoid_clavicular_1_origin" pos="0.0773354481855 -0.00581046670265 -0.00959934236228" group="2" size="0.002" />
-        <site name="deltoid_clavicular_2_origin" pos="0.0822565090719 -0.00550504366386 -0.000899349501497" group="2" size="0.002" />
-        <site name="deltoid_clavicular_3_origin" pos="0.0871775699582 -0.00519962062507 0.00780064335929" group="2" size="0.002" />
+        <site name="subclavius_1_insertion" pos="0.0626745438083 -4.03041428925e-13 -0.00791460191119" group="2" size="0.002" />
+        <site name="trapezius_c1_c6_1_insertion" pos="0.107520569621 -1.88374623915e-13 -1.16487619099e-13" group="2" size="0.002" />
+        <site name="pectoralis_major_clavicular_1_origin" pos="0.0487447755318 0.00836264376989 -0.00730817272423" group="2" size="0.002" />
+        <site name="pectoralis_major_clavicular_via1" pos="0.0528318054055 0.0315397131627 -0.00383147068436" group="2" size="0.002" />
+        <site name="deltoid_clavicular_1_origin" pos="0.0750817200152 -0.00565963535477 -0.00957470123103" group="2" size="0.002" />
+        <site name="deltoid_clavicular_2_origin" pos="0.0800027808349 -0.00535421226724 -0.000874708291495" group="2" size="0.002" />
+        <site name="deltoid_clavicular_3_origin" pos="0.0849238416547 -0.00504878917971 0.00782528464804" group="2" size="0.002" />
       </body>
-      <geom name="thorax_ellipsoid_TS" type="ellipsoid" pos="0.003226077 -0.02611208 -0.168500133" size="0.187766475175 0.131959021175 0.199399041175" group="3" rgba="0.9 0.6 0.5 0.15" />
-      <geom name="thorax_ellipsoid_AI" type="ellipsoid" pos="0.003226077 -0.02611208 -0.168500133" size="0.17528383292 0.11947637892 0.18691639892" group="3" rgba="0.9 0.6 0.5 0.15" />
-      <geom name="ribcage" type="ellipsoid" pos="0.003226077 -0.02611208 -0.168500133" size="0.147238929 0.091431475 0.158871495" rgba="0.9 0.87 0.78 0.3" />
+      <geom name="thorax_ellipsoid_TS" type="ellipsoid" pos="0.003137686346 -0.025396641157 -0.163883434418" size="0.182621901796 0.128343504559 0.193935749532" group="3" rgba="0.9 0.6 0.5 0.15" />
+      <geom name="thorax_ellipsoid_AI" type="ellipsoid" pos="0.003137686346 -0.025396641157 -0.163883434418" size="0.170481268133 0.116202870896 0.181795115869" group="3" rgba="0.9 0.6 0.5 0.15" />
+      <geom name="ribcage" type="ellipsoid" pos="0.003137686346 -0.025396641157 -0.163883434418" size="0.143204761302 0.088926364065 0.154518609038" rgba="0.9 0.87 0.78 0.3" />
       <site name="landmark_IJ" pos="0 0 0" rgba="0.1 0.3 0.9 1" />
-      <site name="landmark_PX" pos="-2.107e-05 0.059769412 -0.17888683" rgba="0.1 0.3 0.9 1" />
-      <site name="landmark_C7" pos="2.107e-05 -0.086044068 0.05956172" rgba="0.1 0.3 0.9 1" />
-      <site name="landmark_T8" pos="2.107e-05 -0.118337812 -0.17888683" rgba="0.1 0.3 0.9 1" />
-      <geom name="wrap_ribcage_serratus_lower" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.074234218 -0.02611208 -0.185" size="0.076230788 0.1" zaxis="0 0 1" />
-      <geom name="wrap_ribcage_serratus_middle" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.097688389 -0.02611208 -0.105" size="0.04838781 0.1" zaxis="0 0 1" />
-      <geom name="wrap_ribcage_serratus_upper" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.085961398 -0.02611208 -0.045" size="0.024818582 0.1" zaxis="0 0 1" />
-      <geom name="wrap_thorax_ellipsoid_pecm2" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.071158407 -0.046738934 -0.122696357" size="0.080267799" />
-      <geom name="wrap_thorax_ellipsoid_pecm3" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.071158407 -0.046738934 -0.122696357" size="0.080267799" />
+      <site name="landmark_PX" pos="-2.0492978e-05 0.058131802452 -0.173985548694" rgba="0.1 0.3 0.9 1" />
+      <site name="landmark_C7" pos="2.0492988e-05 -0.083686565174 0.057929801118" rgba="0.1 0.3 0.9 1" />
+      <site name="landmark_T8" pos="2.0492988e-05 -0.115095500004 -0.173985548694" rgba="0.1 0.3 0.9 1" />
+      <geom name="wrap_ribcage_serratus_lower" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.072200290615 -0.025396641157 -0.185" size="0.074142157034 0.1" zaxis="0 0 1" />
+      <geom name="wrap_ribcage_serratus_middle" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.095529694623 -0.025396641157 -0.105" size="0.047327307696 0.1" zaxis="0 0 1" />
+      <geom name="wrap_ribcage_serratus_upper" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.085175362184 -0.025396641157 -0.045" size="0.023973291059 0.1" zaxis="0 0 1" />
+      <geom name="wrap_thorax_ellipsoid_pecm2" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.069208753429 -0.045458343588 -0.119334626312" size="0.078068559031" />
+      <geom name="wrap_thorax_ellipsoid_pecm3" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.069208753429 -0.045458343588 -0.119334626312" size="0.078068559031" />
       <site name="subclavius_1_origin" pos="0.04 0.01 -0.0275" group="2" size="0.002" />
-      <site name="serratus_anterior_upper_1_origin" pos="0.108803757 -0.006945066 -0.045" group="2" size="0.002" />
-      <site name="serratus_anterior_upper_side1" pos="0.14077998 -0.05611208 -0.045" group="4" size="0.002" />
-      <site name="serratus_anterior_middle_1_origin" pos="0.135439272 0.011638802 -0.0925" group="2" size="0.002" />
-      <site name="serratus_anterior_middle_side1" pos="0.176076199 -0.05611208 -0.105" group="4" size="0.002" />
-      <site name="serratus_anterior_middle_2_origin" pos="0.135439272 0.011638802 -0.1175" group="2" size="0.002" />
-      <site name="serratus_anterior_lower_1_origin" pos="0.136460612 0.026102064 -0.1675" group="2" size="0.002" />
-      <site name="serratus_anterior_lower_side1" pos="0.180465006 -0.05611208 -0.185" group="4" size="0.002" />
-      <site name="serratus_anterior_lower_2_origin" pos="0.136460612 0.026102064 -0.2025" group="2" size="0.002" />
-      <site name="trapezius_c1_c6_1_origin" pos="2.107e-05 -0.072044068 0.12256172" group="2" size="0.002" />
-      <site name="trapezius_c7_1_origin" pos="2.107e-05 -0.086044068 0.05956172" group="2" size="0.002" />
-      <site name="trapezius_t1_1_origin" pos="2.107e-05 -0.090080786 0.029755651" group="2" size="0.002" />
-      <site name="trapezius_t2_t7_1_origin" pos="2.107e-05 -0.0974814356667 -0.0248888086667" group="2" size="0.002" />
-      <site name="trapezius_t2_t7_2_origin" pos="2.107e-05 -0.104209299 -0.07456559" group="2" size="0.002" />
-      <site name="trapezius_t2_t7_3_origin" pos="2.107e-05 -0.110937162333 -0.124242371333" group="2" size="0.002" />
-      <site name="levator_scapulae_1_origin" pos="0.03252107 -0.062044068 0.12256172" group="2" size="0.002" />
-      <site name="rhomboid_minor_1_origin" pos="2.107e-05 -0.088062427 0.0446586855" group="2" size="0.002" />
-      <site name="rhomboid_major_t1_t2_1_origin" pos="2.107e-05 -0.092099145 0.0148526165" group="2" size="0.002" />
-      <site name="rhomboid_major_t3_t4_1_origin" pos="2.107e-05 -0.100172581 -0.0447595205" group="2" size="0.002" />
-      <site name="pectoralis_minor_1_origin" pos="0.041756431 0.0498956975 -0.085" group="2" size="0.002" />
-      <site name="pectoralis_major_sternal_1_origin" pos="0.0359540435 0.0198692098333 -0.0199819276667" group="2" size="0.002" />
-      <site name="pectoralis_major_sternal_side1" pos="0.873836398 0.755939058 0.679981634" group="4" size="0.002" />
-      <site name="pectoralis_major_sternal_via2" pos="0.097395944 0.02300375 -0.03432151" group="2" size="0.002" />
-      <site name="pectoralis_major_sternal_2_origin" pos="0.0292807825 0.0273548855 -0.013980057" group="2" size="0.002" />
-      <site name="pectoralis_major_sternal_3_origin" pos="0.0226075215 0.0348405611667 -0.00797818633333" group="2" size="0.002" />
-      <site name="pectoralis_major_ribs_1_origin" pos="0.0562019045 0.0587953205 -0.11668747275" group="2" size="0.002" />
-      <site name="pectoralis_major_ribs_side1" pos="0.873836398 0.755939058 0.679981634" group="4" size="0.002" />
-      <site name="pectoralis_major_ribs_via2" pos="0.089670168 0.044666023 -0.07942198" group="2" size="0.002" />
-      <site name="pectoralis_major_ribs_2_origin" pos="0.0345849515 0.0595925195 -0.09736499025" group="2" size="0.002" />
-      <site name="latissimus_dorsi_thoracic_1_origin" pos="-0.0012050835 -0.10952741875 -0.09344420225" group="2" size="0.002" />
-      <site name="latissimus_dorsi_thoracic_via1" pos="0.033292073 -0.126685661 -0.096488921" group="2" size="0.002" />
-      <site name="latissimus_dorsi_thoracic_via2" pos="0.068406287 -0.12700169 -0.07516617" group="2" size="0.002" />
-      <site name="latissimus_dorsi_thoracic_2_origin" pos="0.0241549375 -0.11580228625 -0.12529449075" group="2" size="0.002" />
-      <site name="latissimus_dorsi_lumbar_1_origin" pos="0.0103908515 -0.113208312 -0.192346914" group="2" size="0.002" />
-      <site name="latissimus_dorsi_lumbar_via1" pos="0.029679512 -0.121106194 -0.164497888" group="2" size="0.002" />
-      <site name="latissimus_dorsi_lumbar_via2" pos="0.077312975 -0.132142454 -0.119556202" group="2" size="0.002" />
-      <site name="latissimus_dorsi_iliac_1_origin" pos="0.008397007 -0.097129534 -0.267038868" group="2" size="0.002" />
-      <site name="latissimus_dorsi_iliac_via1" pos="0.055526253 -0.1199532 -0.1894892" group="2" size="0.002" />
-      <site name="latissimus_dorsi_iliac_via2" pos="0.093074939 -0.12883953 -0.155049528" group="2" size="0.002" />
+      <site name="serratus_anterior_upper_1_origin" pos="0.107370190798 -0.006772968652 -0.045" group="2" size="0.002" />
+      <site name="serratus_anterior_upper_side1" pos="0.139148653243 -0.055396641157 -0.045" group="4" size="0.002" />
+      <site name="serratus_anterior_middle_1_origin" pos="0.132530688736 0.011604352956 -0.0925" group="2" size="0.002" />
+      <site name="serratus_anterior_middle_side1" pos="0.172857002319 -0.055396641157 -0.105" group="4" size="0.002" />
+      <site name="serratus_anterior_middle_2_origin" pos="0.132530688736 0.011604352956 -0.1175" group="2" size="0.002" />
+      <site name="serratus_anterior_lower_1_origin" pos="0.132826700227 0.025474956788 -0.1675" group="2" size="0.002" />
+      <site name="serratus_anterior_lower_side1" pos="0.176342447648 -0.055396641157 -0.185" group="4" size="0.002" />
+      <site name="serratus_anterior_lower_2_origin" pos="0.132826700227 0.025474956788 -0.2025" group="2" size="0.002" />
+      <site name="trapezius_c1_c6_1_origin" pos="2.0492988e-05 -0.069686565174 0.120929801118" group="2" size="0.002" />
+      <site name="trapezius_c7_1_origin" pos="2.0492988e-05 -0.083686565174 0.057929801118" group="2" size="0.002" />
+      <site name="trapezius_t1_1_origin" pos="2.0492988e-05 -0.087612682028 0.028940382392" group="2" size="0.002" />
+      <site name="trapezius_t2_t7_1_origin" pos="2.0492988e-05 -0.0948105629267 -0.0242068852737" group="2" size="0.002" />
+      <site name="trapezius_t2_t7_2_origin" pos="2.0492988e-05 -0.101354091016 -0.072522583151" group="2" size="0.002" />
+      <site name="trapezius_t2_t7_3_origin" pos="2.0492988e-05 -0.107897619105 -0.120838281028" group="2" size="0.002" />
+      <site name="levator_scapulae_1_origin" pos="0.032520492988 -0.059686565174 0.120929801118" group="2" size="0.002" />
+      <site name="rhomboid_minor_1_origin" pos="2.0492988e-05 -0.085649623601 0.043435091755" group="2" size="0.002" />
+      <site name="rhomboid_major_t1_t2_1_origin" pos="2.0492988e-05 -0.089575740455 0.0144456730285" group="2" size="0.002" />
+      <site name="rhomboid_major_t3_t4_1_origin" pos="2.0492988e-05 -0.097427974162 -0.0435331644245" group="2" size="0.002" />
+      <site name="pectoralis_minor_1_origin" pos="0.0410103894175 0.0493670332615 -0.085" group="2" size="0.002" />
+      <site name="pectoralis_major_sternal_1_origin" pos="0.0354639521263 0.0191810924657 -0.0189940251502" group="2" size="0.002" />
+      <site name="pectoralis_major_sternal_side1" pos="0.849894343735 0.735227246718 0.661350963994" group="4" size="0.002" />
+      <site name="pectoralis_major_sternal_via2" pos="0.094727413662 0.02237347564 -0.03338114282" group="2" size="0.002" />
+      <site name="pectoralis_major_sternal_2_origin" pos="0.028736773015 0.026725312829 -0.0129478304405" group="2" size="0.002" />
+      <site name="pectoralis_major_sternal_3_origin" pos="0.0220095939037 0.0342695331923 -0.00690163573083" group="2" size="0.002" />
+      <site name="pectoralis_major_ribs_1_origin" pos="0.0551762777795 0.057276578445 -0.113823145697" group="2" size="0.002" />
+      <site name="pectoralis_major_ribs_side1" pos="0.849894343735 0.735227246718 0.661350963994" group="4" size="0.002" />
+      <site name="pectoralis_major_ribs_via2" pos="0.087213314856 0.043442228008 -0.077245914425" group="2" size="0.002" />
+      <site name="pectoralis_major_ribs_2_origin" pos="0.0335486476085 0.058183538905 -0.094366259129" group="2" size="0.002" />
+      <site name="latissimus_dorsi_thoracic_1_origin" pos="-0.00141555611025 -0.106439898744 -0.0905998094078" group="2" size="0.002" />
+      <site name="latissimus_dorsi_thoracic_via1" pos="0.032379910707 -0.123214628383 -0.093845241789" group="2" size="0.002" />
+      <site name="latissimus_dorsi_thoracic_via2" pos="0.066532037827 -0.123521997736 -0.073106708196" group="2" size="0.002" />
+      <site name="latissimus_dorsi_thoracic_2_origin" pos="0.0239390455413 -0.112687553333 -0.122464565527" group="2" size="0.002" />
+      <site name="latissimus_dorsi_lumbar_1_origin" pos="0.0100453185285 -0.109844901286 -0.186968474293" group="2" size="0.002" />
+      <site name="latissimus_dorsi_lumbar_via1" pos="0.028903909708 -0.11792298396 -0.159985160468" group="2" size="0.002" />
+      <site name="latissimus_dorsi_lumbar_via2" pos="0.0751946931 -0.128521911851 -0.116280507056" group="2" size="0.002" />
+      <site name="latissimus_dorsi_iliac_1_origin" pos="0.0080303464595 -0.0943868538805 -0.259484832663" group="2" size="0.002" />
+      <site name="latissimus_dorsi_iliac_via1" pos="0.054004901558 -0.116666627994 -0.184297425996" group="2" size="0.002" />
+      <site name="latissimus_dorsi_iliac_via2" pos="0.09052479906 -0.125309483348 -0.150801359336" group="2" size="0.002" />
     </body>
   </worldbody>
   <tendon>
@@ -772,43 +772,43 @@
   </tendon>
   <actuator>
     <general name="subclavius_1" tendon="subclavius_1" gear="-1" ctrlrange="0 66.022" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="serratus_anterior_upper_1" tendon="serratus_anterior_upper_1" gear="-1" ctrlrange="0 388.000000013" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="serratus_anterior_middle_1" tendon="serratus_anterior_middle_1" gear="-1" ctrlrange="0 254.000000005" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="serratus_anterior_middle_2" tendon="serratus_anterior_middle_2" gear="-1" ctrlrange="0 254.000000005" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="serratus_anterior_lower_1" tendon="serratus_anterior_lower_1" gear="-1" ctrlrange="0 214.999999995" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="serratus_anterior_lower_2" tendon="serratus_anterior_lower_2" gear="-1" ctrlrange="0 214.999999995" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="trapezius_c1_c6_1" tendon="trapezius_c1_c6_1" gear="-1" ctrlrange="0 201.999999997" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="serratus_anterior_upper_1" tendon="serratus_anterior_upper_1" gear="-1" ctrlrange="0 388" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="serratus_anterior_middle_1" tendon="serratus_anterior_middle_1" gear="-1" ctrlrange="0 254" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="serratus_anterior_middle_2" tendon="serratus_anterior_middle_2" gear="-1" ctrlrange="0 254" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="serratus_anterior_lower_1" tendon="serratus_anterior_lower_1" gear="-1" ctrlrange="0 215" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="serratus_anterior_lower_2" tendon="serratus_anterior_lower_2" gear="-1" ctrlrange="0 215" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="trapezius_c1_c6_1" tendon="trapezius_c1_c6_1" gear="-1" ctrlrange="0 202" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
     <general name="trapezius_c7_1" tendon="trapezius_c7_1" gear="-1" ctrlrange="0 1043" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="trapezius_t1_1" tendon="trapezius_t1_1" gear="-1" ctrlrange="0 470.000000012" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="trapezius_t2_t7_1" tendon="trapezius_t2_t7_1" gear="-1" ctrlrange="0 138.000000003" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="trapezius_t2_t7_2" tendon="trapezius_t2_t7_2" gear="-1" ctrlrange="0 138.000000003" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="trapezius_t2_t7_3" tendon="trapezius_t2_t7_3" gear="-1" ctrlrange="0 138.000000003" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="levator_scapulae_1" tendon="levator_scapulae_1" gear="-1" ctrlrange="0 279.999999985" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="rhomboid_minor_1" tendon="rhomboid_minor_1" gear="-1" ctrlrange="0 200.000000008" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="rhomboid_major_t1_t2_1" tendon="rhomboid_major_t1_t2_1" gear="-1" ctrlrange="0 203.499999998" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="rhomboid_major_t3_t4_1" tendon="rhomboid_major_t3_t4_1" gear="-1" ctrlrange="0 203.499999998" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="pectoralis_minor_1" tendon="pectoralis_minor_1" gear="-1" ctrlrange="0 429.99999999" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="pectoralis_major_clavicular_1" tendon="pectoralis_major_clavicular_1" gear="-1" ctrlrange="0 408.999999985" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="trapezius_t1_1" tendon="trapezius_t1_1" gear="-1" ctrlrange="0 470" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="trapezius_t2_t7_1" tendon="trapezius_t2_t7_1" gear="-1" ctrlrange="0 138" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="trapezius_t2_t7_2" tendon="trapezius_t2_t7_2" gear="-1" ctrlrange="0 138" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="trapezius_t2_t7_3" tendon="trapezius_t2_t7_3" gear="-1" ctrlrange="0 138" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="levator_scapulae_1" tendon="levator_scapulae_1" gear="-1" ctrlrange="0 280" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="rhomboid_minor_1" tendon="rhomboid_minor_1" gear="-1" ctrlrange="0 200" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="rhomboid_major_t1_t2_1" tendon="rhomboid_major_t1_t2_1" gear="-1" ctrlrange="0 203.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="rhomboid_major_t3_t4_1" tendon="rhomboid_major_t3_t4_1" gear="-1" ctrlrange="0 203.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="pectoralis_minor_1" tendon="pectoralis_minor_1" gear="-1" ctrlrange="0 430" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="pectoralis_major_clavicular_1" tendon="pectoralis_major_clavicular_1" gear="-1" ctrlrange="0 409" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
     <general name="pectoralis_major_sternal_1" tendon="pectoralis_major_sternal_1" gear="-1" ctrlrange="0 227.666666667" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
     <general name="pectoralis_major_sternal_2" tendon="pectoralis_major_sternal_2" gear="-1" ctrlrange="0 227.666666667" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
     <general name="pectoralis_major_sternal_3" tendon="pectoralis_major_sternal_3" gear="-1" ctrlrange="0 227.666666667" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="pectoralis_major_ribs_1" tendon="pectoralis_major_ribs_1" gear="-1" ctrlrange="0 285.499999997" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="pectoralis_major_ribs_2" tendon="pectoralis_major_ribs_2" gear="-1" ctrlrange="0 285.499999997" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="latissimus_dorsi_thoracic_1" tendon="latissimus_dorsi_thoracic_1" gear="-1" ctrlrange="0 100.999999999" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="latissimus_dorsi_thoracic_2" tendon="latissimus_dorsi_thoracic_2" gear="-1" ctrlrange="0 100.999999999" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="latissimus_dorsi_lumbar_1" tendon="latissimus_dorsi_lumbar_1" gear="-1" ctrlrange="0 315.000000016" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="latissimus_dorsi_iliac_1" tendon="latissimus_dorsi_iliac_1" gear="-1" ctrlrange="0 270.000000004" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_clavicular_1" tendon="deltoid_clavicular_1" gear="-1" ctrlrange="0 235.999999995" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_clavicular_2" tendon="deltoid_clavicular_2" gear="-1" ctrlrange="0 235.999999995" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_clavicular_3" tendon="deltoid_clavicular_3" gear="-1" ctrlrange="0 235.999999995" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_acromial_1" tendon="deltoid_acromial_1" gear="-1" ctrlrange="0 649.500000003" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_acromial_2" tendon="deltoid_acromial_2" gear="-1" ctrlrange="0 649.500000003" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_acromial_3" tendon="deltoid_acromial_3" gear="-1" ctrlrange="0 649.500000003" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_acromial_4" tendon="deltoid_acromial_4" gear="-1" ctrlrange="0 649.500000003" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_scapular_1" tendon="deltoid_scapular_1" gear="-1" ctrlrange="0 330.999999998" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_scapular_2" tendon="deltoid_scapular_2" gear="-1" ctrlrange="0 330.999999998" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_scapular_3" tendon="deltoid_scapular_3" gear="-1" ctrlrange="0 330.999999998" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_scapular_4" tendon="deltoid_scapular_4" gear="-1" ctrlrange="0 330.999999998" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="pectoralis_major_ribs_1" tendon="pectoralis_major_ribs_1" gear="-1" ctrlrange="0 285.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="pectoralis_major_ribs_2" tendon="pectoralis_major_ribs_2" gear="-1" ctrlrange="0 285.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="latissimus_dorsi_thoracic_1" tendon="latissimus_dorsi_thoracic_1" gear="-1" ctrlrange="0 101" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="latissimus_dorsi_thoracic_2" tendon="latissimus_dorsi_thoracic_2" gear="-1" ctrlrange="0 101" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="latissimus_dorsi_lumbar_1" tendon="latissimus_dorsi_lumbar_1" gear="-1" ctrlrange="0 315" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="latissimus_dorsi_iliac_1" tendon="latissimus_dorsi_iliac_1" gear="-1" ctrlrange="0 270" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="deltoid_clavicular_1" tendon="deltoid_clavicular_1" gear="-1" ctrlrange="0 236" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="deltoid_clavicular_2" tendon="deltoid_clavicular_2" gear="-1" ctrlrange="0 236" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="deltoid_clavicular_3" tendon="deltoid_clavicular_3" gear="-1" ctrlrange="0 236" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="deltoid_acromial_1" tendon="deltoid_acromial_1" gear="-1" ctrlrange="0 649.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="deltoid_acromial_2" tendon="deltoid_acromial_2" gear="-1" ctrlrange="0 649.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="deltoid_acromial_3" tendon="deltoid_acromial_3" gear="-1" ctrlrange="0 649.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="deltoid_acromial_4" tendon="deltoid_acromial_4" gear="-1" ctrlrange="0 649.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="deltoid_scapular_1" tendon="deltoid_scapular_1" gear="-1" ctrlrange="0 331" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="deltoid_scapular_2" tendon="deltoid_scapular_2" gear="-1" ctrlrange="0 331" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="deltoid_scapular_3" tendon="deltoid_scapular_3" gear="-1" ctrlrange="0 331" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="deltoid_scapular_4" tendon="deltoid_scapular_4" gear="-1" ctrlrange="0 331" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
     <general name="supraspinatus_1" tendon="supraspinatus_1" gear="-1" ctrlrange="0 343.97462" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
     <general name="supraspinatus_2" tendon="supraspinatus_2" gear="-1" ctrlrange="0 343.97462" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
     <general name="infraspinatus_1" tendon="infraspinatus_1" gear="-1" ctrlrange="0 366.642173333" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
@@ -818,23 +818,23 @@
     <general name="subscapularis_2" tendon="subscapularis_2" gear="-1" ctrlrange="0 392.610826667" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
     <general name="subscapularis_3" tendon="subscapularis_3" gear="-1" ctrlrange="0 392.610826667" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
     <general name="teres_minor_1" tendon="teres_minor_1" gear="-1" ctrlrange="0 224.4748" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="teres_major_1" tendon="teres_major_1" gear="-1" ctrlrange="0 425.500000006" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="teres_major_2" tendon="teres_major_2" gear="-1" ctrlrange="0 425.500000006" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="coracobrachialis_1" tendon="coracobrachialis_1" gear="-1" ctrlrange="0 648.000000003" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="triceps_long_1" tendon="triceps_long_1" gear="-1" ctrlrange="0 798.499999998" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="triceps_medial_1" tendon="triceps_medial_1" gear="-1" ctrlrange="0 624.300000003" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="triceps_lateral_1" tendon="triceps_lateral_1" gear="-1" ctrlrange="0 624.300000003" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="biceps_short_1" tendon="biceps_short_1" gear="-1" ctrlrange="0 435.599999994" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="biceps_long_1" tendon="biceps_long_1" gear="-1" ctrlrange="0 624.300000003" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="brachialis_1" tendon="brachialis_1" gear="-1" ctrlrange="0 987.299999999" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="brachioradialis_1" tendon="brachioradialis_1" gear="-1" ctrlrange="0 261.300000008" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="supinator_1" tendon="supinator_1" gear="-1" ctrlrange="0 837.999999997" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="pronator_teres_1" tendon="pronator_teres_1" gear="-1" ctrlrange="0 566.199999986" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="flexor_carpi_radialis_1" tendon="flexor_carpi_radialis_1" gear="-1" ctrlrange="0 408.000000007" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="flexor_carpi_ulnaris_1" tendon="flexor_carpi_ulnaris_1" gear="-1" ctrlrange="0 479.999999992" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="extensor_carpi_radialis_longus_1" tendon="extensor_carpi_radialis_longus_1" gear="-1" ctrlrange="0 336.999999999" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="extensor_carpi_radialis_brevis_1" tendon="extensor_carpi_radialis_brevis_1" gear="-1" ctrlrange="0 251.999999999" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="extensor_carpi_ulnaris_1" tendon="extensor_carpi_ulnaris_1" gear="-1" ctrlrange="0 192.999999995" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="teres_major_1" tendon="teres_major_1" gear="-1" ctrlrange="0 425.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="teres_major_2" tendon="teres_major_2" gear="-1" ctrlrange="0 425.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="coracobrachialis_1" tendon="coracobrachialis_1" gear="-1" ctrlrange="0 648" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="triceps_long_1" tendon="triceps_long_1" gear="-1" ctrlrange="0 798.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="triceps_medial_1" tendon="triceps_medial_1" gear="-1" ctrlrange="0 624.3" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="triceps_lateral_1" tendon="triceps_lateral_1" gear="-1" ctrlrange="0 624.3" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="biceps_short_1" tendon="biceps_short_1" gear="-1" ctrlrange="0 435.6" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="biceps_long_1" tendon="biceps_long_1" gear="-1" ctrlrange="0 624.3" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="brachialis_1" tendon="brachialis_1" gear="-1" ctrlrange="0 987.3" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="brachioradialis_1" tendon="brachioradialis_1" gear="-1" ctrlrange="0 261.3" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="supinator_1" tendon="supinator_1" gear="-1" ctrlrange="0 838" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="pronator_teres_1" tendon="pronator_teres_1" gear="-1" ctrlrange="0 566.2" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="flexor_carpi_radialis_1" tendon="flexor_carpi_radialis_1" gear="-1" ctrlrange="0 408" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="flexor_carpi_ulnaris_1" tendon="flexor_carpi_ulnaris_1" gear="-1" ctrlrange="0 480" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="extensor_carpi_radialis_longus_1" tendon="extensor_carpi_radialis_longus_1" gear="-1" ctrlrange="0 337" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="extensor_carpi_radialis_brevis_1" tendon="extensor_carpi_radialis_brevis_1" gear="-1" ctrlrange="0 252" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="extensor_carpi_ulnaris_1" tendon="extensor_carpi_ulnaris_1" gear="-1" ctrlrange="0 193" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
   </actuator>
   <keyframe>
     <key name="rest" qpos="0 0 0 0 0 0 0 0 0 0 0" />

@@ -4,7 +4,7 @@
   <link name="thorax" />
   <link name="clavicle_sc_axial_rotation_link" />
   <joint name="sc_axial_rotation" type="revolute">
-    <origin xyz="0.025571314 0.000353181 0.011982976" rpy="6.93889390391e-18 -0.146245047708 -0.105364810608" />
+    <origin xyz="0.024870691185 0.000343504138 0.011654657171" rpy="-6.93889390391e-18 -0.146245048761 -0.105364807279" />
     <parent link="thorax" />
     <child link="clavicle_sc_axial_rotation_link" />
     <axis xyz="1 0 0" />
@@ -27,14 +27,14 @@
   </joint>
   <link name="clavicle">
     <inertial>
-      <origin xyz="0.0558865060403 -0.00743059036819 -0.00107933761304" rpy="0 0 0" />
+      <origin xyz="0.054355283596 -0.0072270018827 -0.00104976492749" rpy="0 0 0" />
       <mass value="0.1539" />
-      <inertia ixx="1.60948157093e-05" iyy="0.000177270825886" izz="0.000184281358405" ixy="2.37944195966e-05" ixz="-1.00778480625e-05" iyz="3.06030925605e-06" />
+      <inertia ixx="1.52251020684e-05" iyy="0.000167690065103" izz="0.000174321192829" ixy="2.25087262343e-05" ixz="-9.53309850125e-06" iyz="2.89514325128e-06" />
     </inertial>
   </link>
   <link name="scapula_ac_tilt_link" />
   <joint name="ac_tilt" type="revolute">
-    <origin xyz="0.138186864336 -5.51668776519e-19 -2.08829277362e-18" rpy="-0.217587760824 -0.278204304273 0.510113189403" />
+    <origin xyz="0.134400712026 -3.3241040607e-19 -3.22010436001e-18" rpy="-0.217587756165 -0.278204301701 0.510113184371" />
     <parent link="clavicle" />
     <child link="scapula_ac_tilt_link" />
     <axis xyz="1 0 0" />
@@ -57,14 +57,14 @@
   </joint>
   <link name="scapula">
     <inertial>
-      <origin xyz="-0.077196331465 -0.0230559208013 -0.0175534764747" rpy="0 0 0" />
+      <origin xyz="-0.0750812458016 -0.0224242181241 -0.0170725318665" rpy="0 0 0" />
       <mass value="0.7011" />
-      <inertia ixx="0.000626222997128" iyy="0.00122844513054" izz="0.000998638872332" ixy="-0.000207671812674" ixz="-0.00023259793431" iyz="-2.49677765352e-05" />
+      <inertia ixx="0.000592378005836" iyy="0.00116205128344" izz="0.000944665715726" ixy="-0.000196447658502" ixz="-0.000220026949424" iyz="-2.36185824698e-05" />
     </inertial>
   </link>
   <link name="humerus_gh_plane_of_elevation_link" />
   <joint name="gh_plane_of_elevation" type="revolute">
-    <origin xyz="-0.00957616829578 -0.00233789540116 -0.0352127939232" rpy="0.188021230713 0.509468631584 -0.208093750791" />
+    <origin xyz="-0.00931379297518 -0.0022738404794 -0.0342480069662" rpy="0.173828342037 0.517375654976 -0.275593256641" />
     <parent link="scapula" />
     <child link="humerus_gh_plane_of_elevation_link" />
     <axis xyz="0 0 1" />
@@ -87,13 +87,13 @@
   </joint>
   <link name="humerus">
     <inertial>
-      <origin xyz="-1.89785318372e-10 -2.62135691879e-10 -0.163768272005" rpy="0 0 0" />
+      <origin xyz="3.48424822073e-13 7.12512864472e-13 -0.163768271187" rpy="0 0 0" />
       <mass value="2.052" />
-      <inertia ixx="0.0163909958705" iyy="0.0163909957052" izz="0.00323772742423" ixy="3.39426015136e-10" ixz="1.2878532629e-11" iyz="-3.30827086521e-10" />
+      <inertia ixx="0.0163909961413" iyy="0.0163909961416" izz="0.00323772763315" ixy="3.23527700495e-13" ixz="8.33357524645e-14" iyz="-2.63113599931e-13" />
     </inertial>
   </link>
   <joint name="elbow_flexion" type="revolute">
-    <origin xyz="-4.02796033886e-18 2.5575300888e-19 -0.283728813952" rpy="-0.0716675968705 -0.0896922150139 5.98032523502e-09" />
+    <origin xyz="-2.07271350983e-19 2.88403173739e-19 -0.283728813559" rpy="-0.101360036055 -0.0788802205534 5.44010669845e-12" />
     <parent link="humerus" />
     <child link="ulna" />
     <axis xyz="1 0 0" />
@@ -101,13 +101,13 @@
   </joint>
   <link name="ulna">
     <inertial>
-      <origin xyz="0.0205934951783 1.62311582229e-10 -0.147261962794" rpy="0 0 0" />
+      <origin xyz="0.0231064988927 -2.29438666116e-13 -0.14688862288" rpy="0 0 0" />
       <mass value="0.90117" />
-      <inertia ixx="0.00593020935026" iyy="0.00602732099621" izz="0.00106148265353" ixy="-5.23609048598e-11" ixz="0.000694435694154" iyz="-4.40803774604e-11" />
+      <inertia ixx="0.0059050625828" iyy="0.00602732125664" izz="0.00108663007556" ixy="3.62545461586e-13" ixz="0.00077720161799" iyz="-4.17506595054e-13" />
     </inertial>
   </link>
   <joint name="forearm_pronation" type="revolute">
-    <origin xyz="0.0418952308087 4.96091174649e-10 6.86769858018e-19" rpy="0.00239119879629 0.000254411169975 1.46480045394" />
+    <origin xyz="0.0406711441903 5.36984510771e-13 -1.80433025942e-19" rpy="-0.0188407232512 -0.000893548169288 1.52341101651" />
     <parent link="ulna" />
     <child link="radius" />
     <axis xyz="0 0 1" />
@@ -115,9 +115,9 @@
   </joint>
   <link name="radius">
     <inertial>
-      <origin xyz="0.0434386601905 1.9786696573e-12 -0.14295147776" rpy="0 0 0" />
+      <origin xyz="0.0446736139122 5.00937484904e-13 -0.141776410351" rpy="0 0 0" />
       <mass value="0.55233" />
-      <inertia ixx="0.00343185535782" iyy="0.00369416490131" izz="0.000853375740872" ixy="-4.57714589052e-11" ixz="0.000863230118926" iyz="-1.57812186696e-10" />
+      <inertia ixx="0.00341389342655" iyy="0.00369416464135" izz="0.000871337558093" ixy="1.49152906055e-13" ixz="0.000889470166147" iyz="-2.55535603953e-13" />
     </inertial>
   </link>
   <link name="landmark_IJ" />
@@ -128,19 +128,19 @@
   </joint>
   <link name="landmark_PX" />
   <joint name="landmark_PX_joint" type="fixed">
-    <origin xyz="-2.107e-05 0.059769412 -0.17888683" rpy="0 0 0" />
+    <origin xyz="-2.0492978e-05 0.058131802452 -0.173985548694" rpy="0 0 0" />
     <parent link="thorax" />
     <child link="landmark_PX" />
   </joint>
   <link name="landmark_C7" />
   <joint name="landmark_C7_joint" type="fixed">
-    <origin xyz="2.107e-05 -0.086044068 0.05956172" rpy="0 0 0" />
+    <origin xyz="2.0492988e-05 -0.083686565174 0.057929801118" rpy="0 0 0" />
     <parent link="thorax" />
     <child link="landmark_C7" />
   </joint>
   <link name="landmark_T8" />
   <joint name="landmark_T8_joint" type="fixed">
-    <origin xyz="2.107e-05 -0.118337812 -0.17888683" rpy="0 0 0" />
+    <origin xyz="2.0492988e-05 -0.115095500004 -0.173985548694" rpy="0 0 0" />
     <parent link="thorax" />
     <child link="landmark_T8" />
   </joint>
@@ -158,19 +158,19 @@
   </joint>
   <link name="landmark_AA" />
   <joint name="landmark_AA_joint" type="fixed">
-    <origin xyz="-0.0168011604201 -0.0412008813096 -0.0106140855104" rpy="0 0 0" />
+    <origin xyz="-0.0163408289139 -0.0400720277287 -0.0103232727254" rpy="0 0 0" />
     <parent link="scapula" />
     <child link="landmark_AA" />
   </joint>
   <link name="landmark_TS" />
   <joint name="landmark_TS_joint" type="fixed">
-    <origin xyz="-0.147556159154 -0.0412008813096 -0.0106140855104" rpy="0 0 0" />
+    <origin xyz="-0.143513299419 -0.0400720277287 -0.0103232727254" rpy="0 0 0" />
     <parent link="scapula" />
     <child link="landmark_TS" />
   </joint>
   <link name="landmark_AI" />
   <joint name="landmark_AI_joint" type="fixed">
-    <origin xyz="-0.153108048831 -0.0412008813096 -0.0866346592173" rpy="0 0 0" />
+    <origin xyz="-0.14891307445 -0.0400720277287 -0.0842609754889" rpy="0 0 0" />
     <parent link="scapula" />
     <child link="landmark_AI" />
   </joint>
@@ -182,534 +182,534 @@
   </joint>
   <link name="landmark_EM" />
   <joint name="landmark_EM_joint" type="fixed">
-    <origin xyz="-0.041726826498 4.96948844044e-10 -0.287481453787" rpy="0 0 0" />
+    <origin xyz="-0.0405446800398 4.87684526489e-13 -0.286933636521" rpy="0 0 0" />
     <parent link="humerus" />
     <child link="landmark_EM" />
   </joint>
   <link name="landmark_EL" />
   <joint name="landmark_EL_joint" type="fixed">
-    <origin xyz="0.0417268266083 4.96948843275e-10 -0.279976174119" rpy="0 0 0" />
+    <origin xyz="0.0405446800399 4.87683744492e-13 -0.280523990598" rpy="0 0 0" />
     <parent link="humerus" />
     <child link="landmark_EL" />
   </joint>
   <link name="landmark_HU" />
   <joint name="landmark_HU_joint" type="fixed">
-    <origin xyz="-4.02796033886e-18 2.5575300888e-19 -0.283728813952" rpy="0 0 0" />
+    <origin xyz="-2.07271350983e-19 2.88403173739e-19 -0.283728813559" rpy="0 0 0" />
     <parent link="humerus" />
     <child link="landmark_HU" />
   </joint>
   <link name="landmark_US" />
   <joint name="landmark_US_joint" type="fixed">
-    <origin xyz="0.0411869893182 4.96091177511e-10 -0.294523926532" rpy="0 0 0" />
+    <origin xyz="0.0462129977854 5.36983178931e-13 -0.293777245759" rpy="0 0 0" />
     <parent link="ulna" />
     <child link="landmark_US" />
   </joint>
   <link name="landmark_RS" />
   <joint name="landmark_RS_joint" type="fixed">
-    <origin xyz="0.0868773213792 2.41049918313e-18 -0.285902955461" rpy="0 0 0" />
+    <origin xyz="0.0893472278254 2.58045398328e-18 -0.283552820703" rpy="0 0 0" />
     <parent link="radius" />
     <child link="landmark_RS" />
   </joint>
   <link name="landmark_GC" />
   <joint name="landmark_GC_joint" type="fixed">
-    <origin xyz="-0.0357895707612 -0.0108125812901 -0.0203408549899" rpy="0 0 0" />
+    <origin xyz="-0.0348089799605 -0.0105163305847 -0.019783540855" rpy="0 0 0" />
     <parent link="scapula" />
     <child link="landmark_GC" />
   </joint>
   <link name="landmark_IG" />
   <joint name="landmark_IG_joint" type="fixed">
-    <origin xyz="-0.0462578192124 -0.00637408968043 -0.0362630281708" rpy="0 0 0" />
+    <origin xyz="-0.0449904112752 -0.00619944781562 -0.0352694654596" rpy="0 0 0" />
     <parent link="scapula" />
     <child link="landmark_IG" />
   </joint>
   <link name="landmark_SG" />
   <joint name="landmark_SG_joint" type="fixed">
-    <origin xyz="-0.0253213218586 -0.0152510741125 -0.00441868237974" rpy="0 0 0" />
+    <origin xyz="-0.0246275486458 -0.0148332133538 -0.00429761625034" rpy="0 0 0" />
     <parent link="scapula" />
     <child link="landmark_SG" />
   </joint>
   <link name="landmark_PG" />
   <joint name="landmark_PG_joint" type="fixed">
-    <origin xyz="-0.0341524682357 -0.0244235211986 -0.0252113990701" rpy="0 0 0" />
+    <origin xyz="-0.0332167325819 -0.0237543469843 -0.0245206375465" rpy="0 0 0" />
     <parent link="scapula" />
     <child link="landmark_PG" />
   </joint>
   <link name="landmark_AG" />
   <joint name="landmark_AG_joint" type="fixed">
-    <origin xyz="-0.0374266728353 0.00279835740569 -0.0154703114805" rpy="0 0 0" />
+    <origin xyz="-0.0364012273387 0.00272168581576 -0.0150464441633" rpy="0 0 0" />
     <parent link="scapula" />
     <child link="landmark_AG" />
   </joint>
   <link name="landmark_SN" />
   <joint name="landmark_SN_joint" type="fixed">
-    <origin xyz="-0.0472620437776 -0.0242734527641 -0.0165504973727" rpy="0 0 0" />
+    <origin xyz="-0.045967121259 -0.023608390487 -0.0160970343737" rpy="0 0 0" />
     <parent link="scapula" />
     <child link="landmark_SN" />
   </joint>
   <shoulder_mj version="1" specific_tension_n_per_cm2="33.011">
-    <ellipsoid name="thorax_ellipsoid_base" link="thorax" center="0.003226077 -0.02611208 -0.168500133" semi_axes="0.147238929 0.091431475 0.158871495" />
-    <ellipsoid name="thorax_ellipsoid_TS" link="thorax" center="0.003226077 -0.02611208 -0.168500133" semi_axes="0.187766475175 0.131959021175 0.199399041175" />
-    <ellipsoid name="thorax_ellipsoid_AI" link="thorax" center="0.003226077 -0.02611208 -0.168500133" semi_axes="0.17528383292 0.11947637892 0.18691639892" />
+    <ellipsoid name="thorax_ellipsoid_base" link="thorax" center="0.003137686346 -0.025396641157 -0.163883434418" semi_axes="0.143204761302 0.088926364065 0.154518609038" />
+    <ellipsoid name="thorax_ellipsoid_TS" link="thorax" center="0.003137686346 -0.025396641157 -0.163883434418" semi_axes="0.182621901796 0.128343504559 0.193935749532" />
+    <ellipsoid name="thorax_ellipsoid_AI" link="thorax" center="0.003137686346 -0.025396641157 -0.163883434418" semi_axes="0.170481268133 0.116202870896 0.181795115869" />
     <glenoid link="scapula" humeral_head_radius="0.03" glenoid_radius="0.032" radius_inferior_superior="0.0195" radius_posterior_anterior="0.0145" />
-    <obstacle name="biclong_ellipsoid_biclong" type="sphere" link="humerus" radius="0.02006695" xyz="0.0017930841609 0.00313523988707 0.00156471361583" />
-    <obstacle name="delt1hh_ellipsoid_delt1" type="sphere" link="humerus" radius="0.029825507" xyz="-0.0108018440193 -0.0270791431051 -0.00783163446769" />
-    <obstacle name="delt2hum_cylinder" type="cylinder" link="humerus" radius="0.010936488" xyz="0.00552839738993 0.000928525798949 -0.0959785872159" axis="0.0615894541669 -0.0287261309994 -0.99768810183" half_length="0.120401699" />
-    <obstacle name="delt3_torus" type="sphere" link="scapula" radius="0.0401339" xyz="-0.0853913601409 -0.0670983410148 -0.0309711618764" />
-    <obstacle name="ecrb_torus_wrap" type="sphere" link="radius" radius="0.002338472" xyz="0.0571768150967 -0.0174042232617 -0.31705471919" />
-    <obstacle name="ecrl_torus_wrap" type="sphere" link="radius" radius="0.009353889" xyz="0.068385816967 -0.0200119458872 -0.316628476476" />
-    <obstacle name="ecu_torus_wrap" type="sphere" link="radius" radius="0.003507708" xyz="0.0017615759017 -0.00759727840789 -0.30840226467" />
-    <obstacle name="elbow_bic_brd_ellipsoid_bicshort" type="sphere" link="humerus" radius="0.016340417" xyz="0.0436294781176 -0.00247189624217 -0.290073632004" />
-    <obstacle name="elbow_pt_ecrl_wrap" type="sphere" link="humerus" radius="0.027090382" xyz="0.0177193763758 -0.00755905754058 -0.300470924354" />
-    <obstacle name="elbow_pt_fcu_wrap" type="sphere" link="humerus" radius="0.015050212" xyz="-0.0205808580641 -0.00329384457531 -0.292149002587" />
-    <obstacle name="elbowbicbrd_ellipsoid_wrap" type="cylinder" link="humerus" radius="0.015050212" xyz="0.0668114228454 -0.00601714860168 -0.287263511024" axis="0.984926521129 0.0289543924002 0.170532668827" half_length="0.100334749" />
-    <obstacle name="fcr_torus_wrap" type="sphere" link="radius" radius="0.001753854" xyz="0.0458982476178 0.0262571311902 -0.309690908186" />
+    <obstacle name="biclong_ellipsoid_biclong" type="sphere" link="humerus" radius="0.019517139758" xyz="0.00156363838916 0.00317563576795 0.00145815676315" />
+    <obstacle name="delt1hh_ellipsoid_delt1" type="sphere" link="humerus" radius="0.029008324822" xyz="-0.00894410691283 -0.0270531115839 -0.0070833480506" />
+    <obstacle name="delt2hum_cylinder" type="cylinder" link="humerus" radius="0.010636841168" xyz="0.00510474592203 -0.000557312557925 -0.0933668739459" axis="0.060946953707 -0.0440162035616 -0.997170016927" half_length="0.117102838546" />
+    <obstacle name="delt3_torus" type="sphere" link="scapula" radius="0.039034279515" xyz="-0.083051741105 -0.0652599287366 -0.0301225900612" />
+    <obstacle name="ecrb_torus_wrap" type="sphere" link="radius" radius="0.002408976716" xyz="0.0592744960699 -0.0176587122602 -0.316281904729" />
+    <obstacle name="ecrl_torus_wrap" type="sphere" link="radius" radius="0.009635906865" xyz="0.0708160512699 -0.0203383854446 -0.315687592559" />
+    <obstacle name="ecu_torus_wrap" type="sphere" link="radius" radius="0.003613465074" xyz="0.00204572207897 -0.00769173750569 -0.308167200256" />
+    <obstacle name="elbow_bic_brd_ellipsoid_bicshort" type="sphere" link="humerus" radius="0.015892709319" xyz="0.0418695617069 -0.00525808464873 -0.282171552604" />
+    <obstacle name="elbow_pt_ecrl_wrap" type="sphere" link="humerus" radius="0.026348138673" xyz="0.0169841653067 -0.0118804501632 -0.292103963253" />
+    <obstacle name="elbow_pt_fcu_wrap" type="sphere" link="humerus" radius="0.014637854818" xyz="-0.0204287933121 -0.00979103400414 -0.283964477978" />
+    <obstacle name="elbowbicbrd_ellipsoid_wrap" type="cylinder" link="humerus" radius="0.014637854818" xyz="0.0645870990406 -0.0073128981171 -0.279449726619" axis="0.981860718813 0.0904449640815 0.166641043335" half_length="0.097585698788" />
+    <obstacle name="fcr_torus_wrap" type="sphere" link="radius" radius="0.001806732537" xyz="0.0474911126656 0.0272360225524 -0.308462157067" />
     <obstacle name="humeral_head" type="sphere" link="humerus" radius="0.022" xyz="0 0 0" />
-    <obstacle name="lat_tmaj2hh_sphere" type="sphere" link="humerus" radius="0.030100425" xyz="0.00459579535534 -0.00210803908944 0.0094573227287" />
-    <obstacle name="pec12hum_cylinder" type="cylinder" link="humerus" radius="0.009030127" xyz="0.000778398288211 0.00184009646729 -0.0509989279351" axis="0.0471610509103 -0.0849267726397 -0.995270454985" half_length="0.035117162" />
-    <obstacle name="pec1hh_ellipsoid_pecm1" type="sphere" link="humerus" radius="0.022228662" xyz="-0.00219001200127 0.00154825787136 -0.00392624490013" />
-    <obstacle name="pec23hh_sphere" type="sphere" link="humerus" radius="0.02006695" xyz="-0.00144321594568 -0.00851780134424 0.00210257741843" />
-    <obstacle name="ribcage_serratus_lower" type="cylinder" link="thorax" radius="0.076230788" xyz="0.074234218 -0.02611208 -0.185" axis="0 0 1" half_length="0.1" />
-    <obstacle name="ribcage_serratus_middle" type="cylinder" link="thorax" radius="0.04838781" xyz="0.097688389 -0.02611208 -0.105" axis="0 0 1" half_length="0.1" />
-    <obstacle name="ribcage_serratus_upper" type="cylinder" link="thorax" radius="0.024818582" xyz="0.085961398 -0.02611208 -0.045" axis="0 0 1" half_length="0.1" />
-    <obstacle name="subscap_ellipsoid_subsc" type="sphere" link="humerus" radius="0.017230386" xyz="-0.00585715743078 0.00347933788276 -0.00343204511715" />
-    <obstacle name="sup_cylinder" type="cylinder" link="radius" radius="0.009353889" xyz="0.0122011524279 0.0146607551225 -0.0744511916926" axis="0.3554213784 -0.0708248530446 -0.932019036269" half_length="0.023384722" />
-    <obstacle name="supsp_ellipsoid_supsp" type="sphere" link="humerus" radius="0.02028277" xyz="0.00173122024358 0.00093894014866 0.00831086255818" />
-    <obstacle name="thorax_ellipsoid_pecm2" type="sphere" link="thorax" radius="0.080267799" xyz="0.071158407 -0.046738934 -0.122696357" />
-    <obstacle name="thorax_ellipsoid_pecm3" type="sphere" link="thorax" radius="0.080267799" xyz="0.071158407 -0.046738934 -0.122696357" />
-    <obstacle name="tmaj_lat_pec_corbhh_sphere" type="sphere" link="humerus" radius="0.030100425" xyz="0.0045042411687 0.000270971754409 0.0353495143083" />
-    <obstacle name="tmaj_lathum_cylinder" type="cylinder" link="humerus" radius="0.007023432" xyz="-0.00343916007866 0.00100726930052 -0.0446514789416" axis="0.0714930524791 -0.073785562692 -0.994708215602" half_length="0.02006695" />
-    <obstacle name="tri_cylinder" type="cylinder" link="humerus" radius="0.01605356" xyz="-0.407071929332 0.0474334964611 -0.311481496004" axis="0.976310926276 -0.114327760783 0.183701220322" half_length="0.050167374" />
-    <obstacle name="trilonghh_ellipsoid_trilong" type="sphere" link="humerus" radius="0.02006695" xyz="0 0 0" />
+    <obstacle name="lat_tmaj2hh_sphere" type="sphere" link="humerus" radius="0.029275709636" xyz="0.00460409928805 -0.00160663955163 0.00922016119509" />
+    <obstacle name="pec12hum_cylinder" type="cylinder" link="humerus" radius="0.008782712891" xyz="0.000538539087143 0.000886848075353 -0.0496288240081" axis="0.0498790058942 -0.100916135477 -0.993643808601" half_length="0.034154994576" />
+    <obstacle name="pec1hh_ellipsoid_pecm1" type="sphere" link="humerus" radius="0.021619623638" xyz="-0.00222403484404 0.00130415304628 -0.00383921601647" />
+    <obstacle name="pec23hh_sphere" type="sphere" link="humerus" radius="0.019517139758" xyz="-0.000905803215915 -0.0083125541608 0.00220563739555" />
+    <obstacle name="ribcage_serratus_lower" type="cylinder" link="thorax" radius="0.074142157034" xyz="0.072200290615 -0.025396641157 -0.185" axis="0 0 1" half_length="0.1" />
+    <obstacle name="ribcage_serratus_middle" type="cylinder" link="thorax" radius="0.047327307696" xyz="0.095529694623 -0.025396641157 -0.105" axis="0 0 1" half_length="0.1" />
+    <obstacle name="ribcage_serratus_upper" type="cylinder" link="thorax" radius="0.023973291059" xyz="0.085175362184 -0.025396641157 -0.045" axis="0 0 1" half_length="0.1" />
+    <obstacle name="subscap_ellipsoid_subsc" type="sphere" link="humerus" radius="0.016758294467" xyz="-0.00589462734124 0.00297671840193 -0.00338208318165" />
+    <obstacle name="sup_cylinder" type="cylinder" link="radius" radius="0.009635906865" xyz="0.00901622390574 0.0130110831937 -0.066822115576" axis="0.369986778761 -0.0618506582397 -0.92697587866" half_length="0.024089767162" />
+    <obstacle name="supsp_ellipsoid_supsp" type="sphere" link="humerus" radius="0.019727046596" xyz="0.00164483668879 0.00116498108361 0.00805877316166" />
+    <obstacle name="thorax_ellipsoid_pecm2" type="sphere" link="thorax" radius="0.078068559031" xyz="0.069208753429 -0.045458343588 -0.119334626312" />
+    <obstacle name="thorax_ellipsoid_pecm3" type="sphere" link="thorax" radius="0.078068559031" xyz="0.069208753429 -0.045458343588 -0.119334626312" />
+    <obstacle name="tmaj_lat_pec_corbhh_sphere" type="sphere" link="humerus" radius="0.029275709636" xyz="0.00443456617221 0.0011768034914 0.0343549519479" />
+    <obstacle name="tmaj_lathum_cylinder" type="cylinder" link="humerus" radius="0.006830998915" xyz="-0.003494421839 -4.68864565844e-05 -0.0434273357403" axis="0.0735093947999 -0.0883455039857 -0.993373766918" half_length="0.019517139758" />
+    <obstacle name="tri_cylinder" type="cylinder" link="humerus" radius="0.015613711806" xyz="-0.398634415968 0.0168424234859 -0.302430001714" axis="0.981778669185 -0.0528192608019 0.182539777641" half_length="0.048792849394" />
+    <obstacle name="trilonghh_ellipsoid_trilong" type="sphere" link="humerus" radius="0.019517139758" xyz="0 0 0" />
     <muscle name="subclavius_1" group="subclavius" pcsa_cm2="2" max_force="66.022" optimal_fiber_length="0.08" tendon_slack_length="0.01" pennation="0" max_contraction_velocity="0.8">
       <point kind="origin" link="thorax" xyz="0.04 0.01 -0.0275" />
-      <point kind="insertion" link="clavicle" xyz="0.0644729663485 2.61759811119e-10 -0.00791460133279" />
+      <point kind="insertion" link="clavicle" xyz="0.0626745438083 -4.03041428925e-13 -0.00791460191119" />
     </muscle>
-    <muscle name="serratus_anterior_upper_1" group="serratus_anterior_upper" pcsa_cm2="11.753657872" max_force="388.000000013" optimal_fiber_length="0.095" tendon_slack_length="0.005" pennation="0" max_contraction_velocity="0.95">
-      <point kind="origin" link="thorax" xyz="0.108803757 -0.006945066 -0.045" />
-      <wrap obstacle="ribcage_serratus_upper" sidesite="0.14077998 -0.05611208 -0.045" />
-      <point kind="insertion" link="scapula" xyz="-0.0904930021393 -0.025876407545 0.0383386593852" />
+    <muscle name="serratus_anterior_upper_1" group="serratus_anterior_upper" pcsa_cm2="11.7536578716" max_force="388" optimal_fiber_length="0.095" tendon_slack_length="0.005" pennation="0" max_contraction_velocity="0.95">
+      <point kind="origin" link="thorax" xyz="0.107370190798 -0.006772968652 -0.045" />
+      <wrap obstacle="ribcage_serratus_upper" sidesite="0.139148653243 -0.055396641157 -0.045" />
+      <point kind="insertion" link="scapula" xyz="-0.087961025926 -0.0250417728551 0.0373028634155" />
     </muscle>
-    <muscle name="serratus_anterior_middle_1" group="serratus_anterior_middle" pcsa_cm2="7.6944048955" max_force="254.000000005" optimal_fiber_length="0.154" tendon_slack_length="0.012" pennation="0" max_contraction_velocity="1.54">
-      <point kind="origin" link="thorax" xyz="0.135439272 0.011638802 -0.0925" />
-      <wrap obstacle="ribcage_serratus_middle" sidesite="0.176076199 -0.05611208 -0.105" />
-      <point kind="insertion" link="scapula" xyz="-0.112097197755 -0.0339452070544 -0.00255419019175" />
+    <muscle name="serratus_anterior_middle_1" group="serratus_anterior_middle" pcsa_cm2="7.69440489534" max_force="254" optimal_fiber_length="0.154" tendon_slack_length="0.012" pennation="0" max_contraction_velocity="1.54">
+      <point kind="origin" link="thorax" xyz="0.132530688736 0.011604352956 -0.0925" />
+      <wrap obstacle="ribcage_serratus_middle" sidesite="0.172857002319 -0.055396641157 -0.105" />
+      <point kind="insertion" link="scapula" xyz="-0.109025870699 -0.0330151501329 -0.00248420888269" />
     </muscle>
-    <muscle name="serratus_anterior_middle_2" group="serratus_anterior_middle" pcsa_cm2="7.6944048955" max_force="254.000000005" optimal_fiber_length="0.154" tendon_slack_length="0.012" pennation="0" max_contraction_velocity="1.54">
-      <point kind="origin" link="thorax" xyz="0.135439272 0.011638802 -0.1175" />
-      <wrap obstacle="ribcage_serratus_middle" sidesite="0.176076199 -0.05611208 -0.105" />
-      <point kind="insertion" link="scapula" xyz="-0.128501538266 -0.0368474764661 -0.0361863781324" />
+    <muscle name="serratus_anterior_middle_2" group="serratus_anterior_middle" pcsa_cm2="7.69440489534" max_force="254" optimal_fiber_length="0.154" tendon_slack_length="0.012" pennation="0" max_contraction_velocity="1.54">
+      <point kind="origin" link="thorax" xyz="0.132530688736 0.011604352956 -0.1175" />
+      <wrap obstacle="ribcage_serratus_middle" sidesite="0.172857002319 -0.055396641157 -0.105" />
+      <point kind="insertion" link="scapula" xyz="-0.124980752199 -0.0358379011709 -0.035194915525" />
     </muscle>
-    <muscle name="serratus_anterior_lower_1" group="serratus_anterior_lower" pcsa_cm2="6.5129805215" max_force="214.999999995" optimal_fiber_length="0.159" tendon_slack_length="0.005" pennation="0" max_contraction_velocity="1.59">
-      <point kind="origin" link="thorax" xyz="0.136460612 0.026102064 -0.1675" />
-      <wrap obstacle="ribcage_serratus_lower" sidesite="0.180465006 -0.05611208 -0.185" />
-      <point kind="insertion" link="scapula" xyz="-0.145726095643 -0.0398948594683 -0.0715001747822" />
+    <muscle name="serratus_anterior_lower_1" group="serratus_anterior_lower" pcsa_cm2="6.51298052164" max_force="215" optimal_fiber_length="0.159" tendon_slack_length="0.005" pennation="0" max_contraction_velocity="1.59">
+      <point kind="origin" link="thorax" xyz="0.132826700227 0.025474956788 -0.1675" />
+      <wrap obstacle="ribcage_serratus_lower" sidesite="0.176342447648 -0.055396641157 -0.185" />
+      <point kind="insertion" link="scapula" xyz="-0.141733377774 -0.0388017897611 -0.0695411574998" />
     </muscle>
-    <muscle name="serratus_anterior_lower_2" group="serratus_anterior_lower" pcsa_cm2="6.5129805215" max_force="214.999999995" optimal_fiber_length="0.159" tendon_slack_length="0.005" pennation="0" max_contraction_velocity="1.59">
-      <point kind="origin" link="thorax" xyz="0.136460612 0.026102064 -0.2025" />
-      <wrap obstacle="ribcage_serratus_lower" sidesite="0.180465006 -0.05611208 -0.185" />
-      <point kind="insertion" link="scapula" xyz="-0.150647397769 -0.0407655406958 -0.0815898310723" />
+    <muscle name="serratus_anterior_lower_2" group="serratus_anterior_lower" pcsa_cm2="6.51298052164" max_force="215" optimal_fiber_length="0.159" tendon_slack_length="0.005" pennation="0" max_contraction_velocity="1.59">
+      <point kind="origin" link="thorax" xyz="0.132826700227 0.025474956788 -0.2025" />
+      <wrap obstacle="ribcage_serratus_lower" sidesite="0.176342447648 -0.055396641157 -0.185" />
+      <point kind="insertion" link="scapula" xyz="-0.146519842225 -0.0396486150728 -0.0793543694925" />
     </muscle>
-    <muscle name="trapezius_c1_c6_1" group="trapezius_c1_c6" pcsa_cm2="6.119172397" max_force="201.999999997" optimal_fiber_length="0.113" tendon_slack_length="0.027" pennation="0" max_contraction_velocity="1.13">
-      <point kind="origin" link="thorax" xyz="2.107e-05 -0.072044068 0.12256172" />
-      <point kind="insertion" link="clavicle" xyz="0.110549491461 4.97227130552e-10 3.04460474924e-10" />
+    <muscle name="trapezius_c1_c6_1" group="trapezius_c1_c6" pcsa_cm2="6.11917239708" max_force="202" optimal_fiber_length="0.113" tendon_slack_length="0.027" pennation="0" max_contraction_velocity="1.13">
+      <point kind="origin" link="thorax" xyz="2.0492988e-05 -0.069686565174 0.120929801118" />
+      <point kind="insertion" link="clavicle" xyz="0.107520569621 -1.88374623915e-13 -1.16487619099e-13" />
     </muscle>
-    <muscle name="trapezius_c7_1" group="trapezius_c7" pcsa_cm2="31.595528763" max_force="1043" optimal_fiber_length="0.113" tendon_slack_length="0.027" pennation="0" max_contraction_velocity="1.13">
-      <point kind="origin" link="thorax" xyz="2.107e-05 -0.086044068 0.05956172" />
-      <point kind="insertion" link="scapula" xyz="-0.00420028991057 -0.0103002201649 -0.00265352113104" />
+    <muscle name="trapezius_c7_1" group="trapezius_c7" pcsa_cm2="31.5955287631" max_force="1043" optimal_fiber_length="0.113" tendon_slack_length="0.027" pennation="0" max_contraction_velocity="1.13">
+      <point kind="origin" link="thorax" xyz="2.0492988e-05 -0.083686565174 0.057929801118" />
+      <point kind="insertion" link="scapula" xyz="-0.00408520722816 -0.010018006932 -0.00258081818144" />
     </muscle>
-    <muscle name="trapezius_t1_1" group="trapezius_t1" pcsa_cm2="14.23767835" max_force="470.000000012" optimal_fiber_length="0.083" tendon_slack_length="0.032" pennation="0" max_contraction_velocity="0.83">
-      <point kind="origin" link="thorax" xyz="2.107e-05 -0.090080786 0.029755651" />
-      <point kind="insertion" link="scapula" xyz="-0.0527587847335 -0.0412008817771 -0.0106140855198" />
+    <muscle name="trapezius_t1_1" group="trapezius_t1" pcsa_cm2="14.2376783496" max_force="470" optimal_fiber_length="0.083" tendon_slack_length="0.032" pennation="0" max_contraction_velocity="0.83">
+      <point kind="origin" link="thorax" xyz="2.0492988e-05 -0.087612682028 0.028940382392" />
+      <point kind="insertion" link="scapula" xyz="-0.0513132583025 -0.0400720277288 -0.0103232727255" />
     </muscle>
-    <muscle name="trapezius_t2_t7_1" group="trapezius_t2_t7" pcsa_cm2="4.180424707" max_force="138.000000003" optimal_fiber_length="0.126" tendon_slack_length="0.035" pennation="0" max_contraction_velocity="1.26">
-      <point kind="origin" link="thorax" xyz="2.107e-05 -0.0974814356667 -0.0248888086667" />
-      <point kind="insertion" link="scapula" xyz="-0.103971159501 -0.0412008815117 -0.0106140856055" />
+    <muscle name="trapezius_t2_t7_1" group="trapezius_t2_t7" pcsa_cm2="4.18042470692" max_force="138" optimal_fiber_length="0.126" tendon_slack_length="0.035" pennation="0" max_contraction_velocity="1.26">
+      <point kind="origin" link="thorax" xyz="2.0492988e-05 -0.0948105629267 -0.0242068852737" />
+      <point kind="insertion" link="scapula" xyz="-0.101122475917 -0.0400720277287 -0.0103232727248" />
     </muscle>
-    <muscle name="trapezius_t2_t7_2" group="trapezius_t2_t7" pcsa_cm2="4.180424707" max_force="138.000000003" optimal_fiber_length="0.126" tendon_slack_length="0.035" pennation="0" max_contraction_velocity="1.26">
-      <point kind="origin" link="thorax" xyz="2.107e-05 -0.104209299 -0.07456559" />
-      <point kind="insertion" link="scapula" xyz="-0.121405159362 -0.0412008814308 -0.0106140855675" />
+    <muscle name="trapezius_t2_t7_2" group="trapezius_t2_t7" pcsa_cm2="4.18042470692" max_force="138" optimal_fiber_length="0.126" tendon_slack_length="0.035" pennation="0" max_contraction_velocity="1.26">
+      <point kind="origin" link="thorax" xyz="2.0492988e-05 -0.101354091016 -0.072522583151" />
+      <point kind="insertion" link="scapula" xyz="-0.118078805318 -0.0400720277287 -0.0103232727251" />
     </muscle>
-    <muscle name="trapezius_t2_t7_3" group="trapezius_t2_t7" pcsa_cm2="4.180424707" max_force="138.000000003" optimal_fiber_length="0.126" tendon_slack_length="0.035" pennation="0" max_contraction_velocity="1.26">
-      <point kind="origin" link="thorax" xyz="2.107e-05 -0.110937162333 -0.124242371333" />
-      <point kind="insertion" link="scapula" xyz="-0.138839159223 -0.04120088135 -0.0106140855294" />
+    <muscle name="trapezius_t2_t7_3" group="trapezius_t2_t7" pcsa_cm2="4.18042470692" max_force="138" optimal_fiber_length="0.126" tendon_slack_length="0.035" pennation="0" max_contraction_velocity="1.26">
+      <point kind="origin" link="thorax" xyz="2.0492988e-05 -0.107897619105 -0.120838281028" />
+      <point kind="insertion" link="scapula" xyz="-0.135035134719 -0.0400720277287 -0.0103232727253" />
     </muscle>
-    <muscle name="levator_scapulae_1" group="levator_scapulae" pcsa_cm2="8.482021144" max_force="279.999999985" optimal_fiber_length="0.158" tendon_slack_length="0.019" pennation="0" max_contraction_velocity="1.58">
-      <point kind="origin" link="thorax" xyz="0.03252107 -0.062044068 0.12256172" />
-      <point kind="insertion" link="scapula" xyz="-0.0907715547963 -0.0301722567922 0.0411676537803" />
+    <muscle name="levator_scapulae_1" group="levator_scapulae" pcsa_cm2="8.48202114447" max_force="280" optimal_fiber_length="0.158" tendon_slack_length="0.019" pennation="0" max_contraction_velocity="1.58">
+      <point kind="origin" link="thorax" xyz="0.032520492988 -0.059686565174 0.120929801118" />
+      <point kind="insertion" link="scapula" xyz="-0.088284524748 -0.0293455737828 0.0400397097526" />
     </muscle>
-    <muscle name="rhomboid_minor_1" group="rhomboid_minor" pcsa_cm2="6.058586532" max_force="200.000000008" optimal_fiber_length="0.099" tendon_slack_length="0.015" pennation="0" max_contraction_velocity="0.99">
-      <point kind="origin" link="thorax" xyz="2.107e-05 -0.088062427 0.0446586855" />
-      <point kind="insertion" link="scapula" xyz="-0.124085159005 -0.0365572500491 0.00518712787154" />
+    <muscle name="rhomboid_minor_1" group="rhomboid_minor" pcsa_cm2="6.05858653176" max_force="200" optimal_fiber_length="0.099" tendon_slack_length="0.015" pennation="0" max_contraction_velocity="0.99">
+      <point kind="origin" link="thorax" xyz="2.0492988e-05 -0.085649623601 0.043435091755" />
+      <point kind="insertion" link="scapula" xyz="-0.120685376534 -0.0355556260672 0.00504500652064" />
     </muscle>
-    <muscle name="rhomboid_major_t1_t2_1" group="rhomboid_major_t1_t2" pcsa_cm2="6.164611796" max_force="203.499999998" optimal_fiber_length="0.115" tendon_slack_length="0.028" pennation="0" max_contraction_velocity="1.15">
-      <point kind="origin" link="thorax" xyz="2.107e-05 -0.092099145 0.0148526165" />
-      <point kind="insertion" link="scapula" xyz="-0.137208631707 -0.0388790656055 -0.0217186221302" />
+    <muscle name="rhomboid_major_t1_t2_1" group="rhomboid_major_t1_t2" pcsa_cm2="6.16461179607" max_force="203.5" optimal_fiber_length="0.115" tendon_slack_length="0.028" pennation="0" max_contraction_velocity="1.15">
+      <point kind="origin" link="thorax" xyz="2.0492988e-05 -0.089575740455 0.0144456730285" />
+      <point kind="insertion" link="scapula" xyz="-0.133449281734 -0.037813826898 -0.021123558793" />
     </muscle>
-    <muscle name="rhomboid_major_t3_t4_1" group="rhomboid_major_t3_t4" pcsa_cm2="6.164611796" max_force="203.499999998" optimal_fiber_length="0.115" tendon_slack_length="0.028" pennation="0" max_contraction_velocity="1.15">
-      <point kind="origin" link="thorax" xyz="2.107e-05 -0.100172581 -0.0447595205" />
-      <point kind="insertion" link="scapula" xyz="-0.139984576546 -0.0388790656055 -0.0597289089836" />
+    <muscle name="rhomboid_major_t3_t4_1" group="rhomboid_major_t3_t4" pcsa_cm2="6.16461179607" max_force="203.5" optimal_fiber_length="0.115" tendon_slack_length="0.028" pennation="0" max_contraction_velocity="1.15">
+      <point kind="origin" link="thorax" xyz="2.0492988e-05 -0.097427974162 -0.0435331644245" />
+      <point kind="insertion" link="scapula" xyz="-0.136149169249 -0.037813826898 -0.0580924101748" />
     </muscle>
-    <muscle name="pectoralis_minor_1" group="pectoralis_minor" pcsa_cm2="13.025961043" max_force="429.99999999" optimal_fiber_length="0.118" tendon_slack_length="0.032" pennation="0" max_contraction_velocity="1.18">
-      <point kind="origin" link="thorax" xyz="0.041756431 0.0498956975 -0.085" />
-      <point kind="insertion" link="scapula" xyz="-0.0326524924834 0.0299923507133 -0.0211058478672" />
+    <muscle name="pectoralis_minor_1" group="pectoralis_minor" pcsa_cm2="13.0259610433" max_force="430" optimal_fiber_length="0.118" tendon_slack_length="0.032" pennation="0" max_contraction_velocity="1.18">
+      <point kind="origin" link="thorax" xyz="0.0410103894175 0.0493670332615 -0.085" />
+      <point kind="insertion" link="scapula" xyz="-0.0317578537956 0.0291705957275 -0.020527573572" />
     </muscle>
-    <muscle name="pectoralis_major_clavicular_1" group="pectoralis_major_clavicular" pcsa_cm2="12.389809457" max_force="408.999999985" optimal_fiber_length="0.109" tendon_slack_length="0.014" pennation="0" max_contraction_velocity="1.09">
-      <point kind="origin" link="clavicle" xyz="0.0501179462048 0.00859822488672 -0.00751404827041" />
-      <point kind="via" link="clavicle" xyz="0.0543201108249 0.0324282067745 -0.00393940530664" />
-      <wrap obstacle="pec1hh_ellipsoid_pecm1" sidesite="-0.00252064517601 0.00285211921237 -0.0255297835756" />
-      <point kind="via" link="humerus" xyz="0.0111192076211 0.0199827525363 -0.0196896138931" />
-      <point kind="insertion" link="humerus" xyz="0.010921123051 0.0105136156489 -0.0416802193344" />
+    <muscle name="pectoralis_major_clavicular_1" group="pectoralis_major_clavicular" pcsa_cm2="12.3898094575" max_force="409" optimal_fiber_length="0.109" tendon_slack_length="0.014" pennation="0" max_contraction_velocity="1.09">
+      <point kind="origin" link="clavicle" xyz="0.0487447755318 0.00836264376989 -0.00730817272423" />
+      <point kind="via" link="clavicle" xyz="0.0528318054055 0.0315397131627 -0.00383147068436" />
+      <wrap obstacle="pec1hh_ellipsoid_pecm1" sidesite="-0.00266726731583 0.00215083960751 -0.0248698303741" />
+      <point kind="via" link="humerus" xyz="0.00960115217227 0.0196732573534 -0.0195497386633" />
+      <point kind="insertion" link="humerus" xyz="0.00990653454211 0.0100628507501 -0.0407594717334" />
     </muscle>
-    <muscle name="pectoralis_major_sternal_1" group="pectoralis_major_sternal" pcsa_cm2="6.896691002" max_force="227.666666667" optimal_fiber_length="0.15" tendon_slack_length="0.026" pennation="0" max_contraction_velocity="1.5">
-      <point kind="origin" link="thorax" xyz="0.0359540435 0.0198692098333 -0.0199819276667" />
-      <wrap obstacle="thorax_ellipsoid_pecm2" sidesite="0.873836398 0.755939058 0.679981634" />
-      <point kind="via" link="thorax" xyz="0.097395944 0.02300375 -0.03432151" />
+    <muscle name="pectoralis_major_sternal_1" group="pectoralis_major_sternal" pcsa_cm2="6.89669100199" max_force="227.666666667" optimal_fiber_length="0.15" tendon_slack_length="0.026" pennation="0" max_contraction_velocity="1.5">
+      <point kind="origin" link="thorax" xyz="0.0354639521263 0.0191810924657 -0.0189940251502" />
+      <wrap obstacle="thorax_ellipsoid_pecm2" sidesite="0.849894343735 0.735227246718 0.661350963994" />
+      <point kind="via" link="thorax" xyz="0.094727413662 0.02237347564 -0.03338114282" />
       <wrap obstacle="tmaj_lat_pec_corbhh_sphere" />
-      <point kind="via" link="humerus" xyz="0.0046615936188 0.0201698655679 -0.0399348451181" />
-      <wrap obstacle="pec12hum_cylinder" sidesite="0.0964121424093 0.0822541983796 0.0430793344696" />
-      <point kind="insertion" link="humerus" xyz="0.019134200015 0.0164718980914 -0.0392412951905" />
+      <point kind="via" link="humerus" xyz="0.00327660380557 0.0191083056844 -0.0392189591722" />
+      <wrap obstacle="pec12hum_cylinder" sidesite="0.0889598206909 0.0861938310235 0.0400662669244" />
+      <point kind="insertion" link="humerus" xyz="0.0177536391744 0.0165140551742 -0.0384336037752" />
     </muscle>
-    <muscle name="pectoralis_major_sternal_2" group="pectoralis_major_sternal" pcsa_cm2="6.896691002" max_force="227.666666667" optimal_fiber_length="0.15" tendon_slack_length="0.026" pennation="0" max_contraction_velocity="1.5">
-      <point kind="origin" link="thorax" xyz="0.0292807825 0.0273548855 -0.013980057" />
-      <wrap obstacle="thorax_ellipsoid_pecm2" sidesite="0.873836398 0.755939058 0.679981634" />
-      <point kind="via" link="thorax" xyz="0.097395944 0.02300375 -0.03432151" />
+    <muscle name="pectoralis_major_sternal_2" group="pectoralis_major_sternal" pcsa_cm2="6.89669100199" max_force="227.666666667" optimal_fiber_length="0.15" tendon_slack_length="0.026" pennation="0" max_contraction_velocity="1.5">
+      <point kind="origin" link="thorax" xyz="0.028736773015 0.026725312829 -0.0129478304405" />
+      <wrap obstacle="thorax_ellipsoid_pecm2" sidesite="0.849894343735 0.735227246718 0.661350963994" />
+      <point kind="via" link="thorax" xyz="0.094727413662 0.02237347564 -0.03338114282" />
       <wrap obstacle="tmaj_lat_pec_corbhh_sphere" />
-      <point kind="via" link="humerus" xyz="0.0046615936188 0.0201698655679 -0.0399348451181" />
-      <wrap obstacle="pec12hum_cylinder" sidesite="0.0964121424093 0.0822541983796 0.0430793344696" />
-      <point kind="insertion" link="humerus" xyz="0.0111305473772 0.0115485771876 -0.0426621797136" />
+      <point kind="via" link="humerus" xyz="0.00327660380557 0.0191083056844 -0.0392189591722" />
+      <wrap obstacle="pec12hum_cylinder" sidesite="0.0889598206909 0.0861938310235 0.0400662669244" />
+      <point kind="insertion" link="humerus" xyz="0.0100480847978 0.0110613852093 -0.0417340313239" />
     </muscle>
-    <muscle name="pectoralis_major_sternal_3" group="pectoralis_major_sternal" pcsa_cm2="6.896691002" max_force="227.666666667" optimal_fiber_length="0.15" tendon_slack_length="0.026" pennation="0" max_contraction_velocity="1.5">
-      <point kind="origin" link="thorax" xyz="0.0226075215 0.0348405611667 -0.00797818633333" />
-      <wrap obstacle="thorax_ellipsoid_pecm2" sidesite="0.873836398 0.755939058 0.679981634" />
-      <point kind="via" link="thorax" xyz="0.097395944 0.02300375 -0.03432151" />
+    <muscle name="pectoralis_major_sternal_3" group="pectoralis_major_sternal" pcsa_cm2="6.89669100199" max_force="227.666666667" optimal_fiber_length="0.15" tendon_slack_length="0.026" pennation="0" max_contraction_velocity="1.5">
+      <point kind="origin" link="thorax" xyz="0.0220095939037 0.0342695331923 -0.00690163573083" />
+      <wrap obstacle="thorax_ellipsoid_pecm2" sidesite="0.849894343735 0.735227246718 0.661350963994" />
+      <point kind="via" link="thorax" xyz="0.094727413662 0.02237347564 -0.03338114282" />
       <wrap obstacle="tmaj_lat_pec_corbhh_sphere" />
-      <point kind="via" link="humerus" xyz="0.0046615936188 0.0201698655679 -0.0399348451181" />
-      <wrap obstacle="pec12hum_cylinder" sidesite="0.0964121424093 0.0822541983796 0.0430793344696" />
-      <point kind="insertion" link="humerus" xyz="0.00312689473942 0.00662525628371 -0.0460830642368" />
+      <point kind="via" link="humerus" xyz="0.00327660380557 0.0191083056844 -0.0392189591722" />
+      <wrap obstacle="pec12hum_cylinder" sidesite="0.0889598206909 0.0861938310235 0.0400662669244" />
+      <point kind="insertion" link="humerus" xyz="0.00234253042122 0.00560871524436 -0.0450344588727" />
     </muscle>
-    <muscle name="pectoralis_major_ribs_1" group="pectoralis_major_ribs" pcsa_cm2="8.648632274" max_force="285.499999997" optimal_fiber_length="0.183" tendon_slack_length="0.043" pennation="0" max_contraction_velocity="1.83">
-      <point kind="origin" link="thorax" xyz="0.0562019045 0.0587953205 -0.11668747275" />
-      <wrap obstacle="thorax_ellipsoid_pecm3" sidesite="0.873836398 0.755939058 0.679981634" />
-      <point kind="via" link="thorax" xyz="0.089670168 0.044666023 -0.07942198" />
+    <muscle name="pectoralis_major_ribs_1" group="pectoralis_major_ribs" pcsa_cm2="8.64863227409" max_force="285.5" optimal_fiber_length="0.183" tendon_slack_length="0.043" pennation="0" max_contraction_velocity="1.83">
+      <point kind="origin" link="thorax" xyz="0.0551762777795 0.057276578445 -0.113823145697" />
+      <wrap obstacle="thorax_ellipsoid_pecm3" sidesite="0.849894343735 0.735227246718 0.661350963994" />
+      <point kind="via" link="thorax" xyz="0.087213314856 0.043442228008 -0.077245914425" />
       <wrap obstacle="pec23hh_sphere" />
-      <point kind="via" link="humerus" xyz="-0.000511228570579 0.0160656441787 -0.0454311450536" />
-      <point kind="insertion" link="humerus" xyz="0.0131180384452 0.0182688090092 -0.0411832436141" />
+      <point kind="via" link="humerus" xyz="-0.00152112400209 0.0147246977963 -0.0444714357965" />
+      <point kind="insertion" link="humerus" xyz="0.0116459204024 0.017915845183 -0.0403648561306" />
     </muscle>
-    <muscle name="pectoralis_major_ribs_2" group="pectoralis_major_ribs" pcsa_cm2="8.648632274" max_force="285.499999997" optimal_fiber_length="0.183" tendon_slack_length="0.043" pennation="0" max_contraction_velocity="1.83">
-      <point kind="origin" link="thorax" xyz="0.0345849515 0.0595925195 -0.09736499025" />
-      <wrap obstacle="thorax_ellipsoid_pecm3" sidesite="0.873836398 0.755939058 0.679981634" />
-      <point kind="via" link="thorax" xyz="0.089670168 0.044666023 -0.07942198" />
+    <muscle name="pectoralis_major_ribs_2" group="pectoralis_major_ribs" pcsa_cm2="8.64863227409" max_force="285.5" optimal_fiber_length="0.183" tendon_slack_length="0.043" pennation="0" max_contraction_velocity="1.83">
+      <point kind="origin" link="thorax" xyz="0.0335486476085 0.058183538905 -0.094366259129" />
+      <wrap obstacle="thorax_ellipsoid_pecm3" sidesite="0.849894343735 0.735227246718 0.661350963994" />
+      <point kind="via" link="thorax" xyz="0.087213314856 0.043442228008 -0.077245914425" />
       <wrap obstacle="pec23hh_sphere" />
-      <point kind="via" link="humerus" xyz="-0.000511228570579 0.0160656441787 -0.0454311450536" />
-      <point kind="insertion" link="humerus" xyz="0.00851082583635 0.00479436793251 -0.0458963147873" />
+      <point kind="via" link="humerus" xyz="-0.00152112400209 0.0147246977963 -0.0444714357965" />
+      <point kind="insertion" link="humerus" xyz="0.00783455428357 0.00410504856842 -0.0448073087398" />
     </muscle>
-    <muscle name="latissimus_dorsi_thoracic_1" group="latissimus_dorsi_thoracic" pcsa_cm2="3.0595861985" max_force="100.999999999" optimal_fiber_length="0.211" tendon_slack_length="0.081" pennation="0" max_contraction_velocity="2.11">
-      <point kind="origin" link="thorax" xyz="-0.0012050835 -0.10952741875 -0.09344420225" />
-      <point kind="via" link="thorax" xyz="0.033292073 -0.126685661 -0.096488921" />
-      <point kind="via" link="thorax" xyz="0.068406287 -0.12700169 -0.07516617" />
-      <point kind="via" link="scapula" xyz="-0.0830462861697 -0.0471868045066 -0.0597147915449" />
+    <muscle name="latissimus_dorsi_thoracic_1" group="latissimus_dorsi_thoracic" pcsa_cm2="3.05958619854" max_force="101" optimal_fiber_length="0.211" tendon_slack_length="0.081" pennation="0" max_contraction_velocity="2.11">
+      <point kind="origin" link="thorax" xyz="-0.00141555611025 -0.106439898744 -0.0905998094078" />
+      <point kind="via" link="thorax" xyz="0.032379910707 -0.123214628383 -0.093845241789" />
+      <point kind="via" link="thorax" xyz="0.066532037827 -0.123521997736 -0.073106708196" />
+      <point kind="via" link="scapula" xyz="-0.0807709185248 -0.0458939442031 -0.0580786789061" />
       <wrap obstacle="humeral_head" />
-      <point kind="via" link="humerus" xyz="-0.0123840276458 -0.00423562721906 -0.0269023928894" />
-      <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.0642121606045 -0.0179687165439 -0.0228527948958" />
-      <point kind="insertion" link="humerus" xyz="-0.00771093935081 0.01381802829 -0.03320486621" />
+      <point kind="via" link="humerus" xyz="-0.011838107691 -0.00532262929927 -0.0260422338771" />
+      <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.0633285538874 -0.0141689202928 -0.0221029409028" />
+      <point kind="insertion" link="humerus" xyz="-0.00846577389155 0.0124272524425 -0.0324820199346" />
     </muscle>
-    <muscle name="latissimus_dorsi_thoracic_2" group="latissimus_dorsi_thoracic" pcsa_cm2="3.0595861985" max_force="100.999999999" optimal_fiber_length="0.211" tendon_slack_length="0.081" pennation="0" max_contraction_velocity="2.11">
-      <point kind="origin" link="thorax" xyz="0.0241549375 -0.11580228625 -0.12529449075" />
-      <point kind="via" link="thorax" xyz="0.033292073 -0.126685661 -0.096488921" />
-      <point kind="via" link="thorax" xyz="0.068406287 -0.12700169 -0.07516617" />
-      <point kind="via" link="scapula" xyz="-0.0830462861697 -0.0471868045066 -0.0597147915449" />
+    <muscle name="latissimus_dorsi_thoracic_2" group="latissimus_dorsi_thoracic" pcsa_cm2="3.05958619854" max_force="101" optimal_fiber_length="0.211" tendon_slack_length="0.081" pennation="0" max_contraction_velocity="2.11">
+      <point kind="origin" link="thorax" xyz="0.0239390455413 -0.112687553333 -0.122464565527" />
+      <point kind="via" link="thorax" xyz="0.032379910707 -0.123214628383 -0.093845241789" />
+      <point kind="via" link="thorax" xyz="0.066532037827 -0.123521997736 -0.073106708196" />
+      <point kind="via" link="scapula" xyz="-0.0807709185248 -0.0458939442031 -0.0580786789061" />
       <wrap obstacle="humeral_head" />
-      <point kind="via" link="humerus" xyz="-0.0123840276458 -0.00423562721906 -0.0269023928894" />
-      <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.0642121606045 -0.0179687165439 -0.0228527948958" />
-      <point kind="insertion" link="humerus" xyz="4.99144168829e-05 0.00810640994003 -0.0358781724048" />
+      <point kind="via" link="humerus" xyz="-0.011838107691 -0.00532262929927 -0.0260422338771" />
+      <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.0633285538874 -0.0141689202928 -0.0221029409028" />
+      <point kind="insertion" link="humerus" xyz="-0.000386174244721 0.00713518406621 -0.035073174474" />
     </muscle>
-    <muscle name="latissimus_dorsi_lumbar_1" group="latissimus_dorsi_lumbar" pcsa_cm2="9.542273788" max_force="315.000000016" optimal_fiber_length="0.266" tendon_slack_length="0.095" pennation="0" max_contraction_velocity="2.66">
-      <point kind="origin" link="thorax" xyz="0.0103908515 -0.113208312 -0.192346914" />
-      <point kind="via" link="thorax" xyz="0.029679512 -0.121106194 -0.164497888" />
-      <point kind="via" link="thorax" xyz="0.077312975 -0.132142454 -0.119556202" />
-      <point kind="via" link="scapula" xyz="-0.0879771282421 -0.0523217863576 -0.0670667611005" />
+    <muscle name="latissimus_dorsi_lumbar_1" group="latissimus_dorsi_lumbar" pcsa_cm2="9.54227378752" max_force="315" optimal_fiber_length="0.266" tendon_slack_length="0.095" pennation="0" max_contraction_velocity="2.66">
+      <point kind="origin" link="thorax" xyz="0.0100453185285 -0.109844901286 -0.186968474293" />
+      <point kind="via" link="thorax" xyz="0.028903909708 -0.11792298396 -0.159985160468" />
+      <point kind="via" link="thorax" xyz="0.0751946931 -0.128521911851 -0.116280507056" />
+      <point kind="via" link="scapula" xyz="-0.0855666616116 -0.0508882339962 -0.0652292137109" />
       <wrap obstacle="humeral_head" />
-      <point kind="via" link="humerus" xyz="-0.0145337595633 -0.0062361688424 -0.0428996009864" />
-      <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.070942640669 0.06355157059 0.0285205026972" />
-      <point kind="insertion" link="humerus" xyz="-0.00321219225916 0.010053913937 -0.0410966199959" />
+      <point kind="via" link="humerus" xyz="-0.0138448568776 -0.00768452365503 -0.0415545302118" />
+      <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.0652776860746 0.0663029891695 0.0263355127615" />
+      <point kind="insertion" link="humerus" xyz="-0.00378760315712 0.00881374660027 -0.0401372790309" />
     </muscle>
-    <muscle name="latissimus_dorsi_iliac_1" group="latissimus_dorsi_iliac" pcsa_cm2="8.179091818" max_force="270.000000004" optimal_fiber_length="0.306" tendon_slack_length="0.062" pennation="0" max_contraction_velocity="3.06">
-      <point kind="origin" link="thorax" xyz="0.008397007 -0.097129534 -0.267038868" />
-      <point kind="via" link="thorax" xyz="0.055526253 -0.1199532 -0.1894892" />
-      <point kind="via" link="thorax" xyz="0.093074939 -0.12883953 -0.155049528" />
-      <point kind="via" link="scapula" xyz="-0.106287986311 -0.0443610775498 -0.0880146695473" />
+    <muscle name="latissimus_dorsi_iliac_1" group="latissimus_dorsi_iliac" pcsa_cm2="8.17909181788" max_force="270" optimal_fiber_length="0.306" tendon_slack_length="0.062" pennation="0" max_contraction_velocity="3.06">
+      <point kind="origin" link="thorax" xyz="0.0080303464595 -0.0943868538805 -0.259484832663" />
+      <point kind="via" link="thorax" xyz="0.054004901558 -0.116666627994 -0.184297425996" />
+      <point kind="via" link="thorax" xyz="0.09052479906 -0.125309483348 -0.150801359336" />
+      <point kind="via" link="scapula" xyz="-0.103375824429 -0.043145639112 -0.0856031746828" />
       <wrap obstacle="humeral_head" />
-      <point kind="via" link="humerus" xyz="-0.0136552925474 -0.010353794081 -0.0442908159936" />
-      <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.070942640669 0.06355157059 0.0285205026972" />
-      <point kind="insertion" link="humerus" xyz="-0.00106995048513 0.0122418724236 -0.0395201514516" />
+      <point kind="via" link="humerus" xyz="-0.0127577256057 -0.0116567647432 -0.0428346869839" />
+      <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.0652776860746 0.0663029891695 0.0263355127615" />
+      <point kind="insertion" link="humerus" xyz="-0.0018303606916 0.0110901572313 -0.0386514494438" />
     </muscle>
-    <muscle name="deltoid_clavicular_1" group="deltoid_clavicular" pcsa_cm2="7.14913210733" max_force="235.999999995" optimal_fiber_length="0.094" tendon_slack_length="0.088" pennation="0.0872664625997" max_contraction_velocity="0.94">
-      <point kind="origin" link="clavicle" xyz="0.0773354481855 -0.00581046670265 -0.00959934236228" />
-      <point kind="via" link="scapula" xyz="0.00826340882619 0.0471132058938 -0.0259152137971" />
-      <wrap obstacle="delt1hh_ellipsoid_delt1" sidesite="-0.00446371697552 0.00124225508338 -0.0387461665752" />
-      <point kind="via" link="humerus" xyz="0.00226819802358 0.0159443401157 -0.10375621406" />
-      <point kind="insertion" link="humerus" xyz="0.0145692282747 0.00967570205334 -0.118472635941" />
+    <muscle name="deltoid_clavicular_1" group="deltoid_clavicular" pcsa_cm2="7.14913210748" max_force="236" optimal_fiber_length="0.094" tendon_slack_length="0.088" pennation="0.0872664625997" max_contraction_velocity="0.94">
+      <point kind="origin" link="clavicle" xyz="0.0750817200152 -0.00565963535477 -0.00957470123103" />
+      <point kind="via" link="scapula" xyz="0.00803700096001 0.0458223608307 -0.0252051691917" />
+      <wrap obstacle="delt1hh_ellipsoid_delt1" sidesite="-0.00448982221979 0.000231563384922 -0.0376858359423" />
+      <point kind="via" link="humerus" xyz="0.00105724478567 0.0136871425359 -0.101194917645" />
+      <point kind="insertion" link="humerus" xyz="0.0133937704594 0.0081018237261 -0.115421375003" />
     </muscle>
-    <muscle name="deltoid_clavicular_2" group="deltoid_clavicular" pcsa_cm2="7.14913210733" max_force="235.999999995" optimal_fiber_length="0.094" tendon_slack_length="0.088" pennation="0.0872664625997" max_contraction_velocity="0.94">
-      <point kind="origin" link="clavicle" xyz="0.0822565090719 -0.00550504366386 -0.000899349501497" />
-      <point kind="via" link="scapula" xyz="0.00826340882619 0.0471132058938 -0.0259152137971" />
-      <wrap obstacle="delt1hh_ellipsoid_delt1" sidesite="-0.00446371697552 0.00124225508338 -0.0387461665752" />
-      <point kind="via" link="humerus" xyz="0.00226819802358 0.0159443401157 -0.10375621406" />
-      <point kind="insertion" link="humerus" xyz="0.0120842816849 0.00748853070855 -0.118863064168" />
+    <muscle name="deltoid_clavicular_2" group="deltoid_clavicular" pcsa_cm2="7.14913210748" max_force="236" optimal_fiber_length="0.094" tendon_slack_length="0.088" pennation="0.0872664625997" max_contraction_velocity="0.94">
+      <point kind="origin" link="clavicle" xyz="0.0800027808349 -0.00535421226724 -0.000874708291495" />
+      <point kind="via" link="scapula" xyz="0.00803700096001 0.0458223608307 -0.0252051691917" />
+      <wrap obstacle="delt1hh_ellipsoid_delt1" sidesite="-0.00448982221979 0.000231563384922 -0.0376858359423" />
+      <point kind="via" link="humerus" xyz="0.00105724478567 0.0136871425359 -0.101194917645" />
+      <point kind="insertion" link="humerus" xyz="0.0110419011614 0.00576436182547 -0.115762100373" />
     </muscle>
-    <muscle name="deltoid_clavicular_3" group="deltoid_clavicular" pcsa_cm2="7.14913210733" max_force="235.999999995" optimal_fiber_length="0.094" tendon_slack_length="0.088" pennation="0.0872664625997" max_contraction_velocity="0.94">
-      <point kind="origin" link="clavicle" xyz="0.0871775699582 -0.00519962062507 0.00780064335929" />
-      <point kind="via" link="scapula" xyz="0.00826340882619 0.0471132058938 -0.0259152137971" />
-      <wrap obstacle="delt1hh_ellipsoid_delt1" sidesite="-0.00446371697552 0.00124225508338 -0.0387461665752" />
-      <point kind="via" link="humerus" xyz="0.00226819802358 0.0159443401157 -0.10375621406" />
-      <point kind="insertion" link="humerus" xyz="0.00959933509509 0.00530135936377 -0.119253492395" />
+    <muscle name="deltoid_clavicular_3" group="deltoid_clavicular" pcsa_cm2="7.14913210748" max_force="236" optimal_fiber_length="0.094" tendon_slack_length="0.088" pennation="0.0872664625997" max_contraction_velocity="0.94">
+      <point kind="origin" link="clavicle" xyz="0.0849238416547 -0.00504878917971 0.00782528464804" />
+      <point kind="via" link="scapula" xyz="0.00803700096001 0.0458223608307 -0.0252051691917" />
+      <wrap obstacle="delt1hh_ellipsoid_delt1" sidesite="-0.00448982221979 0.000231563384922 -0.0376858359423" />
+      <point kind="via" link="humerus" xyz="0.00105724478567 0.0136871425359 -0.101194917645" />
+      <point kind="insertion" link="humerus" xyz="0.00869003186341 0.00342689992484 -0.116102825743" />
     </muscle>
-    <muscle name="deltoid_acromial_1" group="deltoid_acromial" pcsa_cm2="19.675259762" max_force="649.500000003" optimal_fiber_length="0.075" tendon_slack_length="0.064" pennation="0.0872664625997" max_contraction_velocity="0.75">
-      <point kind="origin" link="scapula" xyz="-0.000785504316675 -0.00119368646005 -0.000600848858013" />
-      <point kind="via" link="scapula" xyz="0.0198928092364 -0.00736114440391 -0.00779529063948" />
+    <muscle name="deltoid_acromial_1" group="deltoid_acromial" pcsa_cm2="19.6752597619" max_force="649.5" optimal_fiber_length="0.075" tendon_slack_length="0.064" pennation="0.0872664625997" max_contraction_velocity="0.75">
+      <point kind="origin" link="scapula" xyz="-0.000810428771218 -0.000874019482412 -0.00048188949825" />
+      <point kind="via" link="scapula" xyz="0.0193477704438 -0.00715945858646 -0.00758170967813" />
       <wrap obstacle="humeral_head" />
-      <point kind="via" link="humerus" xyz="-0.0265371065176 0.00911638278895 -0.0657086648265" />
-      <wrap obstacle="delt2hum_cylinder" sidesite="0.121351488179 0.0983189377477 0.0179606414401" />
-      <point kind="insertion" link="humerus" xyz="0.012979612705 0.00670840474889 -0.13602839732" />
+      <point kind="via" link="humerus" xyz="-0.0264331642838 0.00610516943343 -0.0639770502526" />
+      <wrap obstacle="delt2hum_cylinder" sidesite="0.112192742531 0.102758922345 0.0152638472936" />
+      <point kind="insertion" link="humerus" xyz="0.0119363215459 0.0048420237976 -0.132440291654" />
     </muscle>
-    <muscle name="deltoid_acromial_2" group="deltoid_acromial" pcsa_cm2="19.675259762" max_force="649.500000003" optimal_fiber_length="0.075" tendon_slack_length="0.064" pennation="0.0872664625997" max_contraction_velocity="0.75">
-      <point kind="origin" link="scapula" xyz="0.000344625013857 -0.00817602422101 -0.00309479483737" />
-      <point kind="via" link="scapula" xyz="0.0198928092364 -0.00736114440391 -0.00779529063948" />
+    <muscle name="deltoid_acromial_2" group="deltoid_acromial" pcsa_cm2="19.6752597619" max_force="649.5" optimal_fiber_length="0.075" tendon_slack_length="0.064" pennation="0.0872664625997" max_contraction_velocity="0.75">
+      <point kind="origin" link="scapula" xyz="0.000319700559064 -0.00785635722471 -0.00297583563785" />
+      <point kind="via" link="scapula" xyz="0.0193477704438 -0.00715945858646 -0.00758170967813" />
       <wrap obstacle="humeral_head" />
-      <point kind="via" link="humerus" xyz="-0.0265371065176 0.00911638278895 -0.0657086648265" />
-      <wrap obstacle="delt2hum_cylinder" sidesite="0.121351488179 0.0983189377477 0.0179606414401" />
-      <point kind="insertion" link="humerus" xyz="0.0124061624614 0.00427735861663 -0.13613408554" />
+      <point kind="via" link="humerus" xyz="-0.0264331642838 0.00610516943343 -0.0639770502526" />
+      <wrap obstacle="delt2hum_cylinder" sidesite="0.112192742531 0.102758922345 0.0152638472936" />
+      <point kind="insertion" link="humerus" xyz="0.0115076725282 0.00237972581342 -0.132498159225" />
     </muscle>
-    <muscle name="deltoid_acromial_3" group="deltoid_acromial" pcsa_cm2="19.675259762" max_force="649.500000003" optimal_fiber_length="0.075" tendon_slack_length="0.064" pennation="0.0872664625997" max_contraction_velocity="0.75">
-      <point kind="origin" link="scapula" xyz="0.00147475434439 -0.015158361982 -0.00558874081672" />
-      <point kind="via" link="scapula" xyz="0.0198928092364 -0.00736114440391 -0.00779529063948" />
+    <muscle name="deltoid_acromial_3" group="deltoid_acromial" pcsa_cm2="19.6752597619" max_force="649.5" optimal_fiber_length="0.075" tendon_slack_length="0.064" pennation="0.0872664625997" max_contraction_velocity="0.75">
+      <point kind="origin" link="scapula" xyz="0.00144982988934 -0.014838694967 -0.00546978177746" />
+      <point kind="via" link="scapula" xyz="0.0193477704438 -0.00715945858646 -0.00758170967813" />
       <wrap obstacle="humeral_head" />
-      <point kind="via" link="humerus" xyz="-0.0265371065176 0.00911638278895 -0.0657086648265" />
-      <wrap obstacle="delt2hum_cylinder" sidesite="0.121351488179 0.0983189377477 0.0179606414401" />
-      <point kind="insertion" link="humerus" xyz="0.0118327122178 0.00184631248436 -0.136239773759" />
+      <point kind="via" link="humerus" xyz="-0.0264331642838 0.00610516943343 -0.0639770502526" />
+      <wrap obstacle="delt2hum_cylinder" sidesite="0.112192742531 0.102758922345 0.0152638472936" />
+      <point kind="insertion" link="humerus" xyz="0.0110790235104 -8.25721707589e-05 -0.132556026796" />
     </muscle>
-    <muscle name="deltoid_acromial_4" group="deltoid_acromial" pcsa_cm2="19.675259762" max_force="649.500000003" optimal_fiber_length="0.075" tendon_slack_length="0.064" pennation="0.0872664625997" max_contraction_velocity="0.75">
-      <point kind="origin" link="scapula" xyz="0.00260488367492 -0.0221406997429 -0.00808268679607" />
-      <point kind="via" link="scapula" xyz="0.0198928092364 -0.00736114440391 -0.00779529063948" />
+    <muscle name="deltoid_acromial_4" group="deltoid_acromial" pcsa_cm2="19.6752597619" max_force="649.5" optimal_fiber_length="0.075" tendon_slack_length="0.064" pennation="0.0872664625997" max_contraction_velocity="0.75">
+      <point kind="origin" link="scapula" xyz="0.00257995921963 -0.0218210327093 -0.00796372791706" />
+      <point kind="via" link="scapula" xyz="0.0193477704438 -0.00715945858646 -0.00758170967813" />
       <wrap obstacle="humeral_head" />
-      <point kind="via" link="humerus" xyz="-0.0265371065176 0.00911638278895 -0.0657086648265" />
-      <wrap obstacle="delt2hum_cylinder" sidesite="0.121351488179 0.0983189377477 0.0179606414401" />
-      <point kind="insertion" link="humerus" xyz="0.0112592619742 -0.0005847336479 -0.136345461979" />
+      <point kind="via" link="humerus" xyz="-0.0264331642838 0.00610516943343 -0.0639770502526" />
+      <wrap obstacle="delt2hum_cylinder" sidesite="0.112192742531 0.102758922345 0.0152638472936" />
+      <point kind="insertion" link="humerus" xyz="0.0106503744926 -0.00254487015494 -0.132613894367" />
     </muscle>
-    <muscle name="deltoid_scapular_1" group="deltoid_scapular" pcsa_cm2="10.02696071" max_force="330.999999998" optimal_fiber_length="0.095" tendon_slack_length="0.076" pennation="0.0872664625997" max_contraction_velocity="0.95">
-      <point kind="origin" link="scapula" xyz="-0.0288719476185 -0.0494370303142 0.0117125404835" />
-      <wrap obstacle="delt3_torus" sidesite="0.561940237305 0.0751786668907 0.178642823086" />
-      <point kind="via" link="scapula" xyz="-0.0305605774922 -0.061537704181 -0.0424934208557" />
+    <muscle name="deltoid_scapular_1" group="deltoid_scapular" pcsa_cm2="10.0269607101" max_force="331" optimal_fiber_length="0.095" tendon_slack_length="0.076" pennation="0.0872664625997" max_contraction_velocity="0.95">
+      <point kind="origin" link="scapula" xyz="-0.0277204418555 -0.0482268519179 0.0115263505758" />
+      <wrap obstacle="delt3_torus" sidesite="0.54654375814 0.0731188640238 0.17374822744" />
+      <point kind="via" link="scapula" xyz="-0.029723254445 -0.0598516467473 -0.0413291529135" />
       <wrap obstacle="humeral_head" />
-      <point kind="insertion" link="humerus" xyz="0.0103243666693 0.000588284283874 -0.0764141777533" />
+      <point kind="insertion" link="humerus" xyz="0.00972227619276 -0.000250117529705 -0.0743698439097" />
     </muscle>
-    <muscle name="deltoid_scapular_2" group="deltoid_scapular" pcsa_cm2="10.02696071" max_force="330.999999998" optimal_fiber_length="0.095" tendon_slack_length="0.076" pennation="0.0872664625997" max_contraction_velocity="0.95">
-      <point kind="origin" link="scapula" xyz="-0.0376423922952 -0.0459250509974 0.00843453791103" />
-      <wrap obstacle="delt3_torus" sidesite="0.561940237305 0.0751786668907 0.178642823086" />
-      <point kind="via" link="scapula" xyz="-0.0305605774922 -0.061537704181 -0.0424934208557" />
+    <muscle name="deltoid_scapular_2" group="deltoid_scapular" pcsa_cm2="10.0269607101" max_force="331" optimal_fiber_length="0.095" tendon_slack_length="0.076" pennation="0.0872664625997" max_contraction_velocity="0.95">
+      <point kind="origin" link="scapula" xyz="-0.0364908865019 -0.0447148725521 0.00824834788582" />
+      <wrap obstacle="delt3_torus" sidesite="0.54654375814 0.0731188640238 0.17374822744" />
+      <point kind="via" link="scapula" xyz="-0.029723254445 -0.0598516467473 -0.0413291529135" />
       <wrap obstacle="humeral_head" />
-      <point kind="insertion" link="humerus" xyz="0.0127792853319 0.000454664969154 -0.075960834084" />
+      <point kind="insertion" link="humerus" xyz="0.0121818088415 -0.000229535677321 -0.0739223223594" />
     </muscle>
-    <muscle name="deltoid_scapular_3" group="deltoid_scapular" pcsa_cm2="10.02696071" max_force="330.999999998" optimal_fiber_length="0.095" tendon_slack_length="0.076" pennation="0.0872664625997" max_contraction_velocity="0.95">
-      <point kind="origin" link="scapula" xyz="-0.0464128369719 -0.0424130716805 0.00515653533852" />
-      <wrap obstacle="delt3_torus" sidesite="0.561940237305 0.0751786668907 0.178642823086" />
-      <point kind="via" link="scapula" xyz="-0.0305605774922 -0.061537704181 -0.0424934208557" />
+    <muscle name="deltoid_scapular_3" group="deltoid_scapular" pcsa_cm2="10.0269607101" max_force="331" optimal_fiber_length="0.095" tendon_slack_length="0.076" pennation="0.0872664625997" max_contraction_velocity="0.95">
+      <point kind="origin" link="scapula" xyz="-0.0452613311484 -0.0412028931862 0.00497034519586" />
+      <wrap obstacle="delt3_torus" sidesite="0.54654375814 0.0731188640238 0.17374822744" />
+      <point kind="via" link="scapula" xyz="-0.029723254445 -0.0598516467473 -0.0413291529135" />
       <wrap obstacle="humeral_head" />
-      <point kind="insertion" link="humerus" xyz="0.0152342039944 0.000321045654435 -0.0755074904147" />
+      <point kind="insertion" link="humerus" xyz="0.0146413414902 -0.000208953824936 -0.0734748008091" />
     </muscle>
-    <muscle name="deltoid_scapular_4" group="deltoid_scapular" pcsa_cm2="10.02696071" max_force="330.999999998" optimal_fiber_length="0.095" tendon_slack_length="0.076" pennation="0.0872664625997" max_contraction_velocity="0.95">
-      <point kind="origin" link="scapula" xyz="-0.0551832816486 -0.0389010923637 0.001878532766" />
-      <wrap obstacle="delt3_torus" sidesite="0.561940237305 0.0751786668907 0.178642823086" />
-      <point kind="via" link="scapula" xyz="-0.0305605774922 -0.061537704181 -0.0424934208557" />
+    <muscle name="deltoid_scapular_4" group="deltoid_scapular" pcsa_cm2="10.0269607101" max_force="331" optimal_fiber_length="0.095" tendon_slack_length="0.076" pennation="0.0872664625997" max_contraction_velocity="0.95">
+      <point kind="origin" link="scapula" xyz="-0.0540317757949 -0.0376909138204 0.0016923425059" />
+      <wrap obstacle="delt3_torus" sidesite="0.54654375814 0.0731188640238 0.17374822744" />
+      <point kind="via" link="scapula" xyz="-0.029723254445 -0.0598516467473 -0.0413291529135" />
       <wrap obstacle="humeral_head" />
-      <point kind="insertion" link="humerus" xyz="0.017689122657 0.000187426339716 -0.0750541467454" />
+      <point kind="insertion" link="humerus" xyz="0.0171008741389 -0.000188371972551 -0.0730272792589" />
     </muscle>
     <muscle name="supraspinatus_1" group="supraspinatus" pcsa_cm2="10.42" max_force="343.97462" optimal_fiber_length="0.057" tendon_slack_length="0.028" pennation="0" max_contraction_velocity="0.57">
-      <point kind="origin" link="scapula" xyz="-0.0692464205207 -0.0120055816966 0.0157107352855" />
-      <wrap obstacle="supsp_ellipsoid_supsp" sidesite="0.0282268280079 -0.000794660507159 0.009761478238" />
-      <point kind="insertion" link="humerus" xyz="0.0261739100872 -0.00237290977886 0.0106194095306" />
+      <point kind="origin" link="scapula" xyz="-0.0672741911151 -0.0114827276697 0.0154587360578" />
+      <wrap obstacle="supsp_ellipsoid_supsp" sidesite="0.0274722229415 0.00103437268413 0.00941449414611" />
+      <point kind="insertion" link="humerus" xyz="0.0255897358759 -0.000658058443134 0.0102528496674" />
     </muscle>
     <muscle name="supraspinatus_2" group="supraspinatus" pcsa_cm2="10.42" max_force="343.97462" optimal_fiber_length="0.057" tendon_slack_length="0.028" pennation="0" max_contraction_velocity="0.57">
-      <point kind="origin" link="scapula" xyz="-0.0747183458997 -0.0261606824298 0.00268417928495" />
-      <wrap obstacle="supsp_ellipsoid_supsp" sidesite="0.0282268280079 -0.000794660507159 0.009761478238" />
-      <point kind="insertion" link="humerus" xyz="0.0251158442124 0.00189291790467 0.013003358824" />
+      <point kind="origin" link="scapula" xyz="-0.072746116132 -0.0256378282534 0.00243217994839" />
+      <wrap obstacle="supsp_ellipsoid_supsp" sidesite="0.0274722229415 0.00103437268413 0.00941449414611" />
+      <point kind="insertion" link="humerus" xyz="0.0242861418748 0.0035822642597 0.0125594285317" />
     </muscle>
     <muscle name="infraspinatus_1" group="infraspinatus" pcsa_cm2="11.1066666667" max_force="366.642173333" optimal_fiber_length="0.069" tendon_slack_length="0.067" pennation="0" max_contraction_velocity="0.69">
-      <point kind="origin" link="scapula" xyz="-0.0890427832441 -0.040804150295 -0.0140792824546" />
-      <point kind="via" link="scapula" xyz="-0.0422473173181 -0.0303903709443 -0.0358515421466" />
+      <point kind="origin" link="scapula" xyz="-0.0865731767806 -0.0397334509837 -0.0131484173307" />
+      <point kind="via" link="scapula" xyz="-0.0410897927177 -0.0295577124212 -0.0348692537098" />
       <wrap obstacle="humeral_head" />
-      <point kind="insertion" link="humerus" xyz="0.0238788093892 -0.0114680472607 0.00338731752455" />
+      <point kind="insertion" link="humerus" xyz="0.0238704536853 -0.00969370713417 0.00335556327004" />
     </muscle>
     <muscle name="infraspinatus_2" group="infraspinatus" pcsa_cm2="11.1066666667" max_force="366.642173333" optimal_fiber_length="0.069" tendon_slack_length="0.067" pennation="0" max_contraction_velocity="0.69">
-      <point kind="origin" link="scapula" xyz="-0.0901356238952 -0.0390783666954 -0.0339746933719" />
-      <point kind="via" link="scapula" xyz="-0.0422473173181 -0.0303903709443 -0.0358515421466" />
+      <point kind="origin" link="scapula" xyz="-0.0876660173087 -0.0380076673559 -0.0330438281194" />
+      <point kind="via" link="scapula" xyz="-0.0410897927177 -0.0295577124212 -0.0348692537098" />
       <wrap obstacle="humeral_head" />
-      <point kind="insertion" link="humerus" xyz="0.0231920046263 -0.0115170907919 0.00596355608149" />
+      <point kind="insertion" link="humerus" xyz="0.0231935366265 -0.00973426986826 0.00593456483476" />
     </muscle>
     <muscle name="infraspinatus_3" group="infraspinatus" pcsa_cm2="11.1066666667" max_force="366.642173333" optimal_fiber_length="0.069" tendon_slack_length="0.067" pennation="0" max_contraction_velocity="0.69">
-      <point kind="origin" link="scapula" xyz="-0.0912284645463 -0.0373525830957 -0.0538701042892" />
-      <point kind="via" link="scapula" xyz="-0.0422473173181 -0.0303903709443 -0.0358515421466" />
+      <point kind="origin" link="scapula" xyz="-0.0887588578369 -0.0362818837281 -0.0529392389081" />
+      <point kind="via" link="scapula" xyz="-0.0410897927177 -0.0295577124212 -0.0348692537098" />
       <wrap obstacle="humeral_head" />
-      <point kind="insertion" link="humerus" xyz="0.0225051998635 -0.0115661343231 0.00853979463843" />
+      <point kind="insertion" link="humerus" xyz="0.0225166195676 -0.00977483260236 0.00851356639949" />
     </muscle>
     <muscle name="subscapularis_1" group="subscapularis" pcsa_cm2="11.8933333333" max_force="392.610826667" optimal_fiber_length="0.071" tendon_slack_length="0.058" pennation="0.0872664625997" max_contraction_velocity="0.71">
-      <point kind="origin" link="scapula" xyz="-0.0987191344646 -0.0461246154191 -0.0301448341289" />
-      <point kind="via" link="scapula" xyz="-0.0482856983047 0.00443975758326 -0.0366098995307" />
-      <wrap obstacle="subscap_ellipsoid_subsc" sidesite="-0.00897120530584 0.0156002043051 0.010533627672" />
-      <point kind="insertion" link="humerus" xyz="-0.0137165491368 0.0124417926399 0.0113840387803" />
+      <point kind="origin" link="scapula" xyz="-0.0960409901404 -0.0451131337029 -0.0298046233656" />
+      <point kind="via" link="scapula" xyz="-0.0469627290016 0.00431811298528 -0.0356068333432" />
+      <wrap obstacle="subscap_ellipsoid_subsc" sidesite="-0.00958601912257 0.0148219564501 0.00998619816179" />
+      <point kind="insertion" link="humerus" xyz="-0.0140489369832 0.0114136696981 0.0109866168232" />
     </muscle>
     <muscle name="subscapularis_2" group="subscapularis" pcsa_cm2="11.8933333333" max_force="392.610826667" optimal_fiber_length="0.071" tendon_slack_length="0.058" pennation="0.0872664625997" max_contraction_velocity="0.71">
-      <point kind="origin" link="scapula" xyz="-0.0977468164236 -0.0369170619114 -0.0124170154748" />
-      <point kind="via" link="scapula" xyz="-0.0482856983047 0.00443975758326 -0.0366098995307" />
-      <wrap obstacle="subscap_ellipsoid_subsc" sidesite="-0.00897120530584 0.0156002043051 0.010533627672" />
-      <point kind="insertion" link="humerus" xyz="-0.0120795731042 0.0155179954555 0.00779833287924" />
+      <point kind="origin" link="scapula" xyz="-0.0950686721733 -0.0359055801446 -0.0120768046831" />
+      <point kind="via" link="scapula" xyz="-0.0469627290016 0.00431811298528 -0.0356068333432" />
+      <wrap obstacle="subscap_ellipsoid_subsc" sidesite="-0.00958601912257 0.0148219564501 0.00998619816179" />
+      <point kind="insertion" link="humerus" xyz="-0.0126051293666 0.0145125622597 0.00733801648088" />
     </muscle>
     <muscle name="subscapularis_3" group="subscapularis" pcsa_cm2="11.8933333333" max_force="392.610826667" optimal_fiber_length="0.071" tendon_slack_length="0.058" pennation="0.0872664625997" max_contraction_velocity="0.71">
-      <point kind="origin" link="scapula" xyz="-0.0967744983826 -0.0277095084038 0.00531080317921" />
-      <point kind="via" link="scapula" xyz="-0.0482856983047 0.00443975758326 -0.0366098995307" />
-      <wrap obstacle="subscap_ellipsoid_subsc" sidesite="-0.00897120530584 0.0156002043051 0.010533627672" />
-      <point kind="insertion" link="humerus" xyz="-0.0104425970716 0.018594198271 0.00421262697813" />
+      <point kind="origin" link="scapula" xyz="-0.0940963542061 -0.0266980265864 0.00565101399941" />
+      <point kind="via" link="scapula" xyz="-0.0469627290016 0.00431811298528 -0.0356068333432" />
+      <wrap obstacle="subscap_ellipsoid_subsc" sidesite="-0.00958601912257 0.0148219564501 0.00998619816179" />
+      <point kind="insertion" link="humerus" xyz="-0.01116132175 0.0176114548214 0.0036894161386" />
     </muscle>
     <muscle name="teres_minor_1" group="teres_minor" pcsa_cm2="6.8" max_force="224.4748" optimal_fiber_length="0.055" tendon_slack_length="0.051" pennation="0" max_contraction_velocity="0.55">
-      <point kind="origin" link="scapula" xyz="-0.113630179168 -0.0512599947349 -0.0573297027573" />
-      <point kind="via" link="scapula" xyz="-0.107760763784 -0.0517069769353 -0.0586119025516" />
+      <point kind="origin" link="scapula" xyz="-0.110516850605 -0.0498555337676 -0.0557589391536" />
+      <point kind="via" link="scapula" xyz="-0.104808249545 -0.050290269746 -0.0570060078063" />
       <wrap obstacle="humeral_head" />
-      <point kind="insertion" link="humerus" xyz="0.0223345779023 -0.00378161287007 -0.0116321383159" />
+      <point kind="insertion" link="humerus" xyz="0.0218769754196 -0.00260041761218 -0.0113150422453" />
     </muscle>
-    <muscle name="teres_major_1" group="teres_major" pcsa_cm2="12.8896428465" max_force="425.500000006" optimal_fiber_length="0.141" tendon_slack_length="0.006" pennation="0" max_contraction_velocity="1.41">
-      <point kind="origin" link="scapula" xyz="-0.146689239465 -0.0529596300455 -0.0713056748526" />
-      <point kind="via" link="scapula" xyz="-0.122102422508 -0.0436070225357 -0.0830153868373" />
-      <wrap obstacle="lat_tmaj2hh_sphere" sidesite="-0.0115441777576 -0.0117958366245 -0.0213701904724" />
-      <point kind="via" link="humerus" xyz="-0.0143520546779 -0.00481502734842 -0.0508104739539" />
-      <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.070942640669 0.06355157059 0.0285205026972" />
-      <point kind="insertion" link="humerus" xyz="-0.00589731407908 0.0134424772043 -0.0538378845872" />
+    <muscle name="teres_major_1" group="teres_major" pcsa_cm2="12.8896428463" max_force="425.5" optimal_fiber_length="0.141" tendon_slack_length="0.006" pennation="0" max_contraction_velocity="1.41">
+      <point kind="origin" link="scapula" xyz="-0.142628807921 -0.0516985256827 -0.0692852961108" />
+      <point kind="via" link="scapula" xyz="-0.118756963983 -0.0424122437212 -0.0807408663062" />
+      <wrap obstacle="lat_tmaj2hh_sphere" sidesite="-0.0105750072927 -0.0125106973134 -0.0205265979404" />
+      <point kind="via" link="humerus" xyz="-0.0137675756424 -0.00644099338835 -0.0492739169339" />
+      <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.0652776860746 0.0663029891695 0.0263355127615" />
+      <point kind="insertion" link="humerus" xyz="-0.00672518600314 0.0117952001744 -0.052561305275" />
     </muscle>
-    <muscle name="teres_major_2" group="teres_major" pcsa_cm2="12.8896428465" max_force="425.500000006" optimal_fiber_length="0.141" tendon_slack_length="0.006" pennation="0" max_contraction_velocity="1.41">
-      <point kind="origin" link="scapula" xyz="-0.149705731967 -0.0390959265865 -0.0761737855709" />
-      <point kind="via" link="scapula" xyz="-0.122102422508 -0.0436070225357 -0.0830153868373" />
-      <wrap obstacle="lat_tmaj2hh_sphere" sidesite="-0.0115441777576 -0.0117958366245 -0.0213701904724" />
-      <point kind="via" link="humerus" xyz="-0.0143520546779 -0.00481502734842 -0.0508104739539" />
-      <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.070942640669 0.06355157059 0.0285205026972" />
-      <point kind="insertion" link="humerus" xyz="0.00159055389921 0.00698709872254 -0.0553411867113" />
+    <muscle name="teres_major_2" group="teres_major" pcsa_cm2="12.8896428463" max_force="425.5" optimal_fiber_length="0.141" tendon_slack_length="0.006" pennation="0" max_contraction_velocity="1.41">
+      <point kind="origin" link="scapula" xyz="-0.145645300604 -0.0378348223739 -0.0741534068793" />
+      <point kind="via" link="scapula" xyz="-0.118756963983 -0.0424122437212 -0.0807408663062" />
+      <wrap obstacle="lat_tmaj2hh_sphere" sidesite="-0.0105750072927 -0.0125106973134 -0.0205265979404" />
+      <point kind="via" link="humerus" xyz="-0.0137675756424 -0.00644099338835 -0.0492739169339" />
+      <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.0652776860746 0.0663029891695 0.0263355127615" />
+      <point kind="insertion" link="humerus" xyz="0.00112859576641 0.00576692379033 -0.0539677176438" />
     </muscle>
-    <muscle name="coracobrachialis_1" group="coracobrachialis" pcsa_cm2="19.629820363" max_force="648.000000003" optimal_fiber_length="0.068" tendon_slack_length="0.104" pennation="0" max_contraction_velocity="0.68">
-      <point kind="origin" link="scapula" xyz="-0.0337228388433 0.0304323798258 -0.0227288387483" />
-      <point kind="via" link="scapula" xyz="-0.0387420798622 0.0277384182459 -0.0535993980075" />
+    <muscle name="coracobrachialis_1" group="coracobrachialis" pcsa_cm2="19.6298203629" max_force="648" optimal_fiber_length="0.068" tendon_slack_length="0.104" pennation="0" max_contraction_velocity="0.68">
+      <point kind="origin" link="scapula" xyz="-0.0327988742793 0.0295985692155 -0.0221060967822" />
+      <point kind="via" link="scapula" xyz="-0.0376805944789 0.0269784186397 -0.05213084005" />
       <wrap obstacle="tmaj_lat_pec_corbhh_sphere" />
-      <point kind="insertion" link="humerus" xyz="-0.000301403087657 0.00725973095949 -0.151196659871" />
+      <point kind="insertion" link="humerus" xyz="-0.00104053793841 0.00423058941997 -0.147159286525" />
     </muscle>
-    <muscle name="triceps_long_1" group="triceps_long" pcsa_cm2="24.188906728" max_force="798.499999998" optimal_fiber_length="0.134" tendon_slack_length="0.143" pennation="0.209439510239" max_contraction_velocity="1.34">
-      <point kind="origin" link="scapula" xyz="-0.0452180696267 -0.0270061879351 -0.0344213903034" />
+    <muscle name="triceps_long_1" group="triceps_long" pcsa_cm2="24.1889067281" max_force="798.5" optimal_fiber_length="0.134" tendon_slack_length="0.143" pennation="0.209439510239" max_contraction_velocity="1.34">
+      <point kind="origin" link="scapula" xyz="-0.04397914917 -0.0262662518592 -0.0334782865279" />
       <wrap obstacle="trilonghh_ellipsoid_trilong" />
-      <point kind="via" link="humerus" xyz="-0.0250641089532 -0.0340753281435 -0.00529803301258" />
-      <point kind="via" link="humerus" xyz="-0.00454944306586 -0.0271017420904 -0.114926639743" />
-      <point kind="via" link="humerus" xyz="-0.00561838749984 -0.031931880677 -0.227388432982" />
-      <point kind="via" link="humerus" xyz="-0.00210874776802 -0.0178493081781 -0.268707142234" />
-      <wrap obstacle="tri_cylinder" sidesite="0.0287897174155 -0.0195265795643 -0.293584830752" />
-      <point kind="insertion" link="ulna" xyz="-0.00248958530144 -0.019057870228 0.00187680990945" />
+      <point kind="via" link="humerus" xyz="-0.0223825408966 -0.0346186275279 -0.00444454877918" />
+      <point kind="via" link="humerus" xyz="-0.00310585899004 -0.0286978241299 -0.111244991587" />
+      <point kind="via" link="humerus" xyz="-0.00411050963337 -0.0355301643311 -0.220513234471" />
+      <point kind="via" link="humerus" xyz="-0.00160457766133 -0.0224228508398 -0.260962409602" />
+      <wrap obstacle="tri_cylinder" sidesite="0.0284368625322 -0.022732738629 -0.285224367745" />
+      <point kind="insertion" link="ulna" xyz="-0.00141064098969 -0.0272096396115 0.0105782228722" />
     </muscle>
-    <muscle name="triceps_medial_1" group="triceps_medial" pcsa_cm2="18.911877859" max_force="624.300000003" optimal_fiber_length="0.1138" tendon_slack_length="0.0908" pennation="0.157079632679" max_contraction_velocity="1.138">
-      <point kind="origin" link="humerus" xyz="-0.00388572776028 -0.00827828193776 -0.137661830899" />
-      <point kind="via" link="humerus" xyz="-0.00693036773134 -0.0257643930754 -0.152181720603" />
-      <point kind="via" link="humerus" xyz="-0.00561838749984 -0.031931880677 -0.227388432982" />
-      <point kind="via" link="humerus" xyz="-0.00210874776802 -0.0178493081781 -0.268707142234" />
-      <wrap obstacle="tri_cylinder" sidesite="0.00221683504554 -0.0105433071197 -0.307604115232" />
-      <point kind="insertion" link="ulna" xyz="-0.00248958530144 -0.019057870228 0.00187680990945" />
+    <muscle name="triceps_medial_1" group="triceps_medial" pcsa_cm2="18.9118778589" max_force="624.3" optimal_fiber_length="0.1138" tendon_slack_length="0.0908" pennation="0.157079632679" max_contraction_velocity="1.138">
+      <point kind="origin" link="humerus" xyz="-0.00359567991669 -0.010808230996 -0.133700827795" />
+      <point kind="via" link="humerus" xyz="-0.00557574681757 -0.028226437717 -0.147489424117" />
+      <point kind="via" link="humerus" xyz="-0.00411050963337 -0.0355301643311 -0.220513234471" />
+      <point kind="via" link="humerus" xyz="-0.00160457766133 -0.0224228508398 -0.260962409602" />
+      <wrap obstacle="tri_cylinder" sidesite="0.00208930902673 -0.0158018762362 -0.298934939487" />
+      <point kind="insertion" link="ulna" xyz="-0.00141064098969 -0.0272096396115 0.0105782228722" />
     </muscle>
-    <muscle name="triceps_lateral_1" group="triceps_lateral" pcsa_cm2="18.911877859" max_force="624.300000003" optimal_fiber_length="0.1138" tendon_slack_length="0.098" pennation="0.157079632679" max_contraction_velocity="1.138">
-      <point kind="origin" link="humerus" xyz="0.00920385656382 -0.00729793108251 -0.126554213586" />
-      <point kind="via" link="humerus" xyz="0.013087860423 -0.0253786107004 -0.14516290631" />
-      <point kind="via" link="humerus" xyz="-0.00561838749984 -0.031931880677 -0.227388432982" />
-      <point kind="via" link="humerus" xyz="-0.00210874776802 -0.0178493081781 -0.268707142234" />
-      <wrap obstacle="tri_cylinder" sidesite="0.0415285108842 -0.021950842189 -0.28470652808" />
-      <point kind="insertion" link="ulna" xyz="-0.00248958530144 -0.019057870228 0.00187680990945" />
+    <muscle name="triceps_lateral_1" group="triceps_lateral" pcsa_cm2="18.9118778589" max_force="624.3" optimal_fiber_length="0.1138" tendon_slack_length="0.098" pennation="0.157079632679" max_contraction_velocity="1.138">
+      <point kind="origin" link="humerus" xyz="0.0090805931891 -0.00889736320799 -0.122960357583" />
+      <point kind="via" link="humerus" xyz="0.0138528267518 -0.0265695394309 -0.140736759958" />
+      <point kind="via" link="humerus" xyz="-0.00411050963337 -0.0355301643311 -0.220513234471" />
+      <point kind="via" link="humerus" xyz="-0.00160457766133 -0.0224228508398 -0.260962409602" />
+      <wrap obstacle="tri_cylinder" sidesite="0.0409638795292 -0.0241882624672 -0.276588103725" />
+      <point kind="insertion" link="ulna" xyz="-0.00141064098969 -0.0272096396115 0.0105782228722" />
     </muscle>
-    <muscle name="biceps_short_1" group="biceps_short" pcsa_cm2="13.195601466" max_force="435.599999994" optimal_fiber_length="0.1321" tendon_slack_length="0.1923" pennation="0" max_contraction_velocity="1.321">
-      <point kind="origin" link="scapula" xyz="-0.0326524920607 0.0299923499734 -0.0211058477129" />
-      <point kind="via" link="scapula" xyz="-0.0394912256577 0.0235570232121 -0.0516366990665" />
-      <point kind="via" link="humerus" xyz="-0.00637600643719 0.01184501014 -0.0764509595383" />
-      <point kind="via" link="humerus" xyz="-0.00349293328939 0.0173580566526 -0.122048440587" />
-      <point kind="via" link="humerus" xyz="0.00401781212359 0.0222513178797 -0.176134878214" />
-      <wrap obstacle="elbow_bic_brd_ellipsoid_bicshort" sidesite="-0.00417525121975 0.0159507478745 -0.277463146299" />
-      <point kind="via" link="radius" xyz="-0.00333705345216 0.0358614973353 -0.053051270268" />
-      <point kind="insertion" link="radius" xyz="0.00418944798932 0.0235558408159 -0.0672176643234" />
+    <muscle name="biceps_short_1" group="biceps_short" pcsa_cm2="13.1956014662" max_force="435.6" optimal_fiber_length="0.1321" tendon_slack_length="0.1923" pennation="0" max_contraction_velocity="1.321">
+      <point kind="origin" link="scapula" xyz="-0.0317578537956 0.0291705957275 -0.020527573572" />
+      <point kind="via" link="scapula" xyz="-0.0384092141987 0.0229115884489 -0.050221917343" />
+      <point kind="via" link="humerus" xyz="-0.00703959373531 0.00971571298802 -0.0745391529633" />
+      <point kind="via" link="humerus" xyz="-0.00465751767166 0.0143891330212 -0.118989783155" />
+      <point kind="via" link="humerus" xyz="0.00223473044592 0.0185701728536 -0.171699034979" />
+      <wrap obstacle="elbow_bic_brd_ellipsoid_bicshort" sidesite="-0.00557765906458 0.0101064387949 -0.270090487271" />
+      <point kind="via" link="radius" xyz="-0.00735551860352 0.0346308864688 -0.0448281490272" />
+      <point kind="insertion" link="radius" xyz="0.000638021532444 0.0220972501044 -0.0594156548581" />
     </muscle>
-    <muscle name="biceps_long_1" group="biceps_long" pcsa_cm2="18.911877859" max_force="624.300000003" optimal_fiber_length="0.1157" tendon_slack_length="0.2723" pennation="0" max_contraction_velocity="1.157">
-      <point kind="origin" link="scapula" xyz="-0.0322627199198 -0.0185619476849 -0.0180344922705" />
-      <point kind="via" link="scapula" xyz="-0.0171010230992 -0.0143937547134 -0.0116486378853" />
-      <wrap obstacle="biclong_ellipsoid_biclong" sidesite="0.00373073288959 0.0231983049063 0.01107695583" />
-      <point kind="via" link="humerus" xyz="0.00945179531455 0.0183822913609 0.0212148663704" />
-      <point kind="via" link="humerus" xyz="0.0148227645468 0.0223528421328 -0.00462724404709" />
-      <point kind="via" link="humerus" xyz="0.00409577022053 0.0130720275903 -0.0282997685606" />
-      <point kind="via" link="humerus" xyz="0.00296548078348 0.0103115945464 -0.0776347105326" />
-      <point kind="via" link="humerus" xyz="0.00749561298791 0.0161395724885 -0.121554546124" />
-      <point kind="via" link="humerus" xyz="0.00401781212359 0.0222513178797 -0.176134878214" />
-      <point kind="via" link="radius" xyz="-0.0018711029384 0.0356182074161 -0.0572034753333" />
-      <point kind="insertion" link="radius" xyz="0.00418944798932 0.0235558408159 -0.0672176643234" />
+    <muscle name="biceps_long_1" group="biceps_long" pcsa_cm2="18.9118778589" max_force="624.3" optimal_fiber_length="0.1157" tendon_slack_length="0.2723" pennation="0" max_contraction_velocity="1.157">
+      <point kind="origin" link="scapula" xyz="-0.0313787607305 -0.0180533734905 -0.0175403696307" />
+      <point kind="via" link="scapula" xyz="-0.0166324761607 -0.0139993836379 -0.0113294799619" />
+      <wrap obstacle="biclong_ellipsoid_biclong" sidesite="0.00230953119638 0.0229388998989 0.0103335340131" />
+      <point kind="via" link="humerus" xyz="0.00816366623002 0.0187809605243 0.020261528915" />
+      <point kind="via" link="humerus" xyz="0.0130931623412 0.0224660275755 -0.0049583664959" />
+      <point kind="via" link="humerus" xyz="0.00316161005947 0.0124011311106 -0.0277726359933" />
+      <point kind="via" link="humerus" xyz="0.00211574427406 0.0087430786559 -0.0756926874858" />
+      <point kind="via" link="humerus" xyz="0.00608244416469 0.0138480911355 -0.118523107061" />
+      <point kind="via" link="humerus" xyz="0.00223473044592 0.0185701728536 -0.171699034979" />
+      <point kind="via" link="radius" xyz="-0.00577858827403 0.0344213329212 -0.0490835964761" />
+      <point kind="insertion" link="radius" xyz="0.000638021531946 0.0220972501039 -0.0594156548581" />
     </muscle>
-    <muscle name="brachialis_1" group="brachialis" pcsa_cm2="29.908212414" max_force="987.299999999" optimal_fiber_length="0.0858" tendon_slack_length="0.0535" pennation="0" max_contraction_velocity="0.858">
-      <point kind="origin" link="humerus" xyz="0.00487064162598 0.00600755517177 -0.174481507036" />
-      <wrap obstacle="tri_cylinder" sidesite="0.0314758891748 0.0150967559938 -0.259750723147" />
-      <point kind="insertion" link="ulna" xyz="3.10096007328e-05 0.00503119144383 -0.036973090479" />
+    <muscle name="brachialis_1" group="brachialis" pcsa_cm2="29.908212414" max_force="987.3" optimal_fiber_length="0.0858" tendon_slack_length="0.0535" pennation="0" max_contraction_velocity="0.858">
+      <point kind="origin" link="humerus" xyz="0.00400234659278 0.00288174780742 -0.169795942458" />
+      <wrap obstacle="tri_cylinder" sidesite="0.029123507626 0.011657843826 -0.252967522734" />
+      <point kind="insertion" link="ulna" xyz="0.000207014467213 -0.00164023011827 -0.0290176094284" />
     </muscle>
-    <muscle name="brachioradialis_1" group="brachioradialis" pcsa_cm2="7.915543304" max_force="261.300000008" optimal_fiber_length="0.1726" tendon_slack_length="0.133" pennation="0" max_contraction_velocity="1.726">
-      <point kind="origin" link="humerus" xyz="0.00998173479924 -0.0113637142056 -0.199980784188" />
-      <wrap obstacle="elbowbicbrd_ellipsoid_wrap" sidesite="-0.00417525121975 0.0159507478745 -0.277463146299" />
-      <point kind="via" link="radius" xyz="0.0545424075439 -0.000760818586636 -0.170862411743" />
-      <point kind="insertion" link="radius" xyz="0.0682530374844 0.00552722588049 -0.279475139936" />
+    <muscle name="brachioradialis_1" group="brachioradialis" pcsa_cm2="7.91554330375" max_force="261.3" optimal_fiber_length="0.1726" tendon_slack_length="0.133" pennation="0" max_contraction_velocity="1.726">
+      <point kind="origin" link="humerus" xyz="0.00991005032566 -0.0141587163565 -0.194289940005" />
+      <wrap obstacle="elbowbicbrd_ellipsoid_wrap" sidesite="-0.00557765906458 0.0101064387949 -0.270090487271" />
+      <point kind="via" link="radius" xyz="0.054194361758 -0.00191348951514 -0.165590308593" />
+      <point kind="insertion" link="radius" xyz="0.0700544508218 0.00561455290484 -0.277178927121" />
     </muscle>
-    <muscle name="supinator_1" group="supinator" pcsa_cm2="25.385477568" max_force="837.999999997" optimal_fiber_length="0.026" tendon_slack_length="0.0333142355512" pennation="0" max_contraction_velocity="0.26">
-      <point kind="origin" link="ulna" xyz="0.0204936867471 -0.00867785846024 -0.0504576043483" />
-      <wrap obstacle="sup_cylinder" sidesite="0.0129274809273 0.00334642219244 -0.0752122663399" />
-      <point kind="via" link="radius" xyz="0.0227046379454 0.0261453673512 -0.082629584313" />
-      <point kind="insertion" link="radius" xyz="0.0197886222508 0.0216530266288 -0.0938889617505" />
+    <muscle name="supinator_1" group="supinator" pcsa_cm2="25.3854775681" max_force="838" optimal_fiber_length="0.026" tendon_slack_length="0.0351025489951" pennation="0" max_contraction_velocity="0.26">
+      <point kind="origin" link="ulna" xyz="0.0222684831174 -0.0142552471376 -0.0428345114271" />
+      <wrap obstacle="sup_cylinder" sidesite="0.00978899789668 0.00136409156775 -0.0677022502171" />
+      <point kind="via" link="radius" xyz="0.0199538409481 0.0249295365772 -0.0749673332349" />
+      <point kind="insertion" link="radius" xyz="0.0171360691417 0.0204067624461 -0.0866539873669" />
     </muscle>
-    <muscle name="pronator_teres_1" group="pronator_teres" pcsa_cm2="17.151858471" max_force="566.199999986" optimal_fiber_length="0.0492" tendon_slack_length="0.098" pennation="0.174532925199" max_contraction_velocity="0.492">
-      <point kind="origin" link="humerus" xyz="-0.0237407238802 0.00576390124663 -0.278188204214" />
-      <wrap obstacle="elbow_pt_fcu_wrap" sidesite="-0.0238054913877 0.0324011702463 -0.28971920888" />
-      <point kind="via" link="ulna" xyz="-0.016636506762 0.0212423452583 -0.0466525455248" />
-      <point kind="via" link="ulna" xyz="-0.00379025443806 0.0264140086008 -0.083849594095" />
-      <point kind="via" link="radius" xyz="0.0379709196098 0.0133746142677 -0.131254720154" />
-      <point kind="insertion" link="radius" xyz="0.0411387011192 0.00211669571463 -0.149686902581" />
+    <muscle name="pronator_teres_1" group="pronator_teres" pcsa_cm2="17.1518584714" max_force="566.2" optimal_fiber_length="0.0492" tendon_slack_length="0.098" pennation="0.174532925199" max_contraction_velocity="0.492">
+      <point kind="origin" link="humerus" xyz="-0.0239881753078 -0.000921955232827 -0.27054457139" />
+      <wrap obstacle="elbow_pt_fcu_wrap" sidesite="-0.0256111021271 0.0247181455482 -0.282246220133" />
+      <point kind="via" link="ulna" xyz="-0.017802426977 0.0141659347712 -0.0389649321648" />
+      <point kind="via" link="ulna" xyz="-0.00442419734661 0.0208910166986 -0.0770124898028" />
+      <point kind="via" link="radius" xyz="0.0364735821321 0.0122533639026 -0.124926696863" />
+      <point kind="insertion" link="radius" xyz="0.0400449107918 0.000835630776334 -0.143967944531" />
     </muscle>
-    <muscle name="flexor_carpi_radialis_1" group="flexor_carpi_radialis" pcsa_cm2="12.359516525" max_force="408.000000007" optimal_fiber_length="0.063" tendon_slack_length="0.244" pennation="0" max_contraction_velocity="0.63">
-      <point kind="origin" link="humerus" xyz="-0.0236987328988 0.00979321720531 -0.280422992745" />
-      <wrap obstacle="elbow_pt_fcu_wrap" sidesite="-0.0238054913877 0.0324011702463 -0.28971920888" />
-      <point kind="via" link="radius" xyz="0.0438885358165 0.0301706181031 -0.277833721216" />
-      <wrap obstacle="fcr_torus_wrap" sidesite="0.0458982476178 0.0262571311902 -0.309690908186" />
-      <point kind="insertion" link="radius" xyz="0.0620038461412 0.00784779948183 -0.343621825991" />
+    <muscle name="flexor_carpi_radialis_1" group="flexor_carpi_radialis" pcsa_cm2="12.3595165248" max_force="408" optimal_fiber_length="0.063" tendon_slack_length="0.244" pennation="0" max_contraction_velocity="0.63">
+      <point kind="origin" link="humerus" xyz="-0.0241844575525 0.00295042307357 -0.272791814217" />
+      <wrap obstacle="elbow_pt_fcu_wrap" sidesite="-0.0256111021271 0.0247181455482 -0.282246220133" />
+      <point kind="via" link="radius" xyz="0.0449050265764 0.0309610528016 -0.275644857983" />
+      <wrap obstacle="fcr_torus_wrap" sidesite="0.0474911126656 0.0272360225524 -0.308462157067" />
+      <point kind="insertion" link="radius" xyz="0.0646455140459 0.00861192570935 -0.343327057913" />
     </muscle>
-    <muscle name="flexor_carpi_ulnaris_1" group="flexor_carpi_ulnaris" pcsa_cm2="14.540607676" max_force="479.999999992" optimal_fiber_length="0.051" tendon_slack_length="0.265" pennation="0" max_contraction_velocity="0.51">
-      <point kind="origin" link="humerus" xyz="-0.0261205472143 0.0046117647057 -0.279792178388" />
-      <wrap obstacle="elbow_pt_fcu_wrap" sidesite="-0.0238054913877 0.0324011702463 -0.28971920888" />
-      <point kind="via" link="radius" xyz="0.0278779263032 0.029106238016 -0.237449230966" />
-      <point kind="via" link="radius" xyz="0.0321306840518 0.0206356584021 -0.283589741436" />
-      <point kind="via" link="radius" xyz="0.0278738923157 0.0283282495071 -0.313469039518" />
-      <point kind="insertion" link="radius" xyz="0.0249800154727 0.0118636053114 -0.344782059885" />
+    <muscle name="flexor_carpi_ulnaris_1" group="flexor_carpi_ulnaris" pcsa_cm2="14.5406076762" max_force="480" optimal_fiber_length="0.051" tendon_slack_length="0.265" pennation="0" max_contraction_velocity="0.51">
+      <point kind="origin" link="humerus" xyz="-0.0262358297792 -0.0022070605407 -0.272075379641" />
+      <wrap obstacle="elbow_pt_fcu_wrap" sidesite="-0.0256111021271 0.0247181455482 -0.282246220133" />
+      <point kind="via" link="radius" xyz="0.0277661629246 0.0294636113915 -0.234317121698" />
+      <point kind="via" link="radius" xyz="0.0328970803857 0.0211828874062 -0.281853376503" />
+      <point kind="via" link="radius" xyz="0.0289840122495 0.0293884987892 -0.312623510107" />
+      <point kind="insertion" link="radius" xyz="0.0265243118848 0.0127246084836 -0.34507885847" />
     </muscle>
-    <muscle name="extensor_carpi_radialis_longus_1" group="extensor_carpi_radialis_longus" pcsa_cm2="10.208718306" max_force="336.999999999" optimal_fiber_length="0.081" tendon_slack_length="0.268" pennation="0" max_contraction_velocity="0.81">
-      <point kind="origin" link="humerus" xyz="0.0198171269812 -0.0100422518936 -0.261091439242" />
-      <wrap obstacle="elbow_pt_ecrl_wrap" sidesite="0.055893845446 0.0235635699515 -0.286137018822" />
-      <point kind="via" link="radius" xyz="0.0506399760929 -0.00575612250815 -0.179766734695" />
-      <point kind="via" link="radius" xyz="0.0699276974036 -0.00967187715141 -0.298662731997" />
-      <wrap obstacle="ecrl_torus_wrap" sidesite="0.068385816967 -0.0200119458872 -0.316628476476" />
-      <point kind="insertion" link="radius" xyz="0.069074712785 -0.00369451985406 -0.347056414499" />
+    <muscle name="extensor_carpi_radialis_longus_1" group="extensor_carpi_radialis_longus" pcsa_cm2="10.208718306" max_force="337" optimal_fiber_length="0.081" tendon_slack_length="0.268" pennation="0" max_contraction_velocity="0.81">
+      <point kind="origin" link="humerus" xyz="0.0192497802254 -0.0134411031957 -0.253771756486" />
+      <wrap obstacle="elbow_pt_ecrl_wrap" sidesite="0.0522852665881 0.0207939976915 -0.278861443388" />
+      <point kind="via" link="radius" xyz="0.0503232792708 -0.00697780468856 -0.174871955604" />
+      <point kind="via" link="radius" xyz="0.0721042863497 -0.00985721205428 -0.297059822345" />
+      <wrap obstacle="ecrl_torus_wrap" sidesite="0.0708160512699 -0.0203383854446 -0.315687592559" />
+      <point kind="insertion" link="radius" xyz="0.0719965108861 -0.00323835681695 -0.346861058127" />
     </muscle>
-    <muscle name="extensor_carpi_radialis_brevis_1" group="extensor_carpi_radialis_brevis" pcsa_cm2="7.63381903" max_force="251.999999999" optimal_fiber_length="0.059" tendon_slack_length="0.268" pennation="0" max_contraction_velocity="0.59">
-      <point kind="origin" link="humerus" xyz="0.0313005964149 0.00962794587463 -0.290444783724" />
-      <point kind="via" link="radius" xyz="0.0468839352576 -0.00128622964209 -0.175430166186" />
-      <point kind="via" link="radius" xyz="0.0612543882187 -0.0138884642599 -0.289073631733" />
-      <wrap obstacle="ecrb_torus_wrap" sidesite="0.0571768150967 -0.0174042232617 -0.31705471919" />
-      <point kind="insertion" link="radius" xyz="0.0541311581396 -0.00730127582385 -0.33654590482" />
+    <muscle name="extensor_carpi_radialis_brevis_1" group="extensor_carpi_radialis_brevis" pcsa_cm2="7.63381903002" max_force="252" optimal_fiber_length="0.059" tendon_slack_length="0.268" pennation="0" max_contraction_velocity="0.59">
+      <point kind="origin" link="humerus" xyz="0.0292015361434 0.00577080978841 -0.282714180921" />
+      <point kind="via" link="radius" xyz="0.0463799021928 -0.00241833926368 -0.170423112758" />
+      <point kind="via" link="radius" xyz="0.0630211613907 -0.0143005792514 -0.287362863734" />
+      <wrap obstacle="ecrb_torus_wrap" sidesite="0.0592744960699 -0.0176587122602 -0.316281904729" />
+      <point kind="insertion" link="radius" xyz="0.0564394112323 -0.00706828230915 -0.336310030757" />
     </muscle>
-    <muscle name="extensor_carpi_ulnaris_1" group="extensor_carpi_ulnaris" pcsa_cm2="5.846536003" max_force="192.999999995" optimal_fiber_length="0.062" tendon_slack_length="0.2818" pennation="0" max_contraction_velocity="0.62">
-      <point kind="origin" link="humerus" xyz="0.0316441402122 -0.00322891954042 -0.289338856523" />
-      <point kind="via" link="ulna" xyz="0.0314313279119 -0.0103336175788 -0.0489063827583" />
-      <point kind="via" link="ulna" xyz="0.0289185407265 -0.0121396670485 -0.0750652941752" />
-      <point kind="via" link="ulna" xyz="0.0313604271588 -0.0105565149594 -0.123632735893" />
-      <point kind="via" link="radius" xyz="0.0031829454891 -0.00834484815885 -0.291114033809" />
-      <wrap obstacle="ecu_torus_wrap" sidesite="0.0017615759017 -0.00759727840789 -0.30840226467" />
-      <point kind="insertion" link="radius" xyz="0.0222627985833 0.00441797065033 -0.340977347813" />
+    <muscle name="extensor_carpi_ulnaris_1" group="extensor_carpi_ulnaris" pcsa_cm2="5.84653600315" max_force="193" optimal_fiber_length="0.062" tendon_slack_length="0.2818" pennation="0" max_contraction_velocity="0.62">
+      <point kind="origin" link="humerus" xyz="0.0302783363132 -0.00666934424005 -0.281403925786" />
+      <point kind="via" link="ulna" xyz="0.0335964533676 -0.0153121627272 -0.0411089822432" />
+      <point kind="via" link="ulna" xyz="0.0314671411203 -0.0168879090191 -0.0681148728714" />
+      <point kind="via" link="ulna" xyz="0.0345175447155 -0.0143018125728 -0.118076557281" />
+      <point kind="via" link="radius" xyz="0.00323287574124 -0.00862563906122 -0.290344947785" />
+      <wrap obstacle="ecu_torus_wrap" sidesite="0.00204572207897 -0.00769173750569 -0.308167200256" />
+      <point kind="insertion" link="radius" xyz="0.0236725641326 0.00501589567556 -0.341274772133" />
     </muscle>
   </shoulder_mj>
 </robot>
