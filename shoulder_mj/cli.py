@@ -11,15 +11,14 @@ from pathlib import Path
 
 import numpy as np
 
-from . import cli_kinematics, cli_scaling
+from . import cli_kinematics, cli_loadsharing, cli_scaling
+from .cli_common import add_model_options, model_from_args
 from .errors import ShoulderModelError
 from .names import COORDINATES
 
 
 def _model(args):
-    from .model import load_model
-
-    return load_model(getattr(args, "model", None))
+    return model_from_args(args)
 
 
 def _string_counts(args) -> dict[str, int] | int | None:
@@ -127,7 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     def with_model(p):
-        p.add_argument("--model", help="model data file (default: the built-in generic model)")
+        add_model_options(p)
         group = p.add_mutually_exclusive_group()
         group.add_argument("--strings", type=int, help="strings per muscle group (1..20)")
         group.add_argument("--strings-file", help="TOML: group = n strings (others: default)")
@@ -169,7 +168,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_emg_process)
 
-    for area in (cli_kinematics, cli_scaling):
+    for area in (cli_kinematics, cli_scaling, cli_loadsharing):
         area.register(sub)
     return parser
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .cli_common import add_model_options, model_from_args
 from .errors import InputFileError, InvalidParameterError
 from .names import COORDINATES
 
@@ -110,10 +111,9 @@ def _cutoff(text: str) -> float | str | None:
 
 
 def _skeleton(args: argparse.Namespace):
-    from .model import load_model
     from .skeleton import Skeleton
 
-    return Skeleton(load_model(args.model))
+    return Skeleton(model_from_args(args))
 
 
 def _progress(done: int, total: int) -> None:
@@ -248,7 +248,7 @@ def register(subparsers) -> None:
     p.add_argument("--duration", type=float, help="duration [s] (default 3)")
     p.add_argument("--samples", type=int, help="number of samples (default 151)")
     p.add_argument("--out", required=True, help="output .mot file")
-    p.add_argument("--model", help="model data file (default: the built-in generic model)")
+    add_model_options(p)
     p.set_defaults(func=cmd_motion)
 
     p = subparsers.add_parser("ik", help="reconstruct a motion from markers (.trc/.c3d) by "
@@ -267,5 +267,5 @@ def register(subparsers) -> None:
     p.add_argument("--clavicle-rotation", choices=("zero", "rhythm"), default="zero",
                    help="sc_axial_rotation, which no marker sees: 0 (default) or the Ludewig "
                    "rhythm at the measured humerothoracic elevation")
-    p.add_argument("--model", help="model data file (default: the built-in generic model)")
+    add_model_options(p)
     p.set_defaults(func=cmd_ik)
