@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import cli_kinematics, cli_loadsharing, cli_scaling
-from .cli_common import add_model_options, model_from_args
+from . import cli_kinematics, cli_loadsharing, cli_scaling, cli_study
+from .cli_common import add_model_options, model_from_args, motion_from_argument
 from .errors import ShoulderModelError
-from .names import COORDINATES
+from .names import COORDINATES, EMG_MUSCLES
 
 
 def _model(args):
@@ -121,6 +121,28 @@ def cmd_emg_process(args) -> None:
     print(f"wrote {args.out}")
 
 
+def cmd_emg_synthetic(args) -> None:
+    from .export import MJCF_FILE, export_model
+    from .loadsharing import LoadSharing, string_lengths
+    from .muscle_paths import MusclePaths
+    from .skeleton import Skeleton
+    from .storage import write_storage
+    from .synthetic_emg import synthetic_excitations
+
+    model = _model(args)
+    skeleton = Skeleton(model)
+    motion = motion_from_argument(args.motion, skeleton)
+    out = Path(args.out)
+    mjcf = export_model(model, out.parent / f"{out.stem}_model", args.strings)[MJCF_FILE]
+    paths = MusclePaths.from_file(mjcf)
+    sls = LoadSharing(model, paths, skeleton, hand_load_kg=args.load_kg)
+    result = sls.sls(motion.time, motion.q, motion.qdot, motion.qddot)
+    write_storage(out, synthetic_excitations(result, model, string_lengths(paths, motion.q),
+                                             co_contraction=args.co_contraction,
+                                             noise=args.noise, seed=args.seed))
+    print(f"wrote {out} (SYNTHETIC excitations of {len(EMG_MUSCLES)} muscles, not a measurement)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="shoulder-mj", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -167,8 +189,20 @@ def build_parser() -> argparse.ArgumentParser:
                    help="envelope cut-off (default: Winter residual analysis per channel)")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_emg_process)
+    p = emg.add_parser("synthetic", help="SYNTHETIC excitations of the 15 EMG muscles from an SLS "
+                       "solution plus co-contraction and noise, to demonstrate EALS")
+    p.add_argument("--motion", required=True, help="a preset or a motion .mot")
+    p.add_argument("--load-kg", type=float, default=0.0, help="mass in the hand [kg]")
+    p.add_argument("--co-contraction", type=float, default=0.05,
+                   help="activation floor added to every muscle (0..0.5)")
+    p.add_argument("--noise", type=float, default=0.02, help="noise level, fraction of MVC")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--strings", type=int, help="strings per muscle group (1..20)")
+    add_model_options(p)
+    p.add_argument("--out", required=True, help="excitations .sto")
+    p.set_defaults(func=cmd_emg_synthetic)
 
-    for area in (cli_kinematics, cli_scaling, cli_loadsharing):
+    for area in (cli_kinematics, cli_scaling, cli_loadsharing, cli_study):
         area.register(sub)
     return parser
 

@@ -83,7 +83,7 @@ def _fv(velocity: Array) -> tuple[Array, Array]:
 
 
 def _tendon_fl(length: Array) -> tuple[Array, Array]:
-    growth = np.exp(_TENDON_K * (length - 1.0))
+    growth = np.exp(np.minimum(_TENDON_K * (length - 1.0), 700.0))  # finite beyond 16x slack
     exponential = 0.2 * (growth - 1.0)
     value = np.logaddexp(0.0, _TENDON_SOFTPLUS * exponential) / _TENDON_SOFTPLUS
     return value, expit(_TENDON_SOFTPLUS * exponential) * 0.2 * _TENDON_K * growth
@@ -298,16 +298,25 @@ class HillMuscle:
         with np.errstate(divide="ignore", invalid="ignore"):
             clamped = residual(lo)[0] >= 0.0
             length = np.where(clamped, lo, np.clip(guess, lo, hi))
+            previous = hi - lo
             for _ in range(_NEWTON_MAX_ITERATIONS):
                 value, slope = residual(length)
                 negative = value < 0.0
                 lo = np.where(negative, length, lo)
                 hi = np.where(negative, hi, length)
                 newton = length - value / slope
-                newton_ok = (newton >= lo) & (newton <= hi) & np.isfinite(slope)
+                # Newton while it stays in the bracket and at least halves the step of two
+                # iterations ago (rtsafe, Press et al.); bisection otherwise, so a residual whose
+                # Newton steps cycle still converges
+                newton_ok = ((newton >= lo) & (newton <= hi) & np.isfinite(slope)
+                             & (np.abs(newton - length) < 0.5 * np.abs(previous)))
                 step = np.where(clamped, 0.0, np.where(newton_ok, newton, 0.5 * (lo + hi)) - length)
+                previous = np.where(clamped, previous, step)
                 length = length + step
-                if np.all(np.abs(step) <= _NEWTON_TOLERANCE):
+                # done when every last step was small and a Newton step (a tiny bisection step
+                # can sit where the residual is still steep), or the bracket has closed
+                small = np.abs(step) <= _NEWTON_TOLERANCE
+                if np.all(small & (newton_ok | clamped | (hi - lo <= 1e-15))):
                     return length
         raise SolverError(f"fibre length (Eq 5.4) not converged in {_NEWTON_MAX_ITERATIONS} "
                           f"iterations: last steps {step}, brackets [{lo}, {hi}]")

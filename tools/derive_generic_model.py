@@ -347,6 +347,10 @@ DAS = "Dynamic Arm Simulator, Chadwick et al. 2014 (Delft data)"
 GP = "Garner & Pandy 2003"
 # group -> (F_max N or None, PCSA cm² or None, L_opt cm, L_ts cm or None, pennation deg, source)
 # PCSA = F_max / K when only F_max is published; L_ts None -> fibre at optimal length at rest.
+# The published L_opt and L_ts belong to their models' paths: both are multiplied by one factor
+# per group, l_MT(rest) / (L_ts + L_opt cos α), so that this model's rest path puts the fibre
+# at its optimal length with the published tendon-to-fibre proportion (as OpenSim's scaling
+# keeps that proportion).
 PARAMETERS = {
     "subclavius": (None, 2.0, 8.0, 1.0, 0.0, "no published model has it: PCSA 2 cm² estimated "
                    "from its size relative to pectoralis minor (about 1/6 of its volume), L_opt "
@@ -716,6 +720,15 @@ def main(models: pathlib.Path) -> None:
     write_toml(lm, how, segments, mass, rib_centre, rib_axes, muscles, obstacles, scaler)
 
 
+def rest_length(mus: dict) -> float:
+    """Polyline length [m] at rest: origin midpoint -> via points -> insertion midpoint (the
+    model's `MuscleGroup.rest_path_length`)."""
+    points = [np.mean(mus["origin"]["points"], axis=0)]
+    points += [item["point"] for item in mus["path"] if item["type"] == "site"]
+    points.append(np.mean(mus["insertion"]["points"], axis=0))
+    return float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
+
+
 def write_toml(lm, how, segments, mass, rib_centre, rib_axes, muscles, obstacles, scaler):
     from shoulder_mj.names import COORDINATES, MUSCLE_GROUPS  # the names contract
 
@@ -784,11 +797,16 @@ def write_toml(lm, how, segments, mass, rib_centre, rib_axes, muscles, obstacles
         mus = muscles[group]
         f_max, pcsa, l_opt, l_ts, penn, source = PARAMETERS[group]
         pcsa_value = pcsa if pcsa is not None else f_max / K_SPECIFIC_TENSION
+        factor = 1.0 if l_ts is None else rest_length(mus) / (
+            (l_ts + l_opt * np.cos(np.radians(penn))) / 100)
         lines += [f"[muscles.{group}]",
                   f"pcsa_cm2 = {fmt(pcsa_value)}"
                   + ("" if pcsa is not None else f"  # F_max {f_max} N / K"),
-                  f"optimal_fiber_length_m = {fmt(l_opt / 100)}",
-                  "tendon_slack_length_m = " + ("\"rest\"" if l_ts is None else fmt(l_ts / 100)),
+                  f"optimal_fiber_length_m = {fmt(factor * l_opt / 100)}"
+                  + ("" if l_ts is None else f"  # {l_opt} cm x {factor:.4f}"),
+                  "tendon_slack_length_m = " + ("\"rest\"" if l_ts is None else
+                                                fmt(factor * l_ts / 100) + f"  # {l_ts} cm x "
+                                                f"{factor:.4f}"),
                   f"pennation_deg = {fmt(penn)}",
                   f"strings = {DEFAULT_STRINGS.get(group, 1)}",
                   f"parameter_source = {fmt(source)}",

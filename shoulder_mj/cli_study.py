@@ -1,0 +1,46 @@
+"""`shoulder-mj study --parameter P --out DIR`: the parameter study of thesis Fig 2.5 (SPEC §3);
+files and defaults in docs/study.md."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+BAR_WIDTH = 20
+
+
+def _progress(done: int, total: int) -> None:
+    """A bar over the variants on stderr."""
+    filled = BAR_WIDTH * done // total
+    print(f"\rstudy: [{'#' * filled}{'.' * (BAR_WIDTH - filled)}] {done}/{total} variants",
+          end="\n" if done == total else "", file=sys.stderr, flush=True)
+
+
+def cmd_study(args: argparse.Namespace) -> None:
+    from .model import load_model
+    from .study import run_study
+
+    study = run_study(args.parameter, args.values, args.samples, duration=args.duration,
+                      strings=args.strings, model=load_model(args.model), progress=_progress)
+    print(study.format_table())
+    for path in study.write(args.out).values():
+        print(path)
+
+
+def register(subparsers) -> None:
+    """Add `study` to the `shoulder-mj` sub-commands (the study module loads on use)."""
+    p = subparsers.add_parser("study", help="JRF along scapular-plane abduction for variants of "
+                              "one subject parameter (thesis Fig 2.5)")
+    p.add_argument("--parameter", required=True,
+                   help="gender, height, weight, glenoid-inclination or rc-pcsa")
+    p.add_argument("--values", nargs="+", metavar="VALUE",
+                   help="the variants (default: the thesis's, docs/study.md): gender words, "
+                   "height [m], weight [kg], change of the glenoid inclination [deg, + = fossa "
+                   "facing further down], rotator-cuff PCSA [%% of the generic]")
+    p.add_argument("--samples", type=int, default=151, help="frames of the motion")
+    p.add_argument("--duration", type=float, default=5.0, help="motion duration [s]")
+    p.add_argument("--strings", type=int, help="strings per muscle group (1..20; default: the "
+                   "data file's)")
+    p.add_argument("--model", help="model data file (default: the built-in generic model)")
+    p.add_argument("--out", required=True, help="folder for study_<parameter>.csv/.json/.png")
+    p.set_defaults(func=cmd_study)
