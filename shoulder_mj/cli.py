@@ -100,7 +100,13 @@ def cmd_moment_arms(args) -> None:
 
 
 def cmd_demo(args) -> None:
+    """The main job: export, summary, browser view, and the scapular-plane abduction with SLS
+    (joint reaction force plot)."""
     from .export import export_model
+    from .loadsharing import LoadSharing
+    from .muscle_paths import MusclePaths
+    from .rhythm import preset_motion
+    from .skeleton import Skeleton
     from .summary import model_summary
     from .viz import view
 
@@ -111,6 +117,18 @@ def cmd_demo(args) -> None:
     for path in paths.values():
         print(f"wrote {path}")
     print(f"wrote {view(paths['shoulder_elbow.xml'], np.zeros(len(COORDINATES)), out / 'view.html')}")
+    skeleton = Skeleton(model)
+    motion = preset_motion("scapular-abduction", skeleton=skeleton)
+    sharing = LoadSharing(model, MusclePaths.from_file(paths["shoulder_elbow.xml"]), skeleton)
+    result = sharing.sls(motion.time, motion.q, motion.qdot, motion.qddot)
+    files = {**result.write(out / "abduction"), **result.plot(out / "abduction")}
+    s = result.summary()
+    print(f"scapular-plane abduction 0-150° (SLS, {s['frames']} frames): peak GH joint reaction "
+          f"{s['jrf_peak_n']:.0f} N ({100 * s['jrf_peak_bw']:.0f} % BW) at "
+          f"{s['jrf_peak_elevation_deg']:.0f}° elevation; stability ratio "
+          f"{s['stability_ratio_min']:.2f}..{s['stability_ratio_max']:.2f}")
+    for path in files.values():
+        print(f"wrote {path}")
 
 
 def cmd_emg_process(args) -> None:
