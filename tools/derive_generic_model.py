@@ -3,7 +3,7 @@
 Reruns the derivation that produced ``shoulder_mj/data/generic_model.toml``. myo-sim 0.2.4 pins
 mujoco < 4, so run it in its own virtual environment:
 
-    python -m venv /tmp/derive && /tmp/derive/bin/pip install myo-sim==0.2.4 scipy
+    python -m venv /tmp/derive && /tmp/derive/bin/pip install myo-sim==0.2.4 scipy pin ezc3d matplotlib
     /tmp/derive/bin/python tools/derive_generic_model.py   # writes the data file
     shoulder-mj export --out assets/tmp                     # then refresh assets/ (README)
 
@@ -348,9 +348,9 @@ GP = "Garner & Pandy 2003"
 # group -> (F_max N or None, PCSA cm² or None, L_opt cm, L_ts cm or None, pennation deg, source)
 # PCSA = F_max / K when only F_max is published; L_ts None -> fibre at optimal length at rest.
 # The published L_opt and L_ts belong to their models' paths: both are multiplied by one factor
-# per group, l_MT(rest) / (L_ts + L_opt cos α), so that this model's rest path puts the fibre
-# at its optimal length with the published tendon-to-fibre proportion (as OpenSim's scaling
-# keeps that proportion).
+# per group, l_MT,mid / (L_ts + L_opt cos α), so that the fibre is at its optimal length in the
+# middle of the group's length range over the standard motions (mid_range_lengths), with the
+# published tendon-to-fibre proportion (as OpenSim's scaling keeps that proportion).
 PARAMETERS = {
     "subclavius": (None, 2.0, 8.0, 1.0, 0.0, "no published model has it: PCSA 2 cm² estimated "
                    "from its size relative to pectoralis minor (about 1/6 of its volume), L_opt "
@@ -717,7 +717,9 @@ def main(models: pathlib.Path) -> None:
     used = {item["obstacle"] for mus in muscles.values() for item in mus["path"]
             if item["type"] == "wrap"}
     obstacles = {name: obs for name, obs in obstacles.items() if name in used}
-    write_toml(lm, how, segments, mass, rib_centre, rib_axes, muscles, obstacles, scaler)
+    contents = (lm, how, segments, mass, rib_centre, rib_axes, muscles, obstacles, scaler)
+    write_toml(*contents, {g: rest_length(m) for g, m in muscles.items()})
+    write_toml(*contents, mid_range_lengths())  # second pass: on the model just written
 
 
 def rest_length(mus: dict) -> float:
@@ -729,7 +731,34 @@ def rest_length(mus: dict) -> float:
     return float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
 
 
-def write_toml(lm, how, segments, mass, rib_centre, rib_axes, muscles, obstacles, scaler):
+def mid_range_lengths() -> dict[str, float]:
+    """Per group, the middle of its mean string length's range over the standard motions
+    (the three 0-150° presets on the Ludewig rhythm, and elbow flexion 0-140° at rest), in the
+    model just written: the musculotendon length at which its fibre is optimal."""
+    import tempfile
+
+    from shoulder_mj.export import MJCF_FILE, export_model
+    from shoulder_mj.model import load_model
+    from shoulder_mj.muscle_paths import MusclePaths
+    from shoulder_mj.names import COORDINATES
+    from shoulder_mj.rhythm import PRESETS, preset_motion
+    from shoulder_mj.skeleton import Skeleton
+
+    model = load_model(OUT)
+    with tempfile.TemporaryDirectory() as folder:
+        paths = MusclePaths.from_file(export_model(model, folder, 1)[MJCF_FILE])
+    skeleton = Skeleton(model)
+    postures = [preset_motion(name, samples=61, skeleton=skeleton).q for name in PRESETS]
+    elbow = np.zeros((29, len(COORDINATES)))
+    elbow[:, COORDINATES.index("elbow_flexion")] = np.radians(np.linspace(0, 140, 29))
+    lengths = np.array([paths.lengths(q) for q in np.vstack(postures + [elbow])])
+    return {g: 0.5 * (lengths[:, k].min() + lengths[:, k].max())
+            for k, g in enumerate(s.rsplit("_", 1)[0] for s in paths.string_names)}
+
+
+def write_toml(lm, how, segments, mass, rib_centre, rib_axes, muscles, obstacles, scaler,
+               optimal_at: dict[str, float]):
+    """`optimal_at`: per group the musculotendon length [m] at which its fibre is optimal."""
     from shoulder_mj.names import COORDINATES, MUSCLE_GROUPS  # the names contract
 
     lines = [
@@ -797,7 +826,7 @@ def write_toml(lm, how, segments, mass, rib_centre, rib_axes, muscles, obstacles
         mus = muscles[group]
         f_max, pcsa, l_opt, l_ts, penn, source = PARAMETERS[group]
         pcsa_value = pcsa if pcsa is not None else f_max / K_SPECIFIC_TENSION
-        factor = 1.0 if l_ts is None else rest_length(mus) / (
+        factor = 1.0 if l_ts is None else optimal_at[group] / (
             (l_ts + l_opt * np.cos(np.radians(penn))) / 100)
         lines += [f"[muscles.{group}]",
                   f"pcsa_cm2 = {fmt(pcsa_value)}"

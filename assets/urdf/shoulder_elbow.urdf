@@ -280,87 +280,87 @@
     <obstacle name="tmaj_lathum_cylinder" type="cylinder" link="humerus" radius="0.006830998915" xyz="-0.003494421839 -4.68864565844e-05 -0.0434273357403" axis="0.0735093947999 -0.0883455039857 -0.993373766918" half_length="0.019517139758" />
     <obstacle name="tri_cylinder" type="cylinder" link="humerus" radius="0.015613711806" xyz="-0.398634415968 0.0168424234859 -0.302430001714" axis="0.981778669185 -0.0528192608019 0.182539777641" half_length="0.048792849394" />
     <obstacle name="trilonghh_ellipsoid_trilong" type="sphere" link="humerus" radius="0.019517139758" xyz="0 0 0" />
-    <muscle name="subclavius_1" group="subclavius" pcsa_cm2="2" max_force="66.022" optimal_fiber_length="0.057440368949" tendon_slack_length="0.007180046119" pennation="0" max_contraction_velocity="0.57440368949">
+    <muscle name="subclavius_1" group="subclavius" pcsa_cm2="2" max_force="66.022" optimal_fiber_length="0.064463931445" tendon_slack_length="0.008057991431" pennation="0" max_contraction_velocity="0.64463931445">
       <point kind="origin" link="thorax" xyz="0.04 0.01 -0.0275" />
       <point kind="insertion" link="clavicle" xyz="0.0626745438083 -4.03041428925e-13 -0.00791460191119" />
     </muscle>
-    <muscle name="serratus_anterior_upper_1" group="serratus_anterior_upper" pcsa_cm2="11.7536578716" max_force="388" optimal_fiber_length="0.100804942498" tendon_slack_length="0.005305523289" pennation="0" max_contraction_velocity="1.00804942498">
+    <muscle name="serratus_anterior_upper_1" group="serratus_anterior_upper" pcsa_cm2="11.7536578716" max_force="388" optimal_fiber_length="0.114206983492" tendon_slack_length="0.006010893868" pennation="0" max_contraction_velocity="1.14206983492">
       <point kind="origin" link="thorax" xyz="0.107370190798 -0.006772968652 -0.045" />
       <wrap obstacle="ribcage_serratus_upper" sidesite="0.139148653243 -0.055396641157 -0.045" />
       <point kind="insertion" link="scapula" xyz="-0.087961025926 -0.0250417728551 0.0373028634155" />
     </muscle>
-    <muscle name="serratus_anterior_middle_1" group="serratus_anterior_middle" pcsa_cm2="7.69440489534" max_force="254" optimal_fiber_length="0.13300828719" tendon_slack_length="0.010364282119" pennation="0" max_contraction_velocity="1.3300828719">
+    <muscle name="serratus_anterior_middle_1" group="serratus_anterior_middle" pcsa_cm2="7.69440489534" max_force="254" optimal_fiber_length="0.138833960308" tendon_slack_length="0.010818230673" pennation="0" max_contraction_velocity="1.38833960308">
       <point kind="origin" link="thorax" xyz="0.132530688736 0.011604352956 -0.0925" />
       <wrap obstacle="ribcage_serratus_middle" sidesite="0.172857002319 -0.055396641157 -0.105" />
       <point kind="insertion" link="scapula" xyz="-0.109025870699 -0.0330151501329 -0.00248420888269" />
     </muscle>
-    <muscle name="serratus_anterior_middle_2" group="serratus_anterior_middle" pcsa_cm2="7.69440489534" max_force="254" optimal_fiber_length="0.13300828719" tendon_slack_length="0.010364282119" pennation="0" max_contraction_velocity="1.3300828719">
+    <muscle name="serratus_anterior_middle_2" group="serratus_anterior_middle" pcsa_cm2="7.69440489534" max_force="254" optimal_fiber_length="0.138833960308" tendon_slack_length="0.010818230673" pennation="0" max_contraction_velocity="1.38833960308">
       <point kind="origin" link="thorax" xyz="0.132530688736 0.011604352956 -0.1175" />
       <wrap obstacle="ribcage_serratus_middle" sidesite="0.172857002319 -0.055396641157 -0.105" />
       <point kind="insertion" link="scapula" xyz="-0.124980752199 -0.0358379011709 -0.035194915525" />
     </muscle>
-    <muscle name="serratus_anterior_lower_1" group="serratus_anterior_lower" pcsa_cm2="6.51298052164" max_force="215" optimal_fiber_length="0.174930978953" tendon_slack_length="0.005500974181" pennation="0" max_contraction_velocity="1.74930978953">
+    <muscle name="serratus_anterior_lower_1" group="serratus_anterior_lower" pcsa_cm2="6.51298052164" max_force="215" optimal_fiber_length="0.268671174779" tendon_slack_length="0.008448779081" pennation="0" max_contraction_velocity="2.68671174779">
       <point kind="origin" link="thorax" xyz="0.132826700227 0.025474956788 -0.1675" />
       <wrap obstacle="ribcage_serratus_lower" sidesite="0.176342447648 -0.055396641157 -0.185" />
       <point kind="insertion" link="scapula" xyz="-0.141733377774 -0.0388017897611 -0.0695411574998" />
     </muscle>
-    <muscle name="serratus_anterior_lower_2" group="serratus_anterior_lower" pcsa_cm2="6.51298052164" max_force="215" optimal_fiber_length="0.174930978953" tendon_slack_length="0.005500974181" pennation="0" max_contraction_velocity="1.74930978953">
+    <muscle name="serratus_anterior_lower_2" group="serratus_anterior_lower" pcsa_cm2="6.51298052164" max_force="215" optimal_fiber_length="0.268671174779" tendon_slack_length="0.008448779081" pennation="0" max_contraction_velocity="2.68671174779">
       <point kind="origin" link="thorax" xyz="0.132826700227 0.025474956788 -0.2025" />
       <wrap obstacle="ribcage_serratus_lower" sidesite="0.176342447648 -0.055396641157 -0.185" />
       <point kind="insertion" link="scapula" xyz="-0.146519842225 -0.0396486150728 -0.0793543694925" />
     </muscle>
-    <muscle name="trapezius_c1_c6_1" group="trapezius_c1_c6" pcsa_cm2="6.11917239708" max_force="202" optimal_fiber_length="0.138136354002" tendon_slack_length="0.033006031487" pennation="0" max_contraction_velocity="1.38136354002">
+    <muscle name="trapezius_c1_c6_1" group="trapezius_c1_c6" pcsa_cm2="6.11917239708" max_force="202" optimal_fiber_length="0.119591720009" tendon_slack_length="0.028575012745" pennation="0" max_contraction_velocity="1.19591720009">
       <point kind="origin" link="thorax" xyz="2.0492988e-05 -0.069686565174 0.120929801118" />
       <point kind="insertion" link="clavicle" xyz="0.107520569621 -1.88374623915e-13 -1.16487619099e-13" />
     </muscle>
-    <muscle name="trapezius_c7_1" group="trapezius_c7" pcsa_cm2="31.5955287631" max_force="1043" optimal_fiber_length="0.137851177204" tendon_slack_length="0.032937891898" pennation="0" max_contraction_velocity="1.37851177204">
+    <muscle name="trapezius_c7_1" group="trapezius_c7" pcsa_cm2="31.5955287631" max_force="1043" optimal_fiber_length="0.122663897308" tendon_slack_length="0.029309072808" pennation="0" max_contraction_velocity="1.22663897308">
       <point kind="origin" link="thorax" xyz="2.0492988e-05 -0.083686565174 0.057929801118" />
       <point kind="insertion" link="scapula" xyz="-0.00408520722816 -0.010018006932 -0.00258081818144" />
     </muscle>
-    <muscle name="trapezius_t1_1" group="trapezius_t1" pcsa_cm2="14.2376783496" max_force="470" optimal_fiber_length="0.095904409219" tendon_slack_length="0.036975193916" pennation="0" max_contraction_velocity="0.95904409219">
+    <muscle name="trapezius_t1_1" group="trapezius_t1" pcsa_cm2="14.2376783496" max_force="470" optimal_fiber_length="0.097117539094" tendon_slack_length="0.037442906639" pennation="0" max_contraction_velocity="0.97117539094">
       <point kind="origin" link="thorax" xyz="2.0492988e-05 -0.087612682028 0.028940382392" />
       <point kind="insertion" link="scapula" xyz="-0.0513132583025 -0.0400720277288 -0.0103232727255" />
     </muscle>
-    <muscle name="trapezius_t2_t7_1" group="trapezius_t2_t7" pcsa_cm2="4.18042470692" max_force="138" optimal_fiber_length="0.074761466807" tendon_slack_length="0.020767074113" pennation="0" max_contraction_velocity="0.74761466807">
+    <muscle name="trapezius_t2_t7_1" group="trapezius_t2_t7" pcsa_cm2="4.18042470692" max_force="138" optimal_fiber_length="0.079120705814" tendon_slack_length="0.021977973837" pennation="0" max_contraction_velocity="0.79120705814">
       <point kind="origin" link="thorax" xyz="2.0492988e-05 -0.0948105629267 -0.0242068852737" />
       <point kind="insertion" link="scapula" xyz="-0.101122475917 -0.0400720277287 -0.0103232727248" />
     </muscle>
-    <muscle name="trapezius_t2_t7_2" group="trapezius_t2_t7" pcsa_cm2="4.18042470692" max_force="138" optimal_fiber_length="0.074761466807" tendon_slack_length="0.020767074113" pennation="0" max_contraction_velocity="0.74761466807">
+    <muscle name="trapezius_t2_t7_2" group="trapezius_t2_t7" pcsa_cm2="4.18042470692" max_force="138" optimal_fiber_length="0.079120705814" tendon_slack_length="0.021977973837" pennation="0" max_contraction_velocity="0.79120705814">
       <point kind="origin" link="thorax" xyz="2.0492988e-05 -0.101354091016 -0.072522583151" />
       <point kind="insertion" link="scapula" xyz="-0.118078805318 -0.0400720277287 -0.0103232727251" />
     </muscle>
-    <muscle name="trapezius_t2_t7_3" group="trapezius_t2_t7" pcsa_cm2="4.18042470692" max_force="138" optimal_fiber_length="0.074761466807" tendon_slack_length="0.020767074113" pennation="0" max_contraction_velocity="0.74761466807">
+    <muscle name="trapezius_t2_t7_3" group="trapezius_t2_t7" pcsa_cm2="4.18042470692" max_force="138" optimal_fiber_length="0.079120705814" tendon_slack_length="0.021977973837" pennation="0" max_contraction_velocity="0.79120705814">
       <point kind="origin" link="thorax" xyz="2.0492988e-05 -0.107897619105 -0.120838281028" />
       <point kind="insertion" link="scapula" xyz="-0.135035134719 -0.0400720277287 -0.0103232727253" />
     </muscle>
-    <muscle name="levator_scapulae_1" group="levator_scapulae" pcsa_cm2="8.48202114447" max_force="280" optimal_fiber_length="0.081884548712" tendon_slack_length="0.009846876111" pennation="0" max_contraction_velocity="0.81884548712">
+    <muscle name="levator_scapulae_1" group="levator_scapulae" pcsa_cm2="8.48202114447" max_force="280" optimal_fiber_length="0.101474465141" tendon_slack_length="0.012202625555" pennation="0" max_contraction_velocity="1.01474465141">
       <point kind="origin" link="thorax" xyz="0.032520492988 -0.059686565174 0.120929801118" />
       <point kind="insertion" link="scapula" xyz="-0.088284524748 -0.0293455737828 0.0400397097526" />
     </muscle>
-    <muscle name="rhomboid_minor_1" group="rhomboid_minor" pcsa_cm2="6.05858653176" max_force="200" optimal_fiber_length="0.068887937328" tendon_slack_length="0.010437566262" pennation="0" max_contraction_velocity="0.68887937328">
+    <muscle name="rhomboid_minor_1" group="rhomboid_minor" pcsa_cm2="6.05858653176" max_force="200" optimal_fiber_length="0.087728648914" tendon_slack_length="0.013292219532" pennation="0" max_contraction_velocity="0.87728648914">
       <point kind="origin" link="thorax" xyz="2.0492988e-05 -0.085649623601 0.043435091755" />
       <point kind="insertion" link="scapula" xyz="-0.120685376534 -0.0355556260672 0.00504500652064" />
     </muscle>
-    <muscle name="rhomboid_major_t1_t2_1" group="rhomboid_major_t1_t2" pcsa_cm2="6.16461179607" max_force="203.5" optimal_fiber_length="0.065050302766" tendon_slack_length="0.015838334586" pennation="0" max_contraction_velocity="0.65050302766">
+    <muscle name="rhomboid_major_t1_t2_1" group="rhomboid_major_t1_t2" pcsa_cm2="6.16461179607" max_force="203.5" optimal_fiber_length="0.08390670225" tendon_slack_length="0.020429457939" pennation="0" max_contraction_velocity="0.8390670225">
       <point kind="origin" link="thorax" xyz="2.0492988e-05 -0.089575740455 0.0144456730285" />
       <point kind="insertion" link="scapula" xyz="-0.133449281734 -0.037813826898 -0.021123558793" />
     </muscle>
-    <muscle name="rhomboid_major_t3_t4_1" group="rhomboid_major_t3_t4" pcsa_cm2="6.16461179607" max_force="203.5" optimal_fiber_length="0.067872610573" tendon_slack_length="0.016525505183" pennation="0" max_contraction_velocity="0.67872610573">
+    <muscle name="rhomboid_major_t3_t4_1" group="rhomboid_major_t3_t4" pcsa_cm2="6.16461179607" max_force="203.5" optimal_fiber_length="0.08734381707" tendon_slack_length="0.021266320678" pennation="0" max_contraction_velocity="0.8734381707">
       <point kind="origin" link="thorax" xyz="2.0492988e-05 -0.097427974162 -0.0435331644245" />
       <point kind="insertion" link="scapula" xyz="-0.136149169249 -0.037813826898 -0.0580924101748" />
     </muscle>
-    <muscle name="pectoralis_minor_1" group="pectoralis_minor" pcsa_cm2="13.0259610433" max_force="430" optimal_fiber_length="0.102006861347" tendon_slack_length="0.027662877654" pennation="0" max_contraction_velocity="1.02006861347">
+    <muscle name="pectoralis_minor_1" group="pectoralis_minor" pcsa_cm2="13.0259610433" max_force="430" optimal_fiber_length="0.115292152563" tendon_slack_length="0.031265668492" pennation="0" max_contraction_velocity="1.15292152563">
       <point kind="origin" link="thorax" xyz="0.0410103894175 0.0493670332615 -0.085" />
       <point kind="insertion" link="scapula" xyz="-0.0317578537956 0.0291705957275 -0.020527573572" />
     </muscle>
-    <muscle name="pectoralis_major_clavicular_1" group="pectoralis_major_clavicular" pcsa_cm2="12.3898094575" max_force="409" optimal_fiber_length="0.133877260078" tendon_slack_length="0.017195244414" pennation="0" max_contraction_velocity="1.33877260078">
+    <muscle name="pectoralis_major_clavicular_1" group="pectoralis_major_clavicular" pcsa_cm2="12.3898094575" max_force="409" optimal_fiber_length="0.127823686096" tendon_slack_length="0.01641772115" pennation="0" max_contraction_velocity="1.27823686096">
       <point kind="origin" link="clavicle" xyz="0.0487447755318 0.00836264376989 -0.00730817272423" />
       <point kind="via" link="clavicle" xyz="0.0528318054055 0.0315397131627 -0.00383147068436" />
       <wrap obstacle="pec1hh_ellipsoid_pecm1" sidesite="-0.00266726731583 0.00215083960751 -0.0248698303741" />
       <point kind="via" link="humerus" xyz="0.00960115217227 0.0196732573534 -0.0195497386633" />
       <point kind="insertion" link="humerus" xyz="0.00990653454211 0.0100628507501 -0.0407594717334" />
     </muscle>
-    <muscle name="pectoralis_major_sternal_1" group="pectoralis_major_sternal" pcsa_cm2="6.89669100199" max_force="227.666666667" optimal_fiber_length="0.133359238331" tendon_slack_length="0.023115601311" pennation="0" max_contraction_velocity="1.33359238331">
+    <muscle name="pectoralis_major_sternal_1" group="pectoralis_major_sternal" pcsa_cm2="6.89669100199" max_force="227.666666667" optimal_fiber_length="0.164828278374" tendon_slack_length="0.028570234918" pennation="0" max_contraction_velocity="1.64828278374">
       <point kind="origin" link="thorax" xyz="0.0354639521263 0.0191810924657 -0.0189940251502" />
       <wrap obstacle="thorax_ellipsoid_pecm2" sidesite="0.849894343735 0.735227246718 0.661350963994" />
       <point kind="via" link="thorax" xyz="0.094727413662 0.02237347564 -0.03338114282" />
@@ -369,7 +369,7 @@
       <wrap obstacle="pec12hum_cylinder" sidesite="0.0889598206909 0.0861938310235 0.0400662669244" />
       <point kind="insertion" link="humerus" xyz="0.0177536391744 0.0165140551742 -0.0384336037752" />
     </muscle>
-    <muscle name="pectoralis_major_sternal_2" group="pectoralis_major_sternal" pcsa_cm2="6.89669100199" max_force="227.666666667" optimal_fiber_length="0.133359238331" tendon_slack_length="0.023115601311" pennation="0" max_contraction_velocity="1.33359238331">
+    <muscle name="pectoralis_major_sternal_2" group="pectoralis_major_sternal" pcsa_cm2="6.89669100199" max_force="227.666666667" optimal_fiber_length="0.164828278374" tendon_slack_length="0.028570234918" pennation="0" max_contraction_velocity="1.64828278374">
       <point kind="origin" link="thorax" xyz="0.028736773015 0.026725312829 -0.0129478304405" />
       <wrap obstacle="thorax_ellipsoid_pecm2" sidesite="0.849894343735 0.735227246718 0.661350963994" />
       <point kind="via" link="thorax" xyz="0.094727413662 0.02237347564 -0.03338114282" />
@@ -378,7 +378,7 @@
       <wrap obstacle="pec12hum_cylinder" sidesite="0.0889598206909 0.0861938310235 0.0400662669244" />
       <point kind="insertion" link="humerus" xyz="0.0100480847978 0.0110613852093 -0.0417340313239" />
     </muscle>
-    <muscle name="pectoralis_major_sternal_3" group="pectoralis_major_sternal" pcsa_cm2="6.89669100199" max_force="227.666666667" optimal_fiber_length="0.133359238331" tendon_slack_length="0.023115601311" pennation="0" max_contraction_velocity="1.33359238331">
+    <muscle name="pectoralis_major_sternal_3" group="pectoralis_major_sternal" pcsa_cm2="6.89669100199" max_force="227.666666667" optimal_fiber_length="0.164828278374" tendon_slack_length="0.028570234918" pennation="0" max_contraction_velocity="1.64828278374">
       <point kind="origin" link="thorax" xyz="0.0220095939037 0.0342695331923 -0.00690163573083" />
       <wrap obstacle="thorax_ellipsoid_pecm2" sidesite="0.849894343735 0.735227246718 0.661350963994" />
       <point kind="via" link="thorax" xyz="0.094727413662 0.02237347564 -0.03338114282" />
@@ -387,7 +387,7 @@
       <wrap obstacle="pec12hum_cylinder" sidesite="0.0889598206909 0.0861938310235 0.0400662669244" />
       <point kind="insertion" link="humerus" xyz="0.00234253042122 0.00560871524436 -0.0450344588727" />
     </muscle>
-    <muscle name="pectoralis_major_ribs_1" group="pectoralis_major_ribs" pcsa_cm2="8.64863227409" max_force="285.5" optimal_fiber_length="0.129567455658" tendon_slack_length="0.030444811985" pennation="0" max_contraction_velocity="1.29567455658">
+    <muscle name="pectoralis_major_ribs_1" group="pectoralis_major_ribs" pcsa_cm2="8.64863227409" max_force="285.5" optimal_fiber_length="0.170892552394" tendon_slack_length="0.040155080617" pennation="0" max_contraction_velocity="1.70892552394">
       <point kind="origin" link="thorax" xyz="0.0551762777795 0.057276578445 -0.113823145697" />
       <wrap obstacle="thorax_ellipsoid_pecm3" sidesite="0.849894343735 0.735227246718 0.661350963994" />
       <point kind="via" link="thorax" xyz="0.087213314856 0.043442228008 -0.077245914425" />
@@ -395,7 +395,7 @@
       <point kind="via" link="humerus" xyz="-0.00152112400209 0.0147246977963 -0.0444714357965" />
       <point kind="insertion" link="humerus" xyz="0.0116459204024 0.017915845183 -0.0403648561306" />
     </muscle>
-    <muscle name="pectoralis_major_ribs_2" group="pectoralis_major_ribs" pcsa_cm2="8.64863227409" max_force="285.5" optimal_fiber_length="0.129567455658" tendon_slack_length="0.030444811985" pennation="0" max_contraction_velocity="1.29567455658">
+    <muscle name="pectoralis_major_ribs_2" group="pectoralis_major_ribs" pcsa_cm2="8.64863227409" max_force="285.5" optimal_fiber_length="0.170892552394" tendon_slack_length="0.040155080617" pennation="0" max_contraction_velocity="1.70892552394">
       <point kind="origin" link="thorax" xyz="0.0335486476085 0.058183538905 -0.094366259129" />
       <wrap obstacle="thorax_ellipsoid_pecm3" sidesite="0.849894343735 0.735227246718 0.661350963994" />
       <point kind="via" link="thorax" xyz="0.087213314856 0.043442228008 -0.077245914425" />
@@ -403,7 +403,7 @@
       <point kind="via" link="humerus" xyz="-0.00152112400209 0.0147246977963 -0.0444714357965" />
       <point kind="insertion" link="humerus" xyz="0.00783455428357 0.00410504856842 -0.0448073087398" />
     </muscle>
-    <muscle name="latissimus_dorsi_thoracic_1" group="latissimus_dorsi_thoracic" pcsa_cm2="3.05958619854" max_force="101" optimal_fiber_length="0.169429346446" tendon_slack_length="0.065041597451" pennation="0" max_contraction_velocity="1.69429346446">
+    <muscle name="latissimus_dorsi_thoracic_1" group="latissimus_dorsi_thoracic" pcsa_cm2="3.05958619854" max_force="101" optimal_fiber_length="0.205048387683" tendon_slack_length="0.078715257831" pennation="0" max_contraction_velocity="2.05048387683">
       <point kind="origin" link="thorax" xyz="-0.00141555611025 -0.106439898744 -0.0905998094078" />
       <point kind="via" link="thorax" xyz="0.032379910707 -0.123214628383 -0.093845241789" />
       <point kind="via" link="thorax" xyz="0.066532037827 -0.123521997736 -0.073106708196" />
@@ -413,7 +413,7 @@
       <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.0633285538874 -0.0141689202928 -0.0221029409028" />
       <point kind="insertion" link="humerus" xyz="-0.00846577389155 0.0124272524425 -0.0324820199346" />
     </muscle>
-    <muscle name="latissimus_dorsi_thoracic_2" group="latissimus_dorsi_thoracic" pcsa_cm2="3.05958619854" max_force="101" optimal_fiber_length="0.169429346446" tendon_slack_length="0.065041597451" pennation="0" max_contraction_velocity="1.69429346446">
+    <muscle name="latissimus_dorsi_thoracic_2" group="latissimus_dorsi_thoracic" pcsa_cm2="3.05958619854" max_force="101" optimal_fiber_length="0.205048387683" tendon_slack_length="0.078715257831" pennation="0" max_contraction_velocity="2.05048387683">
       <point kind="origin" link="thorax" xyz="0.0239390455413 -0.112687553333 -0.122464565527" />
       <point kind="via" link="thorax" xyz="0.032379910707 -0.123214628383 -0.093845241789" />
       <point kind="via" link="thorax" xyz="0.066532037827 -0.123521997736 -0.073106708196" />
@@ -423,7 +423,7 @@
       <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.0633285538874 -0.0141689202928 -0.0221029409028" />
       <point kind="insertion" link="humerus" xyz="-0.000386174244721 0.00713518406621 -0.035073174474" />
     </muscle>
-    <muscle name="latissimus_dorsi_lumbar_1" group="latissimus_dorsi_lumbar" pcsa_cm2="9.54227378752" max_force="315" optimal_fiber_length="0.209400607382" tendon_slack_length="0.074785931208" pennation="0" max_contraction_velocity="2.09400607382">
+    <muscle name="latissimus_dorsi_lumbar_1" group="latissimus_dorsi_lumbar" pcsa_cm2="9.54227378752" max_force="315" optimal_fiber_length="0.254354682872" tendon_slack_length="0.090840958168" pennation="0" max_contraction_velocity="2.54354682872">
       <point kind="origin" link="thorax" xyz="0.0100453185285 -0.109844901286 -0.186968474293" />
       <point kind="via" link="thorax" xyz="0.028903909708 -0.11792298396 -0.159985160468" />
       <point kind="via" link="thorax" xyz="0.0751946931 -0.128521911851 -0.116280507056" />
@@ -433,7 +433,7 @@
       <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.0652776860746 0.0663029891695 0.0263355127615" />
       <point kind="insertion" link="humerus" xyz="-0.00378760315712 0.00881374660027 -0.0401372790309" />
     </muscle>
-    <muscle name="latissimus_dorsi_iliac_1" group="latissimus_dorsi_iliac" pcsa_cm2="8.17909181788" max_force="270" optimal_fiber_length="0.276939995447" tendon_slack_length="0.056112025221" pennation="0" max_contraction_velocity="2.76939995447">
+    <muscle name="latissimus_dorsi_iliac_1" group="latissimus_dorsi_iliac" pcsa_cm2="8.17909181788" max_force="270" optimal_fiber_length="0.330407952675" tendon_slack_length="0.066945402176" pennation="0" max_contraction_velocity="3.30407952675">
       <point kind="origin" link="thorax" xyz="0.0080303464595 -0.0943868538805 -0.259484832663" />
       <point kind="via" link="thorax" xyz="0.054004901558 -0.116666627994 -0.184297425996" />
       <point kind="via" link="thorax" xyz="0.09052479906 -0.125309483348 -0.150801359336" />
@@ -443,28 +443,28 @@
       <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.0652776860746 0.0663029891695 0.0263355127615" />
       <point kind="insertion" link="humerus" xyz="-0.0018303606916 0.0110901572313 -0.0386514494438" />
     </muscle>
-    <muscle name="deltoid_clavicular_1" group="deltoid_clavicular" pcsa_cm2="7.14913210748" max_force="236" optimal_fiber_length="0.105533226012" tendon_slack_length="0.098797062649" pennation="0.0872664625997" max_contraction_velocity="1.05533226012">
+    <muscle name="deltoid_clavicular_1" group="deltoid_clavicular" pcsa_cm2="7.14913210748" max_force="236" optimal_fiber_length="0.090311965808" tendon_slack_length="0.084547372245" pennation="0.0872664625997" max_contraction_velocity="0.90311965808">
       <point kind="origin" link="clavicle" xyz="0.0750817200152 -0.00565963535477 -0.00957470123103" />
       <point kind="via" link="scapula" xyz="0.00803700096001 0.0458223608307 -0.0252051691917" />
       <wrap obstacle="delt1hh_ellipsoid_delt1" sidesite="-0.00448982221979 0.000231563384922 -0.0376858359423" />
       <point kind="via" link="humerus" xyz="0.00105724478567 0.0136871425359 -0.101194917645" />
       <point kind="insertion" link="humerus" xyz="0.0133937704594 0.0081018237261 -0.115421375003" />
     </muscle>
-    <muscle name="deltoid_clavicular_2" group="deltoid_clavicular" pcsa_cm2="7.14913210748" max_force="236" optimal_fiber_length="0.105533226012" tendon_slack_length="0.098797062649" pennation="0.0872664625997" max_contraction_velocity="1.05533226012">
+    <muscle name="deltoid_clavicular_2" group="deltoid_clavicular" pcsa_cm2="7.14913210748" max_force="236" optimal_fiber_length="0.090311965808" tendon_slack_length="0.084547372245" pennation="0.0872664625997" max_contraction_velocity="0.90311965808">
       <point kind="origin" link="clavicle" xyz="0.0800027808349 -0.00535421226724 -0.000874708291495" />
       <point kind="via" link="scapula" xyz="0.00803700096001 0.0458223608307 -0.0252051691917" />
       <wrap obstacle="delt1hh_ellipsoid_delt1" sidesite="-0.00448982221979 0.000231563384922 -0.0376858359423" />
       <point kind="via" link="humerus" xyz="0.00105724478567 0.0136871425359 -0.101194917645" />
       <point kind="insertion" link="humerus" xyz="0.0110419011614 0.00576436182547 -0.115762100373" />
     </muscle>
-    <muscle name="deltoid_clavicular_3" group="deltoid_clavicular" pcsa_cm2="7.14913210748" max_force="236" optimal_fiber_length="0.105533226012" tendon_slack_length="0.098797062649" pennation="0.0872664625997" max_contraction_velocity="1.05533226012">
+    <muscle name="deltoid_clavicular_3" group="deltoid_clavicular" pcsa_cm2="7.14913210748" max_force="236" optimal_fiber_length="0.090311965808" tendon_slack_length="0.084547372245" pennation="0.0872664625997" max_contraction_velocity="0.90311965808">
       <point kind="origin" link="clavicle" xyz="0.0849238416547 -0.00504878917971 0.00782528464804" />
       <point kind="via" link="scapula" xyz="0.00803700096001 0.0458223608307 -0.0252051691917" />
       <wrap obstacle="delt1hh_ellipsoid_delt1" sidesite="-0.00448982221979 0.000231563384922 -0.0376858359423" />
       <point kind="via" link="humerus" xyz="0.00105724478567 0.0136871425359 -0.101194917645" />
       <point kind="insertion" link="humerus" xyz="0.00869003186341 0.00342689992484 -0.116102825743" />
     </muscle>
-    <muscle name="deltoid_acromial_1" group="deltoid_acromial" pcsa_cm2="19.6752597619" max_force="649.5" optimal_fiber_length="0.110904829925" tendon_slack_length="0.094638788203" pennation="0.0872664625997" max_contraction_velocity="1.10904829925">
+    <muscle name="deltoid_acromial_1" group="deltoid_acromial" pcsa_cm2="19.6752597619" max_force="649.5" optimal_fiber_length="0.096855090352" tendon_slack_length="0.0826496771" pennation="0.0872664625997" max_contraction_velocity="0.96855090352">
       <point kind="origin" link="scapula" xyz="-0.000810428771218 -0.000874019482412 -0.00048188949825" />
       <point kind="via" link="scapula" xyz="0.0193477704438 -0.00715945858646 -0.00758170967813" />
       <wrap obstacle="humeral_head" />
@@ -472,7 +472,7 @@
       <wrap obstacle="delt2hum_cylinder" sidesite="0.112192742531 0.102758922345 0.0152638472936" />
       <point kind="insertion" link="humerus" xyz="0.0119363215459 0.0048420237976 -0.132440291654" />
     </muscle>
-    <muscle name="deltoid_acromial_2" group="deltoid_acromial" pcsa_cm2="19.6752597619" max_force="649.5" optimal_fiber_length="0.110904829925" tendon_slack_length="0.094638788203" pennation="0.0872664625997" max_contraction_velocity="1.10904829925">
+    <muscle name="deltoid_acromial_2" group="deltoid_acromial" pcsa_cm2="19.6752597619" max_force="649.5" optimal_fiber_length="0.096855090352" tendon_slack_length="0.0826496771" pennation="0.0872664625997" max_contraction_velocity="0.96855090352">
       <point kind="origin" link="scapula" xyz="0.000319700559064 -0.00785635722471 -0.00297583563785" />
       <point kind="via" link="scapula" xyz="0.0193477704438 -0.00715945858646 -0.00758170967813" />
       <wrap obstacle="humeral_head" />
@@ -480,7 +480,7 @@
       <wrap obstacle="delt2hum_cylinder" sidesite="0.112192742531 0.102758922345 0.0152638472936" />
       <point kind="insertion" link="humerus" xyz="0.0115076725282 0.00237972581342 -0.132498159225" />
     </muscle>
-    <muscle name="deltoid_acromial_3" group="deltoid_acromial" pcsa_cm2="19.6752597619" max_force="649.5" optimal_fiber_length="0.110904829925" tendon_slack_length="0.094638788203" pennation="0.0872664625997" max_contraction_velocity="1.10904829925">
+    <muscle name="deltoid_acromial_3" group="deltoid_acromial" pcsa_cm2="19.6752597619" max_force="649.5" optimal_fiber_length="0.096855090352" tendon_slack_length="0.0826496771" pennation="0.0872664625997" max_contraction_velocity="0.96855090352">
       <point kind="origin" link="scapula" xyz="0.00144982988934 -0.014838694967 -0.00546978177746" />
       <point kind="via" link="scapula" xyz="0.0193477704438 -0.00715945858646 -0.00758170967813" />
       <wrap obstacle="humeral_head" />
@@ -488,7 +488,7 @@
       <wrap obstacle="delt2hum_cylinder" sidesite="0.112192742531 0.102758922345 0.0152638472936" />
       <point kind="insertion" link="humerus" xyz="0.0110790235104 -8.25721707589e-05 -0.132556026796" />
     </muscle>
-    <muscle name="deltoid_acromial_4" group="deltoid_acromial" pcsa_cm2="19.6752597619" max_force="649.5" optimal_fiber_length="0.110904829925" tendon_slack_length="0.094638788203" pennation="0.0872664625997" max_contraction_velocity="1.10904829925">
+    <muscle name="deltoid_acromial_4" group="deltoid_acromial" pcsa_cm2="19.6752597619" max_force="649.5" optimal_fiber_length="0.096855090352" tendon_slack_length="0.0826496771" pennation="0.0872664625997" max_contraction_velocity="0.96855090352">
       <point kind="origin" link="scapula" xyz="0.00257995921963 -0.0218210327093 -0.00796372791706" />
       <point kind="via" link="scapula" xyz="0.0193477704438 -0.00715945858646 -0.00758170967813" />
       <wrap obstacle="humeral_head" />
@@ -496,87 +496,87 @@
       <wrap obstacle="delt2hum_cylinder" sidesite="0.112192742531 0.102758922345 0.0152638472936" />
       <point kind="insertion" link="humerus" xyz="0.0106503744926 -0.00254487015494 -0.132613894367" />
     </muscle>
-    <muscle name="deltoid_scapular_1" group="deltoid_scapular" pcsa_cm2="10.0269607101" max_force="331" optimal_fiber_length="0.083916509965" tendon_slack_length="0.067133207972" pennation="0.0872664625997" max_contraction_velocity="0.83916509965">
+    <muscle name="deltoid_scapular_1" group="deltoid_scapular" pcsa_cm2="10.0269607101" max_force="331" optimal_fiber_length="0.089851163116" tendon_slack_length="0.071880930493" pennation="0.0872664625997" max_contraction_velocity="0.89851163116">
       <point kind="origin" link="scapula" xyz="-0.0277204418555 -0.0482268519179 0.0115263505758" />
       <wrap obstacle="delt3_torus" sidesite="0.54654375814 0.0731188640238 0.17374822744" />
       <point kind="via" link="scapula" xyz="-0.029723254445 -0.0598516467473 -0.0413291529135" />
       <wrap obstacle="humeral_head" />
       <point kind="insertion" link="humerus" xyz="0.00972227619276 -0.000250117529705 -0.0743698439097" />
     </muscle>
-    <muscle name="deltoid_scapular_2" group="deltoid_scapular" pcsa_cm2="10.0269607101" max_force="331" optimal_fiber_length="0.083916509965" tendon_slack_length="0.067133207972" pennation="0.0872664625997" max_contraction_velocity="0.83916509965">
+    <muscle name="deltoid_scapular_2" group="deltoid_scapular" pcsa_cm2="10.0269607101" max_force="331" optimal_fiber_length="0.089851163116" tendon_slack_length="0.071880930493" pennation="0.0872664625997" max_contraction_velocity="0.89851163116">
       <point kind="origin" link="scapula" xyz="-0.0364908865019 -0.0447148725521 0.00824834788582" />
       <wrap obstacle="delt3_torus" sidesite="0.54654375814 0.0731188640238 0.17374822744" />
       <point kind="via" link="scapula" xyz="-0.029723254445 -0.0598516467473 -0.0413291529135" />
       <wrap obstacle="humeral_head" />
       <point kind="insertion" link="humerus" xyz="0.0121818088415 -0.000229535677321 -0.0739223223594" />
     </muscle>
-    <muscle name="deltoid_scapular_3" group="deltoid_scapular" pcsa_cm2="10.0269607101" max_force="331" optimal_fiber_length="0.083916509965" tendon_slack_length="0.067133207972" pennation="0.0872664625997" max_contraction_velocity="0.83916509965">
+    <muscle name="deltoid_scapular_3" group="deltoid_scapular" pcsa_cm2="10.0269607101" max_force="331" optimal_fiber_length="0.089851163116" tendon_slack_length="0.071880930493" pennation="0.0872664625997" max_contraction_velocity="0.89851163116">
       <point kind="origin" link="scapula" xyz="-0.0452613311484 -0.0412028931862 0.00497034519586" />
       <wrap obstacle="delt3_torus" sidesite="0.54654375814 0.0731188640238 0.17374822744" />
       <point kind="via" link="scapula" xyz="-0.029723254445 -0.0598516467473 -0.0413291529135" />
       <wrap obstacle="humeral_head" />
       <point kind="insertion" link="humerus" xyz="0.0146413414902 -0.000208953824936 -0.0734748008091" />
     </muscle>
-    <muscle name="deltoid_scapular_4" group="deltoid_scapular" pcsa_cm2="10.0269607101" max_force="331" optimal_fiber_length="0.083916509965" tendon_slack_length="0.067133207972" pennation="0.0872664625997" max_contraction_velocity="0.83916509965">
+    <muscle name="deltoid_scapular_4" group="deltoid_scapular" pcsa_cm2="10.0269607101" max_force="331" optimal_fiber_length="0.089851163116" tendon_slack_length="0.071880930493" pennation="0.0872664625997" max_contraction_velocity="0.89851163116">
       <point kind="origin" link="scapula" xyz="-0.0540317757949 -0.0376909138204 0.0016923425059" />
       <wrap obstacle="delt3_torus" sidesite="0.54654375814 0.0731188640238 0.17374822744" />
       <point kind="via" link="scapula" xyz="-0.029723254445 -0.0598516467473 -0.0413291529135" />
       <wrap obstacle="humeral_head" />
       <point kind="insertion" link="humerus" xyz="0.0171008741389 -0.000188371972551 -0.0730272792589" />
     </muscle>
-    <muscle name="supraspinatus_1" group="supraspinatus" pcsa_cm2="10.42" max_force="343.97462" optimal_fiber_length="0.066014195426" tendon_slack_length="0.032428025823" pennation="0" max_contraction_velocity="0.66014195426">
+    <muscle name="supraspinatus_1" group="supraspinatus" pcsa_cm2="10.42" max_force="343.97462" optimal_fiber_length="0.052946892486" tendon_slack_length="0.026008999818" pennation="0" max_contraction_velocity="0.52946892486">
       <point kind="origin" link="scapula" xyz="-0.0672741911151 -0.0114827276697 0.0154587360578" />
       <wrap obstacle="supsp_ellipsoid_supsp" sidesite="0.0274722229415 0.00103437268413 0.00941449414611" />
       <point kind="insertion" link="humerus" xyz="0.0255897358759 -0.000658058443134 0.0102528496674" />
     </muscle>
-    <muscle name="supraspinatus_2" group="supraspinatus" pcsa_cm2="10.42" max_force="343.97462" optimal_fiber_length="0.066014195426" tendon_slack_length="0.032428025823" pennation="0" max_contraction_velocity="0.66014195426">
+    <muscle name="supraspinatus_2" group="supraspinatus" pcsa_cm2="10.42" max_force="343.97462" optimal_fiber_length="0.052946892486" tendon_slack_length="0.026008999818" pennation="0" max_contraction_velocity="0.52946892486">
       <point kind="origin" link="scapula" xyz="-0.072746116132 -0.0256378282534 0.00243217994839" />
       <wrap obstacle="supsp_ellipsoid_supsp" sidesite="0.0274722229415 0.00103437268413 0.00941449414611" />
       <point kind="insertion" link="humerus" xyz="0.0242861418748 0.0035822642597 0.0125594285317" />
     </muscle>
-    <muscle name="infraspinatus_1" group="infraspinatus" pcsa_cm2="11.1066666667" max_force="366.642173333" optimal_fiber_length="0.050399494804" tendon_slack_length="0.048938639882" pennation="0" max_contraction_velocity="0.50399494804">
+    <muscle name="infraspinatus_1" group="infraspinatus" pcsa_cm2="11.1066666667" max_force="366.642173333" optimal_fiber_length="0.047280807322" tendon_slack_length="0.045910349139" pennation="0" max_contraction_velocity="0.47280807322">
       <point kind="origin" link="scapula" xyz="-0.0865731767806 -0.0397334509837 -0.0131484173307" />
       <point kind="via" link="scapula" xyz="-0.0410897927177 -0.0295577124212 -0.0348692537098" />
       <wrap obstacle="humeral_head" />
       <point kind="insertion" link="humerus" xyz="0.0238704536853 -0.00969370713417 0.00335556327004" />
     </muscle>
-    <muscle name="infraspinatus_2" group="infraspinatus" pcsa_cm2="11.1066666667" max_force="366.642173333" optimal_fiber_length="0.050399494804" tendon_slack_length="0.048938639882" pennation="0" max_contraction_velocity="0.50399494804">
+    <muscle name="infraspinatus_2" group="infraspinatus" pcsa_cm2="11.1066666667" max_force="366.642173333" optimal_fiber_length="0.047280807322" tendon_slack_length="0.045910349139" pennation="0" max_contraction_velocity="0.47280807322">
       <point kind="origin" link="scapula" xyz="-0.0876660173087 -0.0380076673559 -0.0330438281194" />
       <point kind="via" link="scapula" xyz="-0.0410897927177 -0.0295577124212 -0.0348692537098" />
       <wrap obstacle="humeral_head" />
       <point kind="insertion" link="humerus" xyz="0.0231935366265 -0.00973426986826 0.00593456483476" />
     </muscle>
-    <muscle name="infraspinatus_3" group="infraspinatus" pcsa_cm2="11.1066666667" max_force="366.642173333" optimal_fiber_length="0.050399494804" tendon_slack_length="0.048938639882" pennation="0" max_contraction_velocity="0.50399494804">
+    <muscle name="infraspinatus_3" group="infraspinatus" pcsa_cm2="11.1066666667" max_force="366.642173333" optimal_fiber_length="0.047280807322" tendon_slack_length="0.045910349139" pennation="0" max_contraction_velocity="0.47280807322">
       <point kind="origin" link="scapula" xyz="-0.0887588578369 -0.0362818837281 -0.0529392389081" />
       <point kind="via" link="scapula" xyz="-0.0410897927177 -0.0295577124212 -0.0348692537098" />
       <wrap obstacle="humeral_head" />
       <point kind="insertion" link="humerus" xyz="0.0225166195676 -0.00977483260236 0.00851356639949" />
     </muscle>
-    <muscle name="subscapularis_1" group="subscapularis" pcsa_cm2="11.8933333333" max_force="392.610826667" optimal_fiber_length="0.058730083688" tendon_slack_length="0.047976688083" pennation="0.0872664625997" max_contraction_velocity="0.58730083688">
+    <muscle name="subscapularis_1" group="subscapularis" pcsa_cm2="11.8933333333" max_force="392.610826667" optimal_fiber_length="0.057633925376" tendon_slack_length="0.047081234814" pennation="0.0872664625997" max_contraction_velocity="0.57633925376">
       <point kind="origin" link="scapula" xyz="-0.0960409901404 -0.0451131337029 -0.0298046233656" />
       <point kind="via" link="scapula" xyz="-0.0469627290016 0.00431811298528 -0.0356068333432" />
       <wrap obstacle="subscap_ellipsoid_subsc" sidesite="-0.00958601912257 0.0148219564501 0.00998619816179" />
       <point kind="insertion" link="humerus" xyz="-0.0140489369832 0.0114136696981 0.0109866168232" />
     </muscle>
-    <muscle name="subscapularis_2" group="subscapularis" pcsa_cm2="11.8933333333" max_force="392.610826667" optimal_fiber_length="0.058730083688" tendon_slack_length="0.047976688083" pennation="0.0872664625997" max_contraction_velocity="0.58730083688">
+    <muscle name="subscapularis_2" group="subscapularis" pcsa_cm2="11.8933333333" max_force="392.610826667" optimal_fiber_length="0.057633925376" tendon_slack_length="0.047081234814" pennation="0.0872664625997" max_contraction_velocity="0.57633925376">
       <point kind="origin" link="scapula" xyz="-0.0950686721733 -0.0359055801446 -0.0120768046831" />
       <point kind="via" link="scapula" xyz="-0.0469627290016 0.00431811298528 -0.0356068333432" />
       <wrap obstacle="subscap_ellipsoid_subsc" sidesite="-0.00958601912257 0.0148219564501 0.00998619816179" />
       <point kind="insertion" link="humerus" xyz="-0.0126051293666 0.0145125622597 0.00733801648088" />
     </muscle>
-    <muscle name="subscapularis_3" group="subscapularis" pcsa_cm2="11.8933333333" max_force="392.610826667" optimal_fiber_length="0.058730083688" tendon_slack_length="0.047976688083" pennation="0.0872664625997" max_contraction_velocity="0.58730083688">
+    <muscle name="subscapularis_3" group="subscapularis" pcsa_cm2="11.8933333333" max_force="392.610826667" optimal_fiber_length="0.057633925376" tendon_slack_length="0.047081234814" pennation="0.0872664625997" max_contraction_velocity="0.57633925376">
       <point kind="origin" link="scapula" xyz="-0.0940963542061 -0.0266980265864 0.00565101399941" />
       <point kind="via" link="scapula" xyz="-0.0469627290016 0.00431811298528 -0.0356068333432" />
       <wrap obstacle="subscap_ellipsoid_subsc" sidesite="-0.00958601912257 0.0148219564501 0.00998619816179" />
       <point kind="insertion" link="humerus" xyz="-0.01116132175 0.0176114548214 0.0036894161386" />
     </muscle>
-    <muscle name="teres_minor_1" group="teres_minor" pcsa_cm2="6.8" max_force="224.4748" optimal_fiber_length="0.063574916104" tendon_slack_length="0.058951285842" pennation="0" max_contraction_velocity="0.63574916104">
+    <muscle name="teres_minor_1" group="teres_minor" pcsa_cm2="6.8" max_force="224.4748" optimal_fiber_length="0.068101735292" tendon_slack_length="0.063148881816" pennation="0" max_contraction_velocity="0.68101735292">
       <point kind="origin" link="scapula" xyz="-0.110516850605 -0.0498555337676 -0.0557589391536" />
       <point kind="via" link="scapula" xyz="-0.104808249545 -0.050290269746 -0.0570060078063" />
       <wrap obstacle="humeral_head" />
       <point kind="insertion" link="humerus" xyz="0.0218769754196 -0.00260041761218 -0.0113150422453" />
     </muscle>
-    <muscle name="teres_major_1" group="teres_major" pcsa_cm2="12.8896428463" max_force="425.5" optimal_fiber_length="0.13242326799" tendon_slack_length="0.00563503268" pennation="0" max_contraction_velocity="1.3242326799">
+    <muscle name="teres_major_1" group="teres_major" pcsa_cm2="12.8896428463" max_force="425.5" optimal_fiber_length="0.185860469538" tendon_slack_length="0.007908956151" pennation="0" max_contraction_velocity="1.85860469538">
       <point kind="origin" link="scapula" xyz="-0.142628807921 -0.0516985256827 -0.0692852961108" />
       <point kind="via" link="scapula" xyz="-0.118756963983 -0.0424122437212 -0.0807408663062" />
       <wrap obstacle="lat_tmaj2hh_sphere" sidesite="-0.0105750072927 -0.0125106973134 -0.0205265979404" />
@@ -584,7 +584,7 @@
       <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.0652776860746 0.0663029891695 0.0263355127615" />
       <point kind="insertion" link="humerus" xyz="-0.00672518600314 0.0117952001744 -0.052561305275" />
     </muscle>
-    <muscle name="teres_major_2" group="teres_major" pcsa_cm2="12.8896428463" max_force="425.5" optimal_fiber_length="0.13242326799" tendon_slack_length="0.00563503268" pennation="0" max_contraction_velocity="1.3242326799">
+    <muscle name="teres_major_2" group="teres_major" pcsa_cm2="12.8896428463" max_force="425.5" optimal_fiber_length="0.185860469538" tendon_slack_length="0.007908956151" pennation="0" max_contraction_velocity="1.85860469538">
       <point kind="origin" link="scapula" xyz="-0.145645300604 -0.0378348223739 -0.0741534068793" />
       <point kind="via" link="scapula" xyz="-0.118756963983 -0.0424122437212 -0.0807408663062" />
       <wrap obstacle="lat_tmaj2hh_sphere" sidesite="-0.0105750072927 -0.0125106973134 -0.0205265979404" />
@@ -592,13 +592,13 @@
       <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.0652776860746 0.0663029891695 0.0263355127615" />
       <point kind="insertion" link="humerus" xyz="0.00112859576641 0.00576692379033 -0.0539677176438" />
     </muscle>
-    <muscle name="coracobrachialis_1" group="coracobrachialis" pcsa_cm2="19.6298203629" max_force="648" optimal_fiber_length="0.056951586881" tendon_slack_length="0.087102426994" pennation="0" max_contraction_velocity="0.56951586881">
+    <muscle name="coracobrachialis_1" group="coracobrachialis" pcsa_cm2="19.6298203629" max_force="648" optimal_fiber_length="0.069534735805" tendon_slack_length="0.106347242996" pennation="0" max_contraction_velocity="0.69534735805">
       <point kind="origin" link="scapula" xyz="-0.0327988742793 0.0295985692155 -0.0221060967822" />
       <point kind="via" link="scapula" xyz="-0.0376805944789 0.0269784186397 -0.05213084005" />
       <wrap obstacle="tmaj_lat_pec_corbhh_sphere" />
       <point kind="insertion" link="humerus" xyz="-0.00104053793841 0.00423058941997 -0.147159286525" />
     </muscle>
-    <muscle name="triceps_long_1" group="triceps_long" pcsa_cm2="24.1889067281" max_force="798.5" optimal_fiber_length="0.133868426289" tendon_slack_length="0.142859589249" pennation="0.209439510239" max_contraction_velocity="1.33868426289">
+    <muscle name="triceps_long_1" group="triceps_long" pcsa_cm2="24.1889067281" max_force="798.5" optimal_fiber_length="0.148552468293" tendon_slack_length="0.15852987288" pennation="0.209439510239" max_contraction_velocity="1.48552468293">
       <point kind="origin" link="scapula" xyz="-0.04397914917 -0.0262662518592 -0.0334782865279" />
       <wrap obstacle="trilonghh_ellipsoid_trilong" />
       <point kind="via" link="humerus" xyz="-0.0223825408966 -0.0346186275279 -0.00444454877918" />
@@ -608,7 +608,7 @@
       <wrap obstacle="tri_cylinder" sidesite="0.0284368625322 -0.022732738629 -0.285224367745" />
       <point kind="insertion" link="ulna" xyz="-0.00141064098969 -0.0272096396115 0.0105782228722" />
     </muscle>
-    <muscle name="triceps_medial_1" group="triceps_medial" pcsa_cm2="18.9118778589" max_force="624.3" optimal_fiber_length="0.083232585228" tendon_slack_length="0.066410533732" pennation="0.157079632679" max_contraction_velocity="0.83232585228">
+    <muscle name="triceps_medial_1" group="triceps_medial" pcsa_cm2="18.9118778589" max_force="624.3" optimal_fiber_length="0.097181672572" tendon_slack_length="0.077540385497" pennation="0.157079632679" max_contraction_velocity="0.97181672572">
       <point kind="origin" link="humerus" xyz="-0.00359567991669 -0.010808230996 -0.133700827795" />
       <point kind="via" link="humerus" xyz="-0.00557574681757 -0.028226437717 -0.147489424117" />
       <point kind="via" link="humerus" xyz="-0.00411050963337 -0.0355301643311 -0.220513234471" />
@@ -616,7 +616,7 @@
       <wrap obstacle="tri_cylinder" sidesite="0.00208930902673 -0.0158018762362 -0.298934939487" />
       <point kind="insertion" link="ulna" xyz="-0.00141064098969 -0.0272096396115 0.0105782228722" />
     </muscle>
-    <muscle name="triceps_lateral_1" group="triceps_lateral" pcsa_cm2="18.9118778589" max_force="624.3" optimal_fiber_length="0.086914586086" tendon_slack_length="0.074847358844" pennation="0.157079632679" max_contraction_velocity="0.86914586086">
+    <muscle name="triceps_lateral_1" group="triceps_lateral" pcsa_cm2="18.9118778589" max_force="624.3" optimal_fiber_length="0.100386325815" tendon_slack_length="0.086448681282" pennation="0.157079632679" max_contraction_velocity="1.00386325815">
       <point kind="origin" link="humerus" xyz="0.0090805931891 -0.00889736320799 -0.122960357583" />
       <point kind="via" link="humerus" xyz="0.0138528267518 -0.0265695394309 -0.140736759958" />
       <point kind="via" link="humerus" xyz="-0.00411050963337 -0.0355301643311 -0.220513234471" />
@@ -624,7 +624,7 @@
       <wrap obstacle="tri_cylinder" sidesite="0.0409638795292 -0.0241882624672 -0.276588103725" />
       <point kind="insertion" link="ulna" xyz="-0.00141064098969 -0.0272096396115 0.0105782228722" />
     </muscle>
-    <muscle name="biceps_short_1" group="biceps_short" pcsa_cm2="13.1956014662" max_force="435.6" optimal_fiber_length="0.143626514662" tendon_slack_length="0.209079324523" pennation="0" max_contraction_velocity="1.43626514662">
+    <muscle name="biceps_short_1" group="biceps_short" pcsa_cm2="13.1956014662" max_force="435.6" optimal_fiber_length="0.141968684719" tendon_slack_length="0.206665995999" pennation="0" max_contraction_velocity="1.41968684719">
       <point kind="origin" link="scapula" xyz="-0.0317578537956 0.0291705957275 -0.020527573572" />
       <point kind="via" link="scapula" xyz="-0.0384092141987 0.0229115884489 -0.050221917343" />
       <point kind="via" link="humerus" xyz="-0.00703959373531 0.00971571298802 -0.0745391529633" />
@@ -634,7 +634,7 @@
       <point kind="via" link="radius" xyz="-0.00735551860352 0.0346308864688 -0.0448281490272" />
       <point kind="insertion" link="radius" xyz="0.000638021532444 0.0220972501044 -0.0594156548581" />
     </muscle>
-    <muscle name="biceps_long_1" group="biceps_long" pcsa_cm2="18.9118778589" max_force="624.3" optimal_fiber_length="0.128592396746" tendon_slack_length="0.302642261313" pennation="0" max_contraction_velocity="1.28592396746">
+    <muscle name="biceps_long_1" group="biceps_long" pcsa_cm2="18.9118778589" max_force="624.3" optimal_fiber_length="0.117904657149" tendon_slack_length="0.277488661553" pennation="0" max_contraction_velocity="1.17904657149">
       <point kind="origin" link="scapula" xyz="-0.0313787607305 -0.0180533734905 -0.0175403696307" />
       <point kind="via" link="scapula" xyz="-0.0166324761607 -0.0139993836379 -0.0113294799619" />
       <wrap obstacle="biclong_ellipsoid_biclong" sidesite="0.00230953119638 0.0229388998989 0.0103335340131" />
@@ -647,12 +647,12 @@
       <point kind="via" link="radius" xyz="-0.00577858827403 0.0344213329212 -0.0490835964761" />
       <point kind="insertion" link="radius" xyz="0.000638021531946 0.0220972501039 -0.0594156548581" />
     </muscle>
-    <muscle name="brachialis_1" group="brachialis" pcsa_cm2="29.908212414" max_force="987.3" optimal_fiber_length="0.087914400804" tendon_slack_length="0.054818420082" pennation="0" max_contraction_velocity="0.87914400804">
+    <muscle name="brachialis_1" group="brachialis" pcsa_cm2="29.908212414" max_force="987.3" optimal_fiber_length="0.074362309066" tendon_slack_length="0.046368106469" pennation="0" max_contraction_velocity="0.74362309066">
       <point kind="origin" link="humerus" xyz="0.00400234659278 0.00288174780742 -0.169795942458" />
       <wrap obstacle="tri_cylinder" sidesite="0.029123507626 0.011657843826 -0.252967522734" />
       <point kind="insertion" link="ulna" xyz="0.000207014467213 -0.00164023011827 -0.0290176094284" />
     </muscle>
-    <muscle name="brachioradialis_1" group="brachioradialis" pcsa_cm2="7.91554330375" max_force="261.3" optimal_fiber_length="0.213667493447" tendon_slack_length="0.164645287535" pennation="0" max_contraction_velocity="2.13667493447">
+    <muscle name="brachioradialis_1" group="brachioradialis" pcsa_cm2="7.91554330375" max_force="261.3" optimal_fiber_length="0.172564217796" tendon_slack_length="0.132972427386" pennation="0" max_contraction_velocity="1.72564217796">
       <point kind="origin" link="humerus" xyz="0.00991005032566 -0.0141587163565 -0.194289940005" />
       <wrap obstacle="elbowbicbrd_ellipsoid_wrap" sidesite="-0.00557765906458 0.0101064387949 -0.270090487271" />
       <point kind="via" link="radius" xyz="0.054194361758 -0.00191348951514 -0.165590308593" />
@@ -664,7 +664,7 @@
       <point kind="via" link="radius" xyz="0.0199538409481 0.0249295365772 -0.0749673332349" />
       <point kind="insertion" link="radius" xyz="0.0171360691417 0.0204067624461 -0.0866539873669" />
     </muscle>
-    <muscle name="pronator_teres_1" group="pronator_teres" pcsa_cm2="17.1518584714" max_force="566.2" optimal_fiber_length="0.061371071334" tendon_slack_length="0.122243190869" pennation="0.174532925199" max_contraction_velocity="0.61371071334">
+    <muscle name="pronator_teres_1" group="pronator_teres" pcsa_cm2="17.1518584714" max_force="566.2" optimal_fiber_length="0.056960324238" tendon_slack_length="0.113457556408" pennation="0.174532925199" max_contraction_velocity="0.56960324238">
       <point kind="origin" link="humerus" xyz="-0.0239881753078 -0.000921955232827 -0.27054457139" />
       <wrap obstacle="elbow_pt_fcu_wrap" sidesite="-0.0256111021271 0.0247181455482 -0.282246220133" />
       <point kind="via" link="ulna" xyz="-0.017802426977 0.0141659347712 -0.0389649321648" />
@@ -672,14 +672,14 @@
       <point kind="via" link="radius" xyz="0.0364735821321 0.0122533639026 -0.124926696863" />
       <point kind="insertion" link="radius" xyz="0.0400449107918 0.000835630776334 -0.143967944531" />
     </muscle>
-    <muscle name="flexor_carpi_radialis_1" group="flexor_carpi_radialis" pcsa_cm2="12.3595165248" max_force="408" optimal_fiber_length="0.075792338526" tendon_slack_length="0.293544930165" pennation="0" max_contraction_velocity="0.75792338526">
+    <muscle name="flexor_carpi_radialis_1" group="flexor_carpi_radialis" pcsa_cm2="12.3595165248" max_force="408" optimal_fiber_length="0.073598113621" tendon_slack_length="0.285046662277" pennation="0" max_contraction_velocity="0.73598113621">
       <point kind="origin" link="humerus" xyz="-0.0241844575525 0.00295042307357 -0.272791814217" />
       <wrap obstacle="elbow_pt_fcu_wrap" sidesite="-0.0256111021271 0.0247181455482 -0.282246220133" />
       <point kind="via" link="radius" xyz="0.0449050265764 0.0309610528016 -0.275644857983" />
       <wrap obstacle="fcr_torus_wrap" sidesite="0.0474911126656 0.0272360225524 -0.308462157067" />
       <point kind="insertion" link="radius" xyz="0.0646455140459 0.00861192570935 -0.343327057913" />
     </muscle>
-    <muscle name="flexor_carpi_ulnaris_1" group="flexor_carpi_ulnaris" pcsa_cm2="14.5406076762" max_force="480" optimal_fiber_length="0.059885123302" tendon_slack_length="0.311167797548" pennation="0" max_contraction_velocity="0.59885123302">
+    <muscle name="flexor_carpi_ulnaris_1" group="flexor_carpi_ulnaris" pcsa_cm2="14.5406076762" max_force="480" optimal_fiber_length="0.058227948661" tendon_slack_length="0.302556988139" pennation="0" max_contraction_velocity="0.58227948661">
       <point kind="origin" link="humerus" xyz="-0.0262358297792 -0.0022070605407 -0.272075379641" />
       <wrap obstacle="elbow_pt_fcu_wrap" sidesite="-0.0256111021271 0.0247181455482 -0.282246220133" />
       <point kind="via" link="radius" xyz="0.0277661629246 0.0294636113915 -0.234317121698" />
@@ -687,7 +687,7 @@
       <point kind="via" link="radius" xyz="0.0289840122495 0.0293884987892 -0.312623510107" />
       <point kind="insertion" link="radius" xyz="0.0265243118848 0.0127246084836 -0.34507885847" />
     </muscle>
-    <muscle name="extensor_carpi_radialis_longus_1" group="extensor_carpi_radialis_longus" pcsa_cm2="10.208718306" max_force="337" optimal_fiber_length="0.090248249757" tendon_slack_length="0.298599147344" pennation="0" max_contraction_velocity="0.90248249757">
+    <muscle name="extensor_carpi_radialis_longus_1" group="extensor_carpi_radialis_longus" pcsa_cm2="10.208718306" max_force="337" optimal_fiber_length="0.085438969689" tendon_slack_length="0.282686961439" pennation="0" max_contraction_velocity="0.85438969689">
       <point kind="origin" link="humerus" xyz="0.0192497802254 -0.0134411031957 -0.253771756486" />
       <wrap obstacle="elbow_pt_ecrl_wrap" sidesite="0.0522852665881 0.0207939976915 -0.278861443388" />
       <point kind="via" link="radius" xyz="0.0503232792708 -0.00697780468856 -0.174871955604" />
@@ -695,14 +695,14 @@
       <wrap obstacle="ecrl_torus_wrap" sidesite="0.0708160512699 -0.0203383854446 -0.315687592559" />
       <point kind="insertion" link="radius" xyz="0.0719965108861 -0.00323835681695 -0.346861058127" />
     </muscle>
-    <muscle name="extensor_carpi_radialis_brevis_1" group="extensor_carpi_radialis_brevis" pcsa_cm2="7.63381903002" max_force="252" optimal_fiber_length="0.06207318762" tendon_slack_length="0.281959564106" pennation="0" max_contraction_velocity="0.6207318762">
+    <muscle name="extensor_carpi_radialis_brevis_1" group="extensor_carpi_radialis_brevis" pcsa_cm2="7.63381903002" max_force="252" optimal_fiber_length="0.061961006104" tendon_slack_length="0.281449993829" pennation="0" max_contraction_velocity="0.61961006104">
       <point kind="origin" link="humerus" xyz="0.0292015361434 0.00577080978841 -0.282714180921" />
       <point kind="via" link="radius" xyz="0.0463799021928 -0.00241833926368 -0.170423112758" />
       <point kind="via" link="radius" xyz="0.0630211613907 -0.0143005792514 -0.287362863734" />
       <wrap obstacle="ecrb_torus_wrap" sidesite="0.0592744960699 -0.0176587122602 -0.316281904729" />
       <point kind="insertion" link="radius" xyz="0.0564394112323 -0.00706828230915 -0.336310030757" />
     </muscle>
-    <muscle name="extensor_carpi_ulnaris_1" group="extensor_carpi_ulnaris" pcsa_cm2="5.84653600315" max_force="193" optimal_fiber_length="0.062995723244" tendon_slack_length="0.286325722745" pennation="0" max_contraction_velocity="0.62995723244">
+    <muscle name="extensor_carpi_ulnaris_1" group="extensor_carpi_ulnaris" pcsa_cm2="5.84653600315" max_force="193" optimal_fiber_length="0.063996643982" tendon_slack_length="0.290875068938" pennation="0" max_contraction_velocity="0.63996643982">
       <point kind="origin" link="humerus" xyz="0.0302783363132 -0.00666934424005 -0.281403925786" />
       <point kind="via" link="ulna" xyz="0.0335964533676 -0.0153121627272 -0.0411089822432" />
       <point kind="via" link="ulna" xyz="0.0314671411203 -0.0168879090191 -0.0681148728714" />
