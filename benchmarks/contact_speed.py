@@ -22,10 +22,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
-from scipy.integrate import quad  # noqa: E402
 from scipy.optimize import brentq  # noqa: E402
 
-from shoulder_mj.contact import ContactParameters, HumeralHeadContact  # noqa: E402
+from shoulder_mj.contact import (ContactParameters, HumeralHeadContact,  # noqa: E402
+                                 axisymmetric_force)
 from shoulder_mj.export import MJCF_GH6_FILE, export_model  # noqa: E402
 from shoulder_mj.forward import ForwardSimulation, PrescribedMotion, welded_model  # noqa: E402
 from shoulder_mj.model import load_model  # noqa: E402
@@ -54,20 +54,6 @@ def microseconds(function, repeat: int = 300) -> float:
     return best * 1e6
 
 
-def axisymmetric_force(layer, glenoid, depth: float) -> float:
-    """Normal force [N] by adaptive quadrature over the polar angle (window 1)."""
-    r_h, r_g = glenoid.humeral_head_radius, glenoid.glenoid_radius
-    d = depth + r_g - r_h
-
-    def integrand(t):
-        radius = np.sqrt(d * d + r_h * r_h + 2.0 * d * r_h * np.cos(t))
-        return layer.pressure(np.array([radius - r_g]))[0] * (d + r_h * np.cos(t)) / radius \
-            * 2.0 * np.pi * r_h**2 * np.sin(t)
-
-    edge = np.arccos((r_g**2 - d * d - r_h**2) / (2.0 * d * r_h))
-    return quad(integrand, 0.0, edge, epsabs=0.0, epsrel=1e-11, limit=200)[0]
-
-
 def equilibrium_depth(contact: HumeralHeadContact, load: float) -> float:
     """Penetration [m] where the element model's normal force equals `load` (head centred)."""
     return brentq(lambda x: -contact.evaluate([0.0, 0.0, x]).force[2] - load, 1e-6, 3e-3,
@@ -79,7 +65,7 @@ def cost_table(glenoid) -> list[tuple]:
     reference = HumeralHeadContact(glenoid)
     depths = [equilibrium_depth(reference, load) for load in LOADS]
     arm_depth = depths[0]
-    exact = axisymmetric_force(reference.layer, glenoid, arm_depth)
+    exact = axisymmetric_force(reference.layer, arm_depth, *head_and_glenoid(glenoid))
     for n in ELEMENTS:
         contact = HumeralHeadContact(glenoid, ContactParameters(elements=n))
         brute = AllElements(glenoid, ContactParameters(elements=n))
@@ -94,6 +80,10 @@ def cost_table(glenoid) -> list[tuple]:
         error = -contact.evaluate([0.0, 0.0, arm_depth]).force[2] / exact - 1.0
         rows.append((n, contact.surface.areas.size, *costs, brute_cost, *elements, error))
     return rows
+
+
+def head_and_glenoid(glenoid) -> tuple[float, float]:
+    return glenoid.humeral_head_radius, glenoid.glenoid_radius
 
 
 def fossa_energy(contact: HumeralHeadContact, depth: float) -> float:
@@ -128,7 +118,8 @@ def static_table(glenoid) -> list[tuple]:
     for load in LOADS:
         depth = equilibrium_depth(contact, load)
         result = contact.evaluate([0.0, 0.0, depth])
-        axisymmetric = brentq(lambda x: axisymmetric_force(contact.layer, glenoid, x) - load,
+        radii = head_and_glenoid(glenoid)
+        axisymmetric = brentq(lambda x: axisymmetric_force(contact.layer, x, *radii) - load,
                               1e-6, 3e-3, xtol=1e-12)
         rows.append((load, -result.force[2], depth, quadrature_depth(contact, load),
                      axisymmetric, result.max_strain, result.max_pressure, result.area))
@@ -181,7 +172,8 @@ def figure(glenoid, rows: list[tuple]) -> None:
     contact = HumeralHeadContact(glenoid)
     depths = np.linspace(0.01e-3, 1.2e-3, 60)
     elements = [-contact.evaluate([0.0, 0.0, d]).force[2] for d in depths]
-    quadrature = [axisymmetric_force(contact.layer, glenoid, d) for d in depths]
+    radii = head_and_glenoid(glenoid)
+    quadrature = [axisymmetric_force(contact.layer, d, *radii) for d in depths]
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
     left.plot(depths * 1e3, quadrature, "k--", label="no fossa limit (quadrature)")
     left.plot(depths * 1e3, elements, label="fossa window, 20 000 elements")

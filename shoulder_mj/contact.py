@@ -355,3 +355,24 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a × b for two 3-vectors (np.cross costs ~15 µs a call)."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
                      a[0] * b[1] - a[1] * b[0]])
+
+
+def axisymmetric_force(layer: CartilageLayer, depth: float, head_radius: float,
+                       glenoid_radius: float) -> float:
+    """Normal force [N] of the head pushed `depth` [m] into the layer along the fossa axis, the
+    patch inside the fossa (window 1): ∫ p(u(t)) (ê·axis) 2π r_h² sin t dt over the polar angle t
+    with u = |c + r_h n(t)| - r_g, by adaptive quadrature. Independent of the element mesh: the
+    reference the element model is checked against."""
+    from scipy.integrate import quad
+
+    r_h, r_g = head_radius, glenoid_radius
+    d = depth + r_g - r_h
+
+    def integrand(t: float) -> float:
+        radius = np.sqrt(d * d + r_h * r_h + 2.0 * d * r_h * np.cos(t))
+        return layer.pressure(np.array([radius - r_g]))[0] * (d + r_h * np.cos(t)) / radius \
+            * 2.0 * np.pi * r_h**2 * np.sin(t)
+
+    edge = np.arccos((r_g**2 - d * d - r_h**2) / (2.0 * d * r_h))
+    return quad(integrand, 0.0, edge, epsabs=0.0, epsrel=1e-11, limit=200)[0]
+

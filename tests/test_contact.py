@@ -6,7 +6,8 @@ import pytest
 from scipy.integrate import quad
 from scipy.spatial.transform import Rotation
 
-from shoulder_mj.contact import CartilageLayer, ContactParameters, HeadSurface, HumeralHeadContact
+from shoulder_mj.contact import (CartilageLayer, ContactParameters, HeadSurface,
+                                 HumeralHeadContact, axisymmetric_force)
 from shoulder_mj.errors import InvalidParameterError
 
 R_H, R_G = 0.030, 0.032
@@ -20,21 +21,6 @@ def contact(generic_model):
 @pytest.fixture(scope="module")
 def elastic(generic_model):
     return HumeralHeadContact(generic_model.glenoid, ContactParameters(damping=0.0))
-
-
-def axisymmetric_force(layer: CartilageLayer, depth: float) -> float:
-    """Force [N] of the head pushed `depth` [m] into the layer along the fossa axis, by adaptive
-    quadrature over the polar angle t about that axis (fossa window 1: the patch stays inside):
-    ∫ p(u(t)) (ê·axis) 2π r_h² sin t dt with u = |c + r_h n(t)| - r_g."""
-    d = depth + R_G - R_H
-
-    def integrand(t):
-        radius = np.sqrt(d * d + R_H * R_H + 2.0 * d * R_H * np.cos(t))
-        return layer.pressure(np.array([radius - R_G]))[0] * (d + R_H * np.cos(t)) / radius \
-            * 2.0 * np.pi * R_H**2 * np.sin(t)
-
-    edge = np.arccos((R_G**2 - d * d - R_H**2) / (2.0 * d * R_H))
-    return quad(integrand, 0.0, edge, epsabs=0.0, epsrel=1e-11, limit=200)[0]
 
 
 def test_layer_pressure_is_blankevoort_and_c1(contact):
@@ -98,7 +84,7 @@ def test_cap_search_matches_brute_force():
 def test_force_matches_axisymmetric_quadrature(contact, depth):
     """Inside the fossa the normal force is the layer pressure integrated over the penetrating
     cap: the element sum agrees with an adaptive quadrature, whatever the humerus rotation."""
-    reference = axisymmetric_force(contact.layer, depth)
+    reference = axisymmetric_force(contact.layer, depth, R_H, R_G)
     for seed in range(3):
         rotation = Rotation.random(random_state=seed).as_matrix()
         result = contact.evaluate([0.0, 0.0, depth], rotation)

@@ -15,6 +15,7 @@ import yourdfpy
 
 from shoulder_mj.export import MJCF_FILE, MJCF_GH6_FILE, URDF_FILE, export_model
 from shoulder_mj.names import COORDINATES, MUSCLE_GROUPS
+from tests.conftest import rest_constraint_levels
 
 ASSETS = Path(__file__).resolve().parents[1] / "assets"
 
@@ -64,17 +65,9 @@ def test_positive_command_pulls(mj_model):
     np.testing.assert_allclose(d.qfrc_actuator, -10.0 * ten_j[0], atol=1e-12)
 
 
-def test_rest_keyframe_satisfies_both_constraints(exported, generic_model):
+def test_rest_keyframe_satisfies_both_constraints(exported):
     for key in ("mjcf", "gh6"):
-        m = mujoco.MjModel.from_xml_path(str(exported[key]))
-        d = mujoco.MjData(m)
-        mujoco.mj_resetDataKeyframe(m, d, m.key("rest").id)
-        mujoco.mj_forward(m, d)
-        for label in ("TS", "AI"):
-            geom = m.geom(f"thorax_ellipsoid_{label}")
-            p = d.site_xpos[m.site(f"landmark_{label}").id]
-            level = np.sum(((p - d.geom_xpos[geom.id]) / m.geom_size[geom.id]) ** 2) - 1
-            assert abs(level) < 1e-9
+        assert np.abs(rest_constraint_levels(exported[key])).max() < 1e-9
 
 
 def test_models_step_without_warnings(exported):

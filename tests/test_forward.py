@@ -4,11 +4,10 @@ layer model, energy bookkeeping, determinism, the process-wide callback, prescri
 import mujoco
 import numpy as np
 import pytest
-from scipy.integrate import quad
 from scipy.optimize import brentq
 from scipy.spatial.transform import Rotation
 
-from shoulder_mj.contact import ContactParameters, HumeralHeadContact
+from shoulder_mj.contact import ContactParameters, HumeralHeadContact, axisymmetric_force
 from shoulder_mj.errors import InvalidParameterError, SolverError
 from shoulder_mj.forward import (ContactForce, ForwardSimulation, PrescribedMotion,
                                  welded_model)
@@ -47,20 +46,6 @@ def press(simulation: ForwardSimulation, load: float, duration: float = 0.3):
     return simulation.run(duration, record_every=50)
 
 
-def axisymmetric_force(layer, depth: float) -> float:
-    """Normal force [N] at penetration `depth`, adaptive quadrature over the polar angle (patch
-    inside the fossa, window 1)."""
-    d = depth + R_G - R_H
-
-    def integrand(t):
-        radius = np.sqrt(d * d + R_H * R_H + 2.0 * d * R_H * np.cos(t))
-        return layer.pressure(np.array([radius - R_G]))[0] * (d + R_H * np.cos(t)) / radius \
-            * 2.0 * np.pi * R_H**2 * np.sin(t)
-
-    edge = np.arccos((R_G**2 - d * d - R_H**2) / (2.0 * d * R_H))
-    return quad(integrand, 0.0, edge, epsabs=0.0, epsrel=1e-11, limit=200)[0]
-
-
 def fossa_energy(contact, depth: float) -> float:
     """Stored energy [J] at penetration `depth` along the fossa axis, fossa window included, by a
     Gauss–Legendre (polar angle) × midpoint (azimuth) rule on the head, independent of the
@@ -83,7 +68,8 @@ def test_static_arm_weight_settles_on_the_analytic_penetration(exported, contact
     penetration is where the layer's integrated pressure equals it."""
     result = press(ForwardSimulation(translations_only(exported), contact), ARM_WEIGHT)
     assert result.contact_force[-1] == pytest.approx([0.0, 0.0, -ARM_WEIGHT], abs=2e-3)
-    depth = brentq(lambda x: axisymmetric_force(contact.layer, x) - ARM_WEIGHT, 1e-5, 1e-3,
+    depth = brentq(lambda x: axisymmetric_force(contact.layer, x, R_H, R_G) - ARM_WEIGHT,
+                   1e-5, 1e-3,
                    xtol=1e-12)
     penetration = np.linalg.norm(result.gh_translation[-1] - contact.glenoid_center) - (R_G - R_H)
     assert penetration == pytest.approx(depth, rel=5e-3)

@@ -33,6 +33,7 @@ from shoulder_mj.scaling import (
     scapula_frame,
 )
 from shoulder_mj.skeleton import Skeleton
+from tests.conftest import rest_constraint_levels
 from shoulder_mj.subject import Subject, generic_subject, read_subject
 
 GENERIC_WIDTH = load_model().subject["shoulder_width_m"]  # the data file's, 2 |AA_x|
@@ -370,14 +371,10 @@ def test_scaled_mjcf_and_urdf_agree(scaled_exports):
 
 
 def test_scaled_mjcf_steps_and_rests_on_the_ribcage(scaled_exports):
+    assert np.abs(rest_constraint_levels(scaled_exports[MJCF_FILE])).max() < 1e-9
     m = mujoco.MjModel.from_xml_path(str(scaled_exports[MJCF_FILE]))
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, m.key("rest").id)
-    mujoco.mj_forward(m, d)
-    for label in ("TS", "AI"):
-        geom = m.geom(f"thorax_ellipsoid_{label}")
-        p = d.site_xpos[m.site(f"landmark_{label}").id]
-        assert abs(np.sum(((p - d.geom_xpos[geom.id]) / m.geom_size[geom.id]) ** 2) - 1) < 1e-9
     for _ in range(20):
         mujoco.mj_step(m, d)
     assert all(w.number == 0 for w in d.warning)
