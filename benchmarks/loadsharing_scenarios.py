@@ -50,7 +50,8 @@ def main() -> None:
     print("Generic scapular-plane abduction, SLS, no load (humerothoracic elevation):")
     for angle in (20, 60, 90, 120, 150):
         i = int(np.argmin(np.abs(elevation - angle)))
-        print(f"  {angle:3d}°  {result.jrf[i]:6.0f} N  {100 * result.jrf[i] / result.body_weight:5.1f} % BW")
+        share = 100 * result.jrf[i] / result.body_weight
+        print(f"  {angle:3d}°  {result.jrf[i]:6.0f} N  {share:5.1f} % BW")
     print(describe("  whole motion", result))
     loaded = LoadSharing(model, paths, skeleton, hand_load_kg=2.0)
     for name in ("sagittal-flexion", "scapular-abduction"):

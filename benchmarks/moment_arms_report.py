@@ -64,12 +64,14 @@ def main() -> None:
           "humerothoracic 5/30/60/90° (at 0° the Z-Y-Z elevation axis is undefined)")
     print(f"{'muscle':30s} {'motion':18s} {'5':>6s} {'30':>6s} {'60':>6s} {'90':>6s}  bands")
     for muscle, coord, sign, label, early, late in GH_ROWS:
-        values = [sign * group_arm(paths, abduction.q[f], muscle, coord) for f in [frame_at(151, a) for a in (5, 30, 60, 90)]]
+        values = [sign * group_arm(paths, abduction.q[frame_at(151, a)], muscle, coord)
+                  for a in (5, 30, 60, 90)]
         print(f"{muscle:30s} {label:18s} " + " ".join(f"{v:6.1f}" for v in values)
               + f"  {early} | {late}")
     print("\nSagittal flexion, flexion moment arms [mm] at 5/30/60/90°")
     for muscle in ("deltoid_clavicular", "biceps_long", "triceps_long"):
-        values = [group_arm(paths, flexion.q[f], muscle, "gh_elevation") for f in [frame_at(151, a) for a in (5, 30, 60, 90)]]
+        values = [group_arm(paths, flexion.q[frame_at(151, a)], muscle, "gh_elevation")
+                  for a in (5, 30, 60, 90)]
         print(f"{muscle:30s} " + " ".join(f"{v:6.1f}" for v in values))
     print("\nElbow flexion (rest posture, forearm neutral) [mm] at 0/30/60/90/120°")
     for muscle, band in ELBOW_ROWS:

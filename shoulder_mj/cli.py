@@ -116,7 +116,8 @@ def cmd_demo(args) -> None:
     print(model_summary(model, model.string_counts(_string_counts(args))))
     for path in paths.values():
         print(f"wrote {path}")
-    print(f"wrote {view(paths['shoulder_elbow.xml'], np.zeros(len(COORDINATES)), out / 'view.html')}")
+    html = view(paths["shoulder_elbow.xml"], np.zeros(len(COORDINATES)), out / "view.html")
+    print(f"wrote {html}")
     skeleton = Skeleton(model)
     motion = preset_motion("scapular-abduction", skeleton=skeleton)
     sharing = LoadSharing(model, MusclePaths.from_file(paths["shoulder_elbow.xml"]), skeleton)

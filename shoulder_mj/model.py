@@ -501,4 +501,5 @@ def _muscle(r: _Reader, gname: str, entry: dict, k: float, vmax: float,
         raise r.fail(where, f"tendon slack length {slack} must be positive")
     return MuscleGroup(gname, pcsa, k * pcsa, l_opt, float(slack), float(penn), vmax * l_opt,
                        strings, origin, insertion, tuple(path),
-                       str(entry.get("parameter_source", "")), str(entry.get("geometry_source", "")))
+                       str(entry.get("parameter_source", "")),
+                       str(entry.get("geometry_source", "")))

@@ -63,7 +63,8 @@ def draw_posture(vis: meshcat.Visualizer, mj_model: mujoco.MjModel, q: np.ndarra
     for sid in range(mj_model.nsite):
         name = mj_model.site(sid).name
         if name.startswith("landmark_"):
-            root["landmarks"][name].set_object(g.Sphere(0.005), g.MeshLambertMaterial(color=LANDMARK))
+            root["landmarks"][name].set_object(g.Sphere(0.005),
+                                               g.MeshLambertMaterial(color=LANDMARK))
             root["landmarks"][name].set_transform(tf.translation_matrix(data.site_xpos[sid]))
     for t in range(mj_model.ntendon):
         start, count = data.ten_wrapadr[t], data.ten_wrapnum[t]

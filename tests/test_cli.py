@@ -64,7 +64,7 @@ def test_emg_process(tmp_path):
     from shoulder_mj.storage import read_storage
 
     rng = np.random.default_rng(3)
-    rate, t = 1000.0, np.arange(0, 2.0, 1e-3)
+    t = np.arange(0, 2.0, 1e-3)  # 1 kHz
 
     def write(name, amplitude):
         noise = rng.normal(size=(t.size, 2)) * amplitude[:, None]
@@ -81,4 +81,5 @@ def test_emg_process(tmp_path):
     storage = read_storage(out)
     envelope = storage.column("deltoid_acromial")
     assert 0.0 <= envelope.min() and envelope.max() <= 1.0
-    assert np.corrcoef(envelope, np.interp(storage.time, t, 0.5 + 0.4 * np.sin(np.pi * t)))[0, 1] > 0.9
+    modulation = np.interp(storage.time, t, 0.5 + 0.4 * np.sin(np.pi * t))
+    assert np.corrcoef(envelope, modulation)[0, 1] > 0.9

@@ -6,7 +6,7 @@ import pytest
 from scipy.integrate import quad
 from scipy.spatial.transform import Rotation
 
-from shoulder_mj.contact import (CartilageLayer, ContactParameters, HeadSurface,
+from shoulder_mj.contact import (ContactParameters, HeadSurface,
                                  HumeralHeadContact, axisymmetric_force)
 from shoulder_mj.errors import InvalidParameterError
 
