@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import cli_kinematics, cli_loadsharing, cli_scaling, cli_study
+from . import cli_kinematics, cli_loadsharing, cli_scaling, cli_simulate, cli_study
 from .cli_common import add_model_options, model_from_args, motion_from_argument
 from .errors import ShoulderModelError
 from .names import COORDINATES, EMG_MUSCLES
@@ -221,7 +221,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="excitations .sto")
     p.set_defaults(func=cmd_emg_synthetic)
 
-    for area in (cli_kinematics, cli_scaling, cli_loadsharing, cli_study):
+    for area in (cli_kinematics, cli_scaling, cli_loadsharing, cli_study, cli_simulate):
         area.register(sub)
     return parser
 

@@ -15,12 +15,20 @@ in the humerus body, before the three GH hinges. Three pieces make it run (docs/
   force, solved through M⁻¹: the free joints (the translations) feel exactly the coupling of the
   prescribed motion, as with a kinematic drive, without overwriting qpos/qvel.
 - `Controller`: a protocol for string tensions per step, where the muscle-driven tracking
-  controller of Eq 3.10–3.13 plugs in.
+  controller of Eq 3.10–3.13 (`shoulder_mj.tracking`) plugs in.
+
+Without a contact model (`contact=None`) the same machinery runs the 3-DOF export, an ideal
+ball joint. Every recorded sample also holds the string tensions applied over the next step and
+the joint reaction: the force the scapula exerts on the humerus through its joints, from
+`mj_rnePostConstraint` (`cfrc_int` of the humerus; MuJoCo 4 applies tendon forces along their
+paths there), i.e. the ball joint's force, or with the slides the contact force they transmit.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from bisect import bisect_right
+from collections.abc import Callable, Sequence
+from contextlib import nullcontext
 from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING, Protocol
@@ -38,6 +46,9 @@ if TYPE_CHECKING:
     from .kinematics import Motion
 
 GH_TRANSLATIONS: tuple[str, ...] = ("gh_tx", "gh_ty", "gh_tz")
+NO_CONTACT = ContactResult(np.zeros(3), np.zeros(3), 0.0, 0.0, np.full(3, np.nan),
+                           np.full(3, np.nan), 0.0, 0.0, 0.0, 0.0, 0)
+"""The contact state recorded by a simulation without a contact model (3-DOF ball joint)."""
 
 
 def welded_model(mjcf_path, free: Sequence[str] = GH_TRANSLATIONS) -> mujoco.MjModel:
@@ -194,13 +205,36 @@ class PrescribedMotion:
         return cls(storage.time, np.radians(columns) if storage.in_degrees else columns, joints)
 
     @cached_property
-    def _spline(self) -> CubicSpline:
-        return CubicSpline(self.time, self.positions, axis=0)
+    def _pieces(self) -> np.ndarray:
+        """The C² cubic spline's coefficients (4, n_samples - 1, n_joints), highest power first
+        (scipy's PPoly layout), evaluated directly below: a step samples it 6 times, and
+        CubicSpline.__call__ costs ~10 µs a call."""
+        return CubicSpline(self.time, self.positions, axis=0).c
+
+    @cached_property
+    def _breaks(self) -> list[float]:
+        return self.time.tolist()
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """q_d, q̇_d, q̈_d at time t [s] (within the sampled span)."""
-        spline = self._spline
-        return spline(t), spline(t, 1), spline(t, 2)
+        """q_d, q̇_d, q̈_d at time t [s] (within the sampled span; the end pieces extend it)."""
+        breaks = self._breaks
+        piece = min(max(bisect_right(breaks, t) - 1, 0), len(breaks) - 2)
+        x = t - breaks[piece]
+        powers = np.array([[x**3, x * x, x, 1.0], [3.0 * x * x, 2.0 * x, 1.0, 0.0],
+                           [6.0 * x, 2.0, 0.0, 0.0]])
+        q, rate, acceleration = powers @ self._pieces[:, piece]
+        return q, rate, acceleration
+
+    def feedback_acceleration(self, t: float, position: np.ndarray, velocity: np.ndarray,
+                              rate: float, timestep: float) -> np.ndarray:
+        """q̈ = q̈_d + 2λ(q̇_d - q̇) + λ²(q_d - q) at time t [s], λ = rate [1/s] (the form of
+        Eq 3.12, critically damped). Semi-implicit Euler's velocity after a step is the mean
+        over it, (q_k - q_k-1)/h = q̇(t_k - h/2) + O(h²), so q̇_d is taken half a `timestep`
+        back: comparing with q̇_d(t_k) would make the feedback fight an O(h) offset."""
+        desired, _, acceleration = self.sample(t)
+        desired_velocity = self.sample(t - 0.5 * timestep)[1]
+        return acceleration + 2.0 * rate * (desired_velocity - velocity) \
+            + rate**2 * (desired - position)
 
 
 class Controller(Protocol):
@@ -209,7 +243,9 @@ class Controller(Protocol):
     def tensions(self, time: float, mj_model: mujoco.MjModel, data: mujoco.MjData
                  ) -> np.ndarray:
         """Actuator commands (n_actuators,): string tensions [N], 0 ≤ f ≤ F_max. Called once
-        per step after mj_forward at the current state (kinematics, M, bias are up to date)."""
+        per step at the current state with everything mj_forward computes up to date
+        (kinematics, M, bias, passive and contact forces, qacc with the previous tensions and
+        without the prescribed joints' torques, which are computed after the tensions)."""
 
 
 @dataclass(frozen=True)
@@ -218,7 +254,11 @@ class ForwardResult:
     GH translation (= gh_tx, gh_ty, gh_tz) and contact vectors in the glenoid frame; contact
     force [N] and moment [N m] (about the head centre) act on the humerus; energies [J]:
     mechanical = kinetic + gravitational + elastic energy stored in the cartilage; dissipation
-    [W] by the cartilage damping; tracking_error = q_d - q of the prescribed joints [rad]."""
+    [W] by the cartilage damping; tracking_error = q_d - q of the prescribed joints [rad];
+    tensions: actuator commands applied from each sample on (string tensions [N], actuator
+    order); joint_reaction [N]: force the scapula exerts on the humerus through the joints
+    (world frame), from mj_rnePostConstraint with the forces of the step. Without a contact
+    model the contact fields are zero (NaN centre of pressure) and gh_translation is zero."""
 
     time: np.ndarray
     joint_names: tuple[str, ...]
@@ -236,6 +276,8 @@ class ForwardResult:
     dissipation: np.ndarray
     prescribed_joints: tuple[str, ...]
     tracking_error: np.ndarray
+    tensions: np.ndarray
+    joint_reaction: np.ndarray
 
     def joint(self, name: str) -> np.ndarray:
         """Position samples of one joint [rad or m]."""
@@ -248,14 +290,15 @@ class ForwardResult:
 class ForwardSimulation:
     """Six-DOF GH forward dynamics: contact, prescribed joints and an optional controller.
 
-    tracking_rate λ [1/s]: the critically damped feedback on the prescribed joints (keep
-    λ · timestep ≲ 0.5). The model's own options (timestep, integrator, gravity) are used; the
-    contact is evaluated in the step's mj_forward and at every integrator stage (RK4: 4, Euler
-    and implicitfast: 1). `data` is public: set external loads there (e.g. xfrc_applied)
-    between `reset` and `run`.
+    contact: the cartilage model of the six-DOF export, or None for a model without GH
+    translations (the 3-DOF export: an ideal ball joint). tracking_rate λ [1/s]: the critically
+    damped feedback on the prescribed joints (keep λ · timestep ≲ 0.5). The model's own options
+    (timestep, integrator, gravity, flags) are used; the contact is evaluated once per step
+    with Euler and implicitfast (`mj_step1`/`mj_step2`) and at every stage with RK4. `data` is
+    public: set external loads there (e.g. xfrc_applied) between `reset` and `run`.
     """
 
-    def __init__(self, mj_model: mujoco.MjModel, contact: HumeralHeadContact,
+    def __init__(self, mj_model: mujoco.MjModel, contact: HumeralHeadContact | None,
                  motion: PrescribedMotion | None = None, controller: Controller | None = None,
                  tracking_rate: float = 100.0):
         if not tracking_rate > 0:
@@ -263,11 +306,12 @@ class ForwardSimulation:
                                         f"{tracking_rate!r}")
         self.mj_model = mj_model
         self.data = mujoco.MjData(mj_model)
-        self.contact_force = ContactForce(mj_model, contact)
+        self.contact_force = None if contact is None else ContactForce(mj_model, contact)
         self.motion = motion
         self.controller = controller
         self.tracking_rate = tracking_rate
-        if motion is not None and mj_model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:
+        self._rk4 = mj_model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+        if motion is not None and self._rk4:
             raise InvalidParameterError(
                 "prescribed motion needs the Euler, implicit or implicitfast integrator: RK4 "
                 "would hold the computed torque over its four stages (unstable near the GH "
@@ -277,25 +321,36 @@ class ForwardSimulation:
         self.prescribed_qpos = mj_model.jnt_qposadr[ids].astype(int)
         self.prescribed_dof = mj_model.jnt_dofadr[ids].astype(int)
         self.joint_names = tuple(mj_model.joint(i).name for i in range(mj_model.njnt))
+        self.humerus = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_BODY, "humerus")
+        if self.humerus < 0:
+            raise InvalidParameterError("the MuJoCo model has no body 'humerus': not an export "
+                                        "of the shoulder model")
         self._unit_rows = np.eye(mj_model.nv)[self.prescribed_dof]
 
     def reset(self, translation: Sequence[float] = (0.0, 0.0, 0.0),
               translation_velocity: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
         """State at the motion's start: prescribed joints on their trajectory, the GH head
-        centre at `translation` [m] moving at `translation_velocity` [m/s] (glenoid frame),
-        every other joint at 0 and at rest."""
+        centre at `translation` [m] moving at `translation_velocity` [m/s] (glenoid frame; zero
+        without a contact model), every other joint at 0 and at rest."""
         mujoco.mj_resetData(self.mj_model, self.data)
-        slides = self.contact_force
-        self.data.qpos[slides.slide_qpos] = translation
-        self.data.qvel[slides.slide_dof] = translation_velocity
+        if self.contact_force is not None:
+            self.data.qpos[self.contact_force.slide_qpos] = translation
+            self.data.qvel[self.contact_force.slide_dof] = translation_velocity
+        elif np.any(translation) or np.any(translation_velocity):
+            raise InvalidParameterError("a GH translation needs the six-DOF model and a "
+                                        "contact model; this simulation has none")
         if self.motion is not None:
             self.data.time = self.motion.time[0]
             self.data.qpos[self.prescribed_qpos] = self.motion.sample(self.data.time)[0]
-            self.data.qvel[self.prescribed_dof] = self._desired_velocity()
+            self.data.qvel[self.prescribed_dof] = self.motion.sample(
+                self.data.time - 0.5 * self.mj_model.opt.timestep)[1]
 
-    def run(self, duration: float, record_every: int = 1) -> ForwardResult:
+    def run(self, duration: float, record_every: int = 1,
+            progress: Callable[[int, int], None] | None = None) -> ForwardResult:
         """Integrate from the current state for `duration` [s], recording every
-        `record_every` steps (and the first and last states)."""
+        `record_every` steps (and the first and last states); `progress(step, steps)` is
+        called every 2 % of the steps. A SolverError raised by the controller gets the
+        samples recorded so far as `partial` (a ForwardResult)."""
         m, d = self.mj_model, self.data
         steps = round(duration / m.opt.timestep)
         if steps < 1 or not (isinstance(record_every, int) and record_every >= 1):
@@ -308,21 +363,51 @@ class ForwardSimulation:
             raise InvalidParameterError(
                 f"simulation span [{d.time:.6g}, {end:.6g}] s is outside the prescribed motion's "
                 f"[{self.motion.time[0]:.6g}, {self.motion.time[-1]:.6g}] s")
-        rows = []
-        with self.contact_force:
-            for step in range(steps + 1):
-                d.qfrc_applied[self.prescribed_dof] = 0.0
-                mujoco.mj_forward(m, d)
-                if step % record_every == 0 or step == steps:
-                    rows.append(self._record())
-                if step < steps:
+        rows: list[tuple] = []
+        report = max(1, steps // 50)
+        try:
+            with self.contact_force or nullcontext():
+                for step in range(steps + 1):
+                    self._forward()
                     self._drive()
-                    mujoco.mj_step(m, d)
+                    if step % record_every == 0 or step == steps:
+                        rows.append(self._record())
+                    if step < steps:
+                        self._step()
+                    if progress is not None and (step % report == 0 or step == steps):
+                        progress(step, steps)
+        except SolverError as exc:
+            exc.partial = self._result(rows) if rows else None
+            raise
         return self._result(rows)
 
+    def _forward(self) -> None:
+        """Everything mj_forward computes at the current state, with zero torque on the
+        prescribed joints; Euler and implicitfast stop before integrating (`mj_step1`), so
+        the contact callback runs once per step."""
+        m, d = self.mj_model, self.data
+        d.qfrc_applied[self.prescribed_dof] = 0.0
+        if self._rk4:
+            mujoco.mj_forward(m, d)
+            return
+        mujoco.mj_step1(m, d)
+        self._accelerate()
+
+    def _accelerate(self) -> None:
+        m, d = self.mj_model, self.data
+        mujoco.mj_fwdActuation(m, d)
+        mujoco.mj_fwdAcceleration(m, d)
+        mujoco.mj_fwdConstraint(m, d)
+
+    def _step(self) -> None:
+        if self._rk4:
+            mujoco.mj_step(self.mj_model, self.data)
+        else:
+            mujoco.mj_step2(self.mj_model, self.data)
+
     def _drive(self) -> None:
-        """Controller tensions, then the computed torque of the prescribed joints (after an
-        mj_forward at the current state, with qfrc_applied = 0 on them)."""
+        """Controller tensions, then the computed torque of the prescribed joints (the
+        acceleration is recomputed in between), leaving d.qacc the step's acceleration."""
         m, d = self.mj_model, self.data
         if self.controller is not None:
             tensions = np.asarray(self.controller.tensions(d.time, m, d), dtype=float)
@@ -331,44 +416,38 @@ class ForwardSimulation:
                     f"controller at t = {d.time:.6g} s: need {m.nu} finite tensions [N] (one "
                     f"per actuator), got shape {tensions.shape}")
             d.ctrl[:] = tensions
-            mujoco.mj_fwdActuation(m, d)
-            mujoco.mj_fwdAcceleration(m, d)
-            mujoco.mj_fwdConstraint(m, d)
+            self._accelerate()
         if self.motion is None:
             return
-        q_d, _, qdd_d = self.motion.sample(d.time)
-        lam = self.tracking_rate
-        error = q_d - d.qpos[self.prescribed_qpos]
-        rate_error = self._desired_velocity() - d.qvel[self.prescribed_dof]
-        target = qdd_d + 2.0 * lam * rate_error + lam**2 * error  # SPEC §6, Eq 3.12 form
+        target = self.motion.feedback_acceleration(  # SPEC §6, Eq 3.12 form
+            d.time, d.qpos[self.prescribed_qpos], d.qvel[self.prescribed_dof],
+            self.tracking_rate, m.opt.timestep)
         inverse_rows = np.empty_like(self._unit_rows)
         mujoco.mj_solveM(m, d, inverse_rows, self._unit_rows)
         mobility = inverse_rows[:, self.prescribed_dof]  # (M⁻¹)_pp
         d.qfrc_applied[self.prescribed_dof] = np.linalg.solve(
             mobility, target - d.qacc[self.prescribed_dof])
-
-    def _desired_velocity(self) -> np.ndarray:
-        """q̇_d half a step back: semi-implicit Euler's velocity after a step is the mean over
-        it, (q_k - q_k-1)/h = q̇(t_k - h/2) + O(h²); comparing with q̇_d(t_k) would make the
-        feedback fight an O(h) offset (tracking error ∝ h/λ)."""
-        return self.motion.sample(self.data.time - 0.5 * self.mj_model.opt.timestep)[1]
+        self._accelerate()
 
     def _record(self) -> tuple:
         m, d = self.mj_model, self.data
-        contact = self.contact_force.last
+        contact = NO_CONTACT if self.contact_force is None else self.contact_force.last
+        mujoco.mj_rnePostConstraint(m, d)  # with the step's forces and acceleration
         mujoco.mj_energyPos(m, d)
         mujoco.mj_energyVel(m, d)
         error = np.zeros(0)
         if self.motion is not None:
             error = self.motion.sample(d.time)[0] - d.qpos[self.prescribed_qpos]
         return (d.time, d.qpos.copy(), d.qvel.copy(), contact,
-                d.energy[0] + d.energy[1] + contact.elastic_energy, error)
+                d.energy[0] + d.energy[1] + contact.elastic_energy, error, d.ctrl.copy(),
+                d.cfrc_int[self.humerus, 3:].copy())
 
     def _result(self, rows: list[tuple]) -> ForwardResult:
-        time, qpos, qvel, contacts, energy, error = zip(*rows)
+        time, qpos, qvel, contacts, energy, error, tensions, reaction = zip(*rows)
         qpos, qvel = np.array(qpos), np.array(qvel)
         joints = [self.mj_model.joint(n) for n in self.joint_names]
-        slides = self.contact_force.slide_qpos
+        translation = np.zeros((len(rows), 3)) if self.contact_force is None \
+            else qpos[:, self.contact_force.slide_qpos]
 
         def field(name: str) -> np.ndarray:
             return np.array([getattr(c, name) for c in contacts])
@@ -377,10 +456,11 @@ class ForwardSimulation:
             time=np.array(time), joint_names=self.joint_names,
             positions=qpos[:, [j.qposadr[0] for j in joints]],
             velocities=qvel[:, [j.dofadr[0] for j in joints]],
-            gh_translation=qpos[:, slides], contact_force=field("force"),
+            gh_translation=translation, contact_force=field("force"),
             contact_moment=field("moment"), contact_area=field("area"),
             max_pressure=field("max_pressure"), center_of_pressure=field("center_of_pressure"),
             max_strain=field("max_strain"), elastic_energy=field("elastic_energy"),
             mechanical_energy=np.array(energy), dissipation=field("dissipation"),
             prescribed_joints=() if self.motion is None else self.motion.joints,
-            tracking_error=np.array(error))
+            tracking_error=np.array(error), tensions=np.array(tensions),
+            joint_reaction=np.array(reaction))

@@ -1,0 +1,127 @@
+"""Speed and robustness of the muscle-driven six-DOF scenario (SPEC §6; shoulder_mj.simulate):
+the 7.2 s scapular abduction end to end, its real-time factor on one core and where a step's
+time goes; with --sweep, the controller's feedback rate λ and the stability margin against
+completion, tracking, head translations and the peak contact force. Prints the tables of
+benchmarks/README_simulate.md.
+
+Run: python benchmarks/simulate_speed.py [--sweep]   (about 40 s; with --sweep 3 min more)
+"""
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one core: no BLAS threads
+
+import argparse  # noqa: E402
+import time as clock  # noqa: E402
+from collections import defaultdict  # noqa: E402
+from contextlib import contextmanager  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from shoulder_mj import contact, forward, joint_reaction, tracking  # noqa: E402
+from shoulder_mj.errors import SolverError  # noqa: E402
+from shoulder_mj.model import load_model  # noqa: E402
+from shoulder_mj.simulate import ScenarioOptions, simulate  # noqa: E402
+
+PARTS = (  # (class, method, label): nested, so the rows overlap
+    (forward.ForwardSimulation, "_forward", "step start: mj_step1 with the contact callback"),
+    (forward.ContactForce, "apply", "  contact callback (glenoid state, mj_applyFT)"),
+    (contact.HumeralHeadContact, "evaluate", "    HumeralHeadContact.evaluate"),
+    (forward.ForwardSimulation, "_drive", "drive: controller + prescribed computed torque"),
+    (tracking.MuscleTracking, "tensions", "  MuscleTracking.tensions"),
+    (tracking.MuscleTracking, "_problem", "    equations of motion, arm load, U"),
+    (joint_reaction.ArmStringForces, "__call__", "      ArmStringForces (3-DOF only)"),
+    (tracking.MuscleTracking, "_solve", "    row transform + ProxSuite update/solve"),
+    (forward.ForwardSimulation, "_step", "mj_step2 (integration)"),
+    (forward.ForwardSimulation, "_record", "record (every 10th step)"),
+)
+
+
+@contextmanager
+def timers(totals: dict):
+    """Wrap PARTS with wall-clock accumulators for the duration of the block."""
+    originals = [(cls, name, getattr(cls, name)) for cls, name, _ in PARTS]
+
+    def wrap(method, label):
+        def timed(*args, **kwargs):
+            started = clock.perf_counter()
+            try:
+                return method(*args, **kwargs)
+            finally:
+                totals[label] += clock.perf_counter() - started
+        return timed
+
+    for (cls, name, method), (_, _, label) in zip(originals, PARTS):
+        setattr(cls, name, wrap(method, label))
+    try:
+        yield
+    finally:
+        for cls, name, method in originals:
+            setattr(cls, name, method)
+
+
+def speed(model) -> None:
+    options = ScenarioOptions()
+    started = clock.perf_counter()
+    runs = simulate(options, model)
+    total = clock.perf_counter() - started
+    print("## End to end, 7.2 s scapular abduction, 1 ms steps, one core\n")
+    print("| model | integration wall time [s] | real-time factor | ms per step | QP iterations "
+          "mean / max |")
+    print("|---|---|---|---|---|")
+    for gh, run in runs.items():
+        steps = round(options.duration / 1e-3)
+        stats = run.statistics
+        print(f"| {gh} | {run.wall_time:.2f} | {run.real_time_factor:.2f} | "
+              f"{1e3 * run.wall_time / steps:.3f} | {stats.iterations / stats.solves:.1f} / "
+              f"{stats.max_iterations} |")
+    print(f"\nWhole command (preset, both compiles, both runs, no file output): {total:.1f} s\n")
+    for gh in ("6dof", "3dof"):
+        totals: dict = defaultdict(float)
+        with timers(totals):
+            simulate(ScenarioOptions(gh=gh), model)
+        steps = round(options.duration / 1e-3)
+        print(f"### Where a {gh} step goes (timed run, wrappers add ~1 µs a call)\n")
+        print("| part | µs per step |")
+        print("|---|---|")
+        for _, _, label in PARTS:
+            if totals[label]:
+                print(f"| {label} | {1e6 * totals[label] / steps:.0f} |")
+        print()
+
+
+def sweep(model) -> None:
+    print("## Feedback rate λ and stability margin (six-DOF, 7.2 s abduction)\n")
+    print("| λ [1/s] | margin | completed | max coordinate error [rad] | max orientation "
+          "error [rad] | HHT range IS / PA / ML [mm] | peak contact force [N] |")
+    print("|---|---|---|---|---|---|---|")
+    cases = [(rate, tracking.STABILITY_MARGIN) for rate in (2.0, 4.0, 6.0, 8.0, 10.0, 15.0)]
+    cases += [(tracking.TRACKING_RATE, margin) for margin in (0.1, 0.2, 0.25, 0.3)]
+    for rate, margin in cases:
+        options = ScenarioOptions(gh="6dof", tracking_rate=rate, stability_margin=margin)
+        try:
+            run = simulate(options, model)["6dof"]
+        except SolverError as exc:
+            reached = "" if exc.partial is None else f" at t = {exc.partial.time[-1]:.2f} s"
+            print(f"| {rate:g} | {margin:g} | no: QP failed{reached} | | | | |")
+            continue
+        hht = np.ptp(run.result.gh_translation, axis=0) * 1e3
+        growth = np.abs(np.diff(run.result.gh_translation, axis=0)).max() * 1e3
+        completed = "yes" if growth < 0.5 else f"yes, head jumps {growth:.1f} mm"
+        print(f"| {rate:g} | {margin:g} | {completed} | {np.abs(run.tracking_error).max():.1e} | "
+              f"{run.orientation_error.max():.1e} | {hht[0]:.2f} / {hht[1]:.2f} / {hht[2]:.2f} |"
+              f" {np.linalg.norm(run.joint_force, axis=1).max():.0f} |")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--sweep", action="store_true", help="also sweep λ and the margin")
+    args = parser.parse_args()
+    model = load_model()
+    speed(model)
+    if args.sweep:
+        sweep(model)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,65 @@
+"""`shoulder-mj simulate`: the muscle-driven six-DOF GH scenario of SPEC §6 (thesis ch. 3);
+outputs in docs/contact.md, "Scenario"."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from .contact import ContactParameters
+from .errors import InvalidParameterError
+from .rhythm import PRESETS
+from .simulate import GH_CHOICES, SCENARIO_CONTACT, ScenarioOptions
+
+
+def _progress(started: float):
+    def report(gh: str, step: int, steps: int) -> None:
+        elapsed = time.perf_counter() - started
+        print(f"\rsimulate {gh}: {100 * step // steps:3d}% ({step}/{steps} steps, "
+              f"{elapsed:.0f} s)", end="\n" if step == steps else "", file=sys.stderr,
+              flush=True)
+    return report
+
+
+def cmd_simulate(args: argparse.Namespace) -> None:
+    from .model import load_model
+    from .simulate import simulate, summarise, write_outputs
+
+    if args.strings is not None and not 1 <= args.strings <= 20:
+        raise InvalidParameterError(f"--strings {args.strings}: strings per muscle group must "
+                                    "be in 1..20")
+    if args.elements < 100:
+        raise InvalidParameterError(f"--elements {args.elements}: need at least 100 head "
+                                    "elements")
+    options = ScenarioOptions(motion=args.motion, duration=args.duration, gh=args.gh,
+                              strings=args.strings, load_kg=args.load_kg,
+                              contact=ContactParameters(damping=SCENARIO_CONTACT.damping,
+                                                        elements=args.elements),
+                              window=None if args.window is None else tuple(args.window))
+    model = load_model(args.model)
+    runs = simulate(options, model, _progress(time.perf_counter()))
+    summary = summarise(runs, options, model)
+    for path in write_outputs(runs, summary, args.out, model, options).values():
+        print(path)
+
+
+def register(subparsers) -> None:
+    """Add `simulate` to the `shoulder-mj` sub-commands."""
+    p = subparsers.add_parser(
+        "simulate", help="muscle-driven forward dynamics of a standard motion with the "
+        "six-DOF GH joint (SPEC §6): HHT, contact force and pressure, muscle forces")
+    p.add_argument("--motion", default="scapular-abduction", choices=tuple(PRESETS))
+    p.add_argument("--duration", type=float, default=7.2, help="motion duration [s]")
+    p.add_argument("--gh", default="both", choices=GH_CHOICES,
+                   help="six-DOF GH joint, ideal ball joint (3-DOF), or both (default)")
+    p.add_argument("--strings", type=int, help="strings per muscle group (1..20; default: "
+                   "the model's)")
+    p.add_argument("--load-kg", type=float, default=0.0, help="mass held in the hand [kg]")
+    p.add_argument("--elements", type=int, default=SCENARIO_CONTACT.elements,
+                   help="humeral head surface elements of the contact model")
+    p.add_argument("--window", type=float, nargs=2, metavar=("START", "END"),
+                   help="simulate only this part of the motion [s] (head seated at START)")
+    p.add_argument("--model", help="model data file (default: the built-in generic model)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.set_defaults(func=cmd_simulate)

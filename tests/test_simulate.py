@@ -1,0 +1,162 @@
+"""The forward-dynamics scenario (SPEC §6, thesis ch. 3): the ball joint's force against the
+arm's Newton–Euler equations, the six-DOF contact force against the ball joint on the slow
+abduction (the thesis: within 6 %), the output files, the hand load and the command line.
+Windows of the 7.2 s abduction, 2500 head elements."""
+
+import argparse
+import json
+
+import mujoco
+import numpy as np
+import pytest
+
+from shoulder_mj import cli_simulate
+from shoulder_mj.contact import ContactParameters
+from shoulder_mj.errors import InvalidParameterError
+from shoulder_mj.inverse_dynamics import ARM_BODIES, hand_point
+from shoulder_mj.joint_reaction import ArmStringForces
+from shoulder_mj.names import MUSCLE_GROUPS
+from shoulder_mj.simulate import (HHT_AXES, ScenarioOptions, scenario_model, simulate,
+                                  summarise, write_outputs)
+from shoulder_mj.storage import read_storage
+
+COARSE = ContactParameters(damping=1e6, elements=2500)
+NEAR_90 = ScenarioOptions(window=(3.8, 4.4), contact=COARSE)  # 83°-105° elevation
+
+
+@pytest.fixture(scope="module")
+def near_90(generic_model):
+    return simulate(NEAR_90, generic_model)
+
+
+def test_contact_force_matches_the_ball_joint_near_90_degrees(near_90):
+    """Thesis: the 3-DOF and 6-DOF forces differ by less than 6 % in the slow abduction.
+    Measured in this window 3.2-3.4 %, the 3-DOF higher throughout (over the whole motion
+    -1.3 to +4 %): the head sits 0.5-0.7 mm medial and off-centre in the six-DOF joint, which
+    changes the strings' GH moment arms by 1 % (elevation) to 6 % (axial rotation) and the sum
+    of tensions by 2 %; the head's own acceleration is worth 0.3 N rms (3.5 N at most)."""
+    six, three = (np.linalg.norm(near_90[g].joint_force, axis=1) for g in ("6dof", "3dof"))
+    assert np.array_equal(near_90["6dof"].result.time, near_90["3dof"].result.time)
+    difference = (three - six) / six
+    assert np.abs(difference).max() < 0.06
+    assert difference.min() > 0.0  # systematic, not noise
+    assert 330.0 < six.min() and six.max() < 420.0
+
+
+def test_six_dof_joint_reaction_is_the_contact_force(near_90):
+    """mj_rnePostConstraint's cfrc_int of the humerus (what the slides transmit) against the
+    cartilage's force rotated from the glenoid frame."""
+    run = near_90["6dof"]
+    contact = np.einsum("nij,nj->ni", run.glenoid_axes, run.result.contact_force)
+    assert run.joint_force == pytest.approx(contact, abs=1e-6)
+
+
+def test_ball_joint_force_is_newton_euler_of_the_arm(generic_model):
+    """3-DOF: the recorded joint force against m a_com - m g - Σ f_k u_k of humerus, ulna and
+    radius, a_com by second differences of the arm's centre of mass over 1 ms samples and u_k
+    the strings' net forces on the arm from their path points."""
+    options = ScenarioOptions(gh="3dof", window=(2.0, 2.06), record_every=1)
+    run = simulate(options, generic_model)["3dof"]
+    m = scenario_model(generic_model, False)
+    d = mujoco.MjData(m)
+    arm = [m.body(b).id for b in ARM_BODIES]
+    mass = m.body_mass[arm].sum()
+    qpos = [m.joint(n).qposadr[0] for n in run.result.joint_names]
+    centre, muscle = [], []
+    strings = ArmStringForces(m)
+    for positions, tensions in zip(run.result.positions, run.result.tensions):
+        d.qpos[qpos] = positions
+        mujoco.mj_forward(m, d)
+        centre.append(m.body_mass[arm] @ d.xipos[arm] / mass)
+        muscle.append(strings(d).force.T @ tensions)
+    h = m.opt.timestep
+    acceleration = np.diff(np.array(centre), 2, axis=0) / h**2
+    newton_euler = mass * (acceleration - m.opt.gravity) - np.array(muscle)[1:-1]
+    # the sample at t_k holds x_k; x_k+1 - 2 x_k + x_k-1 = h² a_k in semi-implicit Euler
+    assert run.joint_force[1:-1] == pytest.approx(newton_euler, abs=2e-3)  # measured 1e-4 N
+    assert np.linalg.norm(run.joint_force, axis=1).min() > 150.0
+
+
+def test_outputs_and_summary(near_90, generic_model, tmp_path):
+    summary = summarise(near_90, NEAR_90, generic_model)
+    files = write_outputs(near_90, summary, tmp_path, generic_model, NEAR_90)
+    hht = read_storage(files["hht"])
+    assert hht.columns == ("time", *HHT_AXES) and not hht.in_degrees
+    assert hht.data[:, 1:] == pytest.approx(near_90["6dof"].result.gh_translation)
+    contact = read_storage(files["contact"])
+    assert contact.columns == ("time", "force", "force_x", "force_y", "force_z", "area",
+                               "max_pressure", "cop_inferior_superior", "cop_posterior_anterior",
+                               "cop_lateral_medial", "max_strain")
+    assert contact.column("force") == pytest.approx(
+        np.linalg.norm(contact.data[:, 2:5], axis=1), rel=1e-9)
+    assert read_storage(files["contact_3dof"]).columns == ("time", "force", "force_x",
+                                                           "force_y", "force_z")
+    muscles = read_storage(files["muscle_forces"])
+    assert len(muscles.columns) == 1 + 64 and muscles.columns[1] == "subclavius_1"
+    assert np.all(muscles.column("subclavius_1") == 0.0)
+    assert muscles.column("deltoid_acromial_1").max() > 50.0
+    stored = json.loads(files["summary"].read_text())
+    for key in ("real_time_factor", "tracking_error_max_rad", "difference_3dof_vs_6dof_percent"):
+        assert key in stored
+    six = stored["6dof"]
+    assert set(six["hht_range_m"]) == set(HHT_AXES)
+    assert six["joint_force_n"]["90"] == pytest.approx(
+        np.interp(90.0, np.degrees(near_90["6dof"].elevation),
+                  np.linalg.norm(near_90["6dof"].joint_force, axis=1)), rel=1e-9)
+    assert six["joint_force_n"]["30"] is None  # outside the window
+    assert six["max_pressure_pa"]["90"] > 5e5 and 0.1 < six["max_strain"]["90"] < 0.4
+    assert abs(stored["difference_3dof_vs_6dof_percent"]["90"]) < 6.0
+    for plot in ("hht_plot", "force_plot", "pressure_plot"):
+        assert files[plot].stat().st_size > 10_000
+
+
+def test_hand_load_is_a_point_mass_at_the_grip(generic_model):
+    plain, loaded = (scenario_model(generic_model, True, load_kg=kg) for kg in (0.0, 2.5))
+    humerus = plain.body("humerus").id
+    assert loaded.body_subtreemass[humerus] - plain.body_subtreemass[humerus] == \
+        pytest.approx(2.5)
+    d = mujoco.MjData(loaded)
+    mujoco.mj_kinematics(loaded, d)
+    assert d.xipos[loaded.body("hand_load").id] == pytest.approx(hand_point(generic_model),
+                                                                abs=1e-9)
+    assert plain.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_LIMIT
+
+
+def command(*argv):
+    parser = argparse.ArgumentParser()
+    cli_simulate.register(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(["simulate", *argv])
+    args.func(args)
+
+
+def test_command_writes_the_files(tmp_path, capsys):
+    command("--gh", "3dof", "--window", "2.0", "2.1", "--out", str(tmp_path))
+    printed = capsys.readouterr()
+    assert "simulate 3dof: 100%" in printed.err
+    for name in ("contact.sto", "muscle_forces.sto", "summary.json", "contact_force.png"):
+        assert (tmp_path / name).exists() and str(tmp_path / name) in printed.out
+    assert not (tmp_path / "hht.sto").exists()  # no translations in the ball joint
+
+
+@pytest.mark.parametrize("argv, error", [
+    (("--strings", "0"), "strings per muscle group"),
+    (("--duration", "-1"), "duration must be positive"),
+    (("--window", "3", "2"), "window"),
+    (("--load-kg", "-2"), "load_kg"),
+    (("--elements", "10"), "head elements"),
+])
+def test_bad_options_are_named(tmp_path, argv, error):
+    with pytest.raises(InvalidParameterError, match=error):
+        command(*argv, "--out", str(tmp_path))
+
+
+def test_unknown_choices_are_refused_by_the_parser(tmp_path, capsys):
+    for argv in (("--gh", "9dof"), ("--motion", "swimming")):
+        with pytest.raises(SystemExit):
+            command(*argv, "--out", str(tmp_path))
+        assert "invalid choice" in capsys.readouterr().err
+    with pytest.raises(InvalidParameterError, match="unknown GH model"):
+        ScenarioOptions(gh="9dof")
+    with pytest.raises(InvalidParameterError, match="distinct known muscle groups"):
+        simulate(ScenarioOptions(gh="3dof", window=(2.0, 2.01), muscles=("deltoid",)))
+    assert "deltoid_acromial" in MUSCLE_GROUPS
