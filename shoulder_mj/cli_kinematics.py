@@ -13,6 +13,7 @@ import numpy as np
 from .cli_common import add_model_options, model_from_args
 from .errors import InputFileError, InvalidParameterError
 from .names import COORDINATES
+from .plotting import pyplot, save_figure
 
 _SPEC_TABLES = {  # TOML table [deg, deg/s, deg/s²] -> generate_motion keyword [rad, ...]
     "initial_deg": "initial",
@@ -126,10 +127,7 @@ def _progress(done: int, total: int) -> None:
 
 def plot_coordinates(motion, path: Path, bands: np.ndarray | None = None) -> Path:
     """The 11 coordinates [deg] over time, with ±1σ bands when given (n, 11) [rad]."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, axes = plt.subplots(4, 3, figsize=(11, 9), sharex=True)
     for j, (name, ax) in enumerate(zip(COORDINATES, axes.flat)):
@@ -144,10 +142,7 @@ def plot_coordinates(motion, path: Path, bands: np.ndarray | None = None) -> Pat
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
     fig.supylabel("angle [deg]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)
 
 
 def cmd_motion(args: argparse.Namespace) -> None:

@@ -46,6 +46,7 @@ from .model import ShoulderModel
 from .muscle_paths import MusclePaths
 from .musculotendon import HillMuscle
 from .names import COORDINATES
+from .plotting import pyplot, save_figure
 from .skeleton import Skeleton
 from .storage import Storage, write_storage
 
@@ -727,30 +728,14 @@ def emg_tendon_forces(model: ShoulderModel, time: np.ndarray, string_names: Sequ
 # --- figures ---------------------------------------------------------------------------------
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def _title(result: LoadSharingResult) -> str:
     load = f", {result.hand_load_kg:g} kg in hand" if result.hand_load_kg else ""
     epsilon = "" if not isinstance(result.epsilon, float) else f", ε = {result.epsilon:.3g}"
     return f"{result.method}{epsilon}{load}"
 
 
-def _save(fig, path: Path) -> Path:
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    _pyplot().close(fig)
-    return path
-
-
 def _plot_jrf(result: LoadSharingResult, path: Path) -> Path:
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.5))
     ax.plot(np.degrees(result.elevation), result.jrf, "k", lw=2)
     ax.set_xlabel("humerothoracic elevation [deg]")
@@ -760,11 +745,11 @@ def _plot_jrf(result: LoadSharingResult, path: Path) -> Path:
                                            lambda p: p * weight / 100)).set_ylabel("[% BW]")
     ax.set_title(f"GH joint reaction, {_title(result)}")
     ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _plot_group_forces(result: LoadSharingResult, path: Path) -> Path:
-    plt = _pyplot()
+    plt = pyplot()
     groups, forces = result.groups, result.group_forces
     columns = 6
     rows = -(-len(groups) // columns)
@@ -782,11 +767,11 @@ def _plot_group_forces(result: LoadSharingResult, path: Path) -> Path:
     fig.supxlabel("humerothoracic elevation [deg]")
     fig.supylabel("muscle force [N]")
     fig.suptitle(f"Muscle group forces, {_title(result)}")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _plot_stability(result: LoadSharingResult, path: Path) -> Path:
-    plt = _pyplot()
+    plt = pyplot()
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.5))
     deg = np.degrees(result.elevation)
     left.plot(deg, result.stability_ratio, "k", lw=2)
@@ -811,4 +796,4 @@ def _plot_stability(result: LoadSharingResult, path: Path) -> Path:
     right.grid(alpha=0.3)
     right.legend(fontsize=8, loc="upper right")
     fig.suptitle(f"JRF intersection foci on the glenoid, {_title(result)}")
-    return _save(fig, path)
+    return save_figure(fig, path)

@@ -4,18 +4,33 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+
+def pyplot():
+    """matplotlib.pyplot on the Agg backend (no display), imported on first use so that the
+    command line starts fast."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_figure(fig, path: str | Path, dpi: int = 120) -> Path:
+    """Lay out, write and close a figure; returns its path."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    pyplot().close(fig)
+    return Path(path)
 
 
 def plot_moment_arms(result, path: str | Path) -> Path:
     """Per-string geometric (lines) and tendon-excursion (dots) moment arms, group mean bold."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = pyplot().subplots(figsize=(7, 4.5))
     deg = np.degrees(result.angles)
     for k, name in enumerate(result.strings):
         ax.plot(deg, result.moment_arms[:, k] * 1e3, lw=1, label=name)
@@ -26,7 +41,4 @@ def plot_moment_arms(result, path: str | Path) -> Path:
     ax.set_title(f"{result.muscle}: geometric (lines) vs tendon excursion (dots)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)

@@ -32,6 +32,7 @@ from .forward import ForwardResult
 from .inverse_dynamics import hand_point
 from .kinematics import Motion
 from .model import ShoulderModel, load_model
+from .plotting import pyplot, save_figure
 from .rhythm import PRESETS, preset_motion
 from .skeleton import Skeleton
 from .storage import Storage, write_storage
@@ -349,10 +350,7 @@ def write_outputs(runs: dict[str, GHRun], summary: dict, out: str | Path,
 
 
 def _figure(rows: int, columns: int, size: tuple[float, float]):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     return plt, *plt.subplots(rows, columns, figsize=size, squeeze=False)
 
@@ -367,10 +365,7 @@ def plot_hht(runs: dict[str, GHRun], path: Path) -> Path:
         ax.set_xlabel("humerothoracic elevation [deg]")
         ax.grid(alpha=0.3)
     axes[0, 0].set_ylabel("head centre, glenoid frame [mm]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_joint_force(runs: dict[str, GHRun], model: ShoulderModel, path: Path) -> Path:
@@ -389,10 +384,7 @@ def plot_joint_force(runs: dict[str, GHRun], model: ShoulderModel, path: Path) -
     right.set_ylabel("% body weight")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_pressure_maps(run: GHRun, model: ShoulderModel, path: Path) -> Path:

@@ -27,6 +27,7 @@ from .export import MJCF_FILE, export_model
 from .loadsharing import LoadSharing, LoadSharingResult
 from .model import ShoulderModel, load_model
 from .muscle_paths import MusclePaths
+from .plotting import pyplot, save_figure
 from .rhythm import preset_motion
 from .scaling import glenoid_angles, scale_model
 from .skeleton import Skeleton
@@ -313,10 +314,7 @@ def _subject_summary(subject: Subject) -> dict:
 
 
 def _plot(study: StudyResult, path: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for v in study.variants:
@@ -329,7 +327,4 @@ def _plot(study: StudyResult, path: Path) -> Path:
     ax.set_title(f"Scapular-plane abduction, SLS: {study.parameter.description}", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
