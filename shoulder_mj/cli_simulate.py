@@ -7,6 +7,7 @@ import argparse
 import sys
 import time
 
+from .cli_common import add_model_options, model_from_args
 from .contact import ContactParameters
 from .errors import InvalidParameterError
 from .rhythm import PRESETS
@@ -23,7 +24,6 @@ def _progress(started: float):
 
 
 def cmd_simulate(args: argparse.Namespace) -> None:
-    from .model import load_model
     from .simulate import simulate, summarise, write_outputs
 
     if args.strings is not None and not 1 <= args.strings <= 20:
@@ -37,7 +37,7 @@ def cmd_simulate(args: argparse.Namespace) -> None:
                               contact=ContactParameters(damping=SCENARIO_CONTACT.damping,
                                                         elements=args.elements),
                               window=None if args.window is None else tuple(args.window))
-    model = load_model(args.model)
+    model = model_from_args(args)
     runs = simulate(options, model, _progress(time.perf_counter()))
     summary = summarise(runs, options, model)
     for path in write_outputs(runs, summary, args.out, model, options).values():
@@ -60,6 +60,6 @@ def register(subparsers) -> None:
                    help="humeral head surface elements of the contact model")
     p.add_argument("--window", type=float, nargs=2, metavar=("START", "END"),
                    help="simulate only this part of the motion [s] (head seated at START)")
-    p.add_argument("--model", help="model data file (default: the built-in generic model)")
+    add_model_options(p)
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=cmd_simulate)
