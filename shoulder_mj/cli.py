@@ -6,7 +6,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +14,7 @@ from . import cli_kinematics, cli_loadsharing, cli_scaling, cli_simulate, cli_st
 from .cli_common import add_model_options, model_from_args, motion_from_argument
 from .errors import ShoulderModelError
 from .names import COORDINATES, EMG_MUSCLES
+from .textfiles import read_toml
 
 
 def _model(args):
@@ -23,10 +23,7 @@ def _model(args):
 
 def _string_counts(args) -> dict[str, int] | int | None:
     if getattr(args, "strings_file", None):
-        try:
-            table = tomllib.loads(Path(args.strings_file).read_text(encoding="utf-8"))
-        except (OSError, tomllib.TOMLDecodeError) as exc:
-            raise ShoulderModelError(f"{args.strings_file}: cannot read strings file: {exc}")
+        table = read_toml(args.strings_file, "strings file")
         return dict(table.get("strings", table))
     return getattr(args, "strings", None)
 
@@ -44,10 +41,7 @@ def _posture(args) -> np.ndarray:
     if args.posture in (None, "rest"):
         return q
     path = Path(args.posture)
-    try:
-        table = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise ShoulderModelError(f"{path}: cannot read posture: {exc}")
+    table = read_toml(path, "posture")
     for name, degrees in table.items():
         if name not in COORDINATES:
             raise ShoulderModelError(f"{path}: unknown coordinate '{name}'; known: "

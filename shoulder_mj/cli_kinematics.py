@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +12,7 @@ import numpy as np
 from .cli_common import add_model_options, model_from_args
 from .errors import InputFileError, InvalidParameterError
 from .names import COORDINATES
+from .textfiles import read_toml
 from .plotting import pyplot, save_figure
 
 _SPEC_TABLES = {  # TOML table [deg, deg/s, deg/s²] -> generate_motion keyword [rad, ...]
@@ -35,12 +35,7 @@ def motion_from_spec(path: str | Path, skeleton, duration: float | None = None,
     from .rhythm import PRESETS, preset_motion
 
     path = Path(path)
-    try:
-        spec = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise InputFileError(f"{path}: cannot read motion specification: {exc}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise InputFileError(f"{path}: invalid TOML: {exc}") from None
+    spec = read_toml(path, "motion specification")
     known = ("preset", *_SPEC_NUMBERS, *_SPEC_TABLES)
     for key, value in spec.items():
         if key not in known:
@@ -82,10 +77,7 @@ def read_weights(path: str | Path) -> dict[str, float]:
     from .inverse_kinematics import IK_LANDMARKS
 
     path = Path(path)
-    try:
-        table = tomllib.loads(path.read_text(encoding="utf-8")).get("weights")
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise InputFileError(f"{path}: cannot read weights: {exc}") from None
+    table = read_toml(path, "weights").get("weights")
     if not isinstance(table, dict):
         raise InputFileError(f"{path}: no [weights] table of landmark = weight")
     for code, weight in table.items():

@@ -20,6 +20,7 @@ from shoulder_mj.c3d import open_c3d
 from shoulder_mj.sampled import checked_samples
 from shoulder_mj.filtering import lowpass
 from shoulder_mj.names import LANDMARKS, read_name_mapping
+from shoulder_mj.textfiles import read_lines
 
 UNIT_SCALES: dict[str, float] = {"mm": 1e-3, "cm": 1e-2, "m": 1.0}
 """Length units accepted in marker files, as factors to [m]."""
@@ -175,10 +176,7 @@ def read_markers(path: str | Path, mapping: Mapping[str, str] | None = None) -> 
 def read_trc(path: str | Path) -> MarkerTrajectories:
     """Read a TRC file (tab-separated; DataRate, NumMarkers and Units from its header)."""
     path = Path(path)
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputFileError(f"{path}: cannot read TRC file: {exc}") from exc
+    lines = read_lines(path, "TRC file")
     if len(lines) < 5 or not lines[0].startswith("PathFileType"):
         raise InputFileError(f"{path}, line 1: not a TRC file (expected 'PathFileType' "
                              "and 5 header lines)")

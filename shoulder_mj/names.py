@@ -4,11 +4,11 @@ Kept in one place so that readers, the model and the exporters validate against 
 ``read_name_mapping`` reads the small TOML files that translate another lab's labels into them.
 """
 
-import tomllib
 from collections.abc import Sequence
 from pathlib import Path
 
 from shoulder_mj.errors import InputFileError
+from shoulder_mj.textfiles import read_toml
 
 LANDMARKS: tuple[str, ...] = (
     "IJ", "PX", "C7", "T8", "SC", "AC", "AA", "TS", "AI", "GH", "EM", "EL", "HU", "US", "RS",
@@ -109,13 +109,7 @@ def read_name_mapping(
     map to the same name; errors name the file (and the line, for TOML syntax errors).
     """
     path = Path(path)
-    try:
-        with path.open("rb") as f:
-            document = tomllib.load(f)
-    except OSError as exc:
-        raise InputFileError(f"{path}: cannot read mapping file: {exc}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise InputFileError(f"{path}: invalid TOML: {exc}") from None
+    document = read_toml(path, "mapping file")
     mapping = document.get(table)
     if not isinstance(mapping, dict):
         raise InputFileError(f"{path}: no [{table}] table (found: "

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from shoulder_mj.errors import InputFileError, InvalidParameterError
+from shoulder_mj.textfiles import read_lines
 
 _COUNT_KEYS = ("nRows", "nColumns")
 _RESERVED_KEYS = ("version", *_COUNT_KEYS, "inDegrees")
@@ -98,10 +99,7 @@ def in_radians(storage: Storage, angle_columns: Iterable[str]) -> Storage:
 def read_storage(path: str | Path) -> Storage:
     """Read a .mot / .sto file (ours or OpenSim's); errors name the file and line."""
     path = Path(path)
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputFileError(f"{path}: cannot read storage file: {exc}") from exc
+    lines = read_lines(path, "storage file")
     try:
         end = next(i for i, line in enumerate(lines) if line.strip() == "endheader")
     except StopIteration:

@@ -16,7 +16,6 @@ A subject file is flat TOML; every key is optional (omitted keys take the generi
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,6 +24,7 @@ from types import MappingProxyType
 from .errors import InputFileError, InvalidParameterError
 from .model import ShoulderModel, load_model
 from .names import MUSCLE_GROUPS
+from .textfiles import read_toml
 
 GENDERS: tuple[str, ...] = ("male", "female")
 HEIGHT_RANGE_M = (0.0, 2.5)  # exclusive low, inclusive high
@@ -103,12 +103,7 @@ def read_subject(path: str | Path, model: ShoulderModel | None = None) -> Subjec
     """Read and validate a subject TOML file; omitted keys take `model`'s subject values (the
     built-in generic model when None). Errors name the file and the field."""
     path = Path(path)
-    try:
-        table = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise InputFileError(f"{path}: cannot read subject file: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputFileError(f"{path}: not valid TOML: {exc}") from None
+    table = read_toml(path, "subject file")
     unknown = [key for key in table if key not in SUBJECT_KEYS]
     if unknown:
         raise InputFileError(f"{path}: unknown key{'s' if len(unknown) > 1 else ''} "
