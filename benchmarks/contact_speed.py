@@ -25,7 +25,7 @@ import numpy as np  # noqa: E402
 from scipy.optimize import brentq  # noqa: E402
 
 from shoulder_mj.contact import (ContactParameters, HumeralHeadContact,  # noqa: E402
-                                 axisymmetric_force)
+                                 axisymmetric_force, fossa_energy)
 from shoulder_mj.export import MJCF_GH6_FILE, export_model  # noqa: E402
 from shoulder_mj.forward import ForwardSimulation, PrescribedMotion, welded_model  # noqa: E402
 from shoulder_mj.model import load_model  # noqa: E402
@@ -84,23 +84,6 @@ def cost_table(glenoid) -> list[tuple]:
 
 def head_and_glenoid(glenoid) -> tuple[float, float]:
     return glenoid.humeral_head_radius, glenoid.glenoid_radius
-
-
-def fossa_energy(contact: HumeralHeadContact, depth: float) -> float:
-    """Stored energy [J] at penetration `depth` along the fossa axis, fossa window included:
-    Gauss–Legendre in the polar angle × midpoint in azimuth on the head, not the element rings."""
-    r_h, r_g = contact.head_radius, contact.glenoid_radius
-    d = depth + r_g - r_h
-    edge = np.arccos((r_g**2 - d * d - r_h**2) / (2.0 * d * r_h))
-    nodes, weights = np.polynomial.legendre.leggauss(160)
-    theta, phi = 0.5 * edge * (nodes + 1.0), (np.arange(960) + 0.5) * 2.0 * np.pi / 960
-    t, f = np.meshgrid(theta, phi, indexing="ij")
-    points = np.array([r_h * np.sin(t) * np.cos(f), r_h * np.sin(t) * np.sin(f),
-                       d + r_h * np.cos(t)]).reshape(3, -1)
-    radius = np.linalg.norm(points, axis=0)
-    window = contact.fossa_window(points / radius)[0]
-    area = (r_h**2 * np.sin(t) * 0.5 * edge * weights[:, None] * 2.0 * np.pi / 960).ravel()
-    return float(np.sum(window * contact.layer.energy(np.maximum(radius - r_g, 0.0)) * area))
 
 
 def quadrature_depth(contact: HumeralHeadContact, load: float) -> float:

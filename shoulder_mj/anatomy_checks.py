@@ -47,8 +47,7 @@ def check_paths(model: ShoulderModel, paths: MusclePaths, q: np.ndarray) -> Path
     rib_worst, head_worst = (-np.inf, ""), (-np.inf, "")
     arms = []
     for posture in q:
-        arms.append(paths.moment_arms(posture))
-        mujoco.mj_forward(m, d)
+        arms.append(paths.moment_arms(posture))  # also computes the wrapped paths in d
         for t, name in enumerate(paths.string_names):
             points = _string_segments(m, d, t)
             radial = np.linalg.norm((points - rib.center) / rib.semi_axes, axis=1)

@@ -376,3 +376,21 @@ def axisymmetric_force(layer: CartilageLayer, depth: float, head_radius: float,
     edge = np.arccos((r_g**2 - d * d - r_h**2) / (2.0 * d * r_h))
     return quad(integrand, 0.0, edge, epsabs=0.0, epsrel=1e-11, limit=200)[0]
 
+
+def fossa_energy(contact: HumeralHeadContact, depth: float) -> float:
+    """Stored energy [J] at penetration `depth` [m] along the fossa axis, fossa window included:
+    Gauss–Legendre in the polar angle × midpoint in azimuth on the head, independent of the
+    element rings (the reference for the windowed contact; its -dV/dδ is the normal force)."""
+    r_h, r_g = contact.head_radius, contact.glenoid_radius
+    d = depth + r_g - r_h
+    edge = np.arccos((r_g**2 - d * d - r_h**2) / (2.0 * d * r_h))
+    nodes, weights = np.polynomial.legendre.leggauss(160)
+    theta, phi = 0.5 * edge * (nodes + 1.0), (np.arange(960) + 0.5) * 2.0 * np.pi / 960
+    t, f = np.meshgrid(theta, phi, indexing="ij")
+    points = np.array([r_h * np.sin(t) * np.cos(f), r_h * np.sin(t) * np.sin(f),
+                       d + r_h * np.cos(t)]).reshape(3, -1)
+    radius = np.linalg.norm(points, axis=0)
+    window = contact.fossa_window(points / radius)[0]
+    area = (r_h**2 * np.sin(t) * 0.5 * edge * weights[:, None] * 2.0 * np.pi / 960).ravel()
+    return float(np.sum(window * contact.layer.energy(np.maximum(radius - r_g, 0.0)) * area))
+

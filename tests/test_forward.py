@@ -7,7 +7,8 @@ import pytest
 from scipy.optimize import brentq
 from scipy.spatial.transform import Rotation
 
-from shoulder_mj.contact import ContactParameters, HumeralHeadContact, axisymmetric_force
+from shoulder_mj.contact import (ContactParameters, HumeralHeadContact, axisymmetric_force,
+                                 fossa_energy)
 from shoulder_mj.errors import InvalidParameterError, SolverError
 from shoulder_mj.forward import (ContactForce, ForwardSimulation, PrescribedMotion,
                                  welded_model)
@@ -44,23 +45,6 @@ def press(simulation: ForwardSimulation, load: float, duration: float = 0.3):
     axes = glenoid_axes_in_world(simulation)
     simulation.data.xfrc_applied[simulation.contact_force.humerus, :3] = load * axes[:, 2]
     return simulation.run(duration, record_every=50)
-
-
-def fossa_energy(contact, depth: float) -> float:
-    """Stored energy [J] at penetration `depth` along the fossa axis, fossa window included, by a
-    Gauss–Legendre (polar angle) × midpoint (azimuth) rule on the head, independent of the
-    element rings."""
-    d = depth + R_G - R_H
-    edge = np.arccos((R_G**2 - d * d - R_H**2) / (2.0 * d * R_H))
-    nodes, weights = np.polynomial.legendre.leggauss(160)
-    theta, phi = 0.5 * edge * (nodes + 1.0), (np.arange(960) + 0.5) * 2.0 * np.pi / 960
-    t, f = np.meshgrid(theta, phi, indexing="ij")
-    points = np.array([R_H * np.sin(t) * np.cos(f), R_H * np.sin(t) * np.sin(f),
-                       d + R_H * np.cos(t)]).reshape(3, -1)
-    radius = np.linalg.norm(points, axis=0)
-    window = contact.fossa_window(points / radius)[0]
-    area = (R_H**2 * np.sin(t) * 0.5 * edge * weights[:, None] * 2.0 * np.pi / 960).ravel()
-    return float(np.sum(window * contact.layer.energy(np.maximum(radius - R_G, 0.0)) * area))
 
 
 def test_static_arm_weight_settles_on_the_analytic_penetration(exported, contact):
