@@ -1,0 +1,145 @@
+"""The compiled simulation step reproduces the pure-Python one it replaced (issue 16, speed).
+
+tests/data/forward_reference.npz holds short runs of the thesis scenario computed by the code
+before the speed-up (main at a8c3ee5: contact cap search, capsule and result assembly in
+numpy, the controller assembled in numpy every step): 300 six-DOF steps without the cone,
+150 with the cone, 150 3-DOF steps, every step recorded. The inputs are stored with them (the
+compiled MJCF strings, the motion's knots, the glenoid, PCSAs, specific tension, the contact
+and capsule parameters), so the comparison checks the simulation code alone, whatever later
+changes to the model data. Every recorded quantity must agree to 1e-9 (absolute, in SI units,
+relative for forces above 1 N).
+
+Regenerate (only with the code path of the reference, on purpose):
+    PYTHONPATH=<checkout> python tests/test_forward_reference.py --write
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from shoulder_mj.capsule import CapsuleParameters
+from shoulder_mj.contact import ContactParameters, HumeralHeadContact
+from shoulder_mj.kinematics import Motion
+from shoulder_mj.model import Glenoid, load_model
+from shoulder_mj.simulate import ScenarioOptions, scenario_model, scenario_motion
+from shoulder_mj.skeleton import Skeleton
+from shoulder_mj.tracking import GH_MUSCLES, MuscleTracking
+
+REFERENCE = Path(__file__).parent / "data" / "forward_reference.npz"
+CASES = {  # name: (gh, stability margin, steps)
+    "six_dof": ("6dof", None, 300),
+    "six_dof_cone": ("6dof", 0.15, 150),
+    "three_dof": ("3dof", None, 150),
+}
+WINDOW = (1.0, 1.6)  # [s] of the 7.2 s scapular abduction (about 25°-40° elevation)
+FIELDS = ("time", "positions", "velocities", "gh_translation", "contact_force",
+          "contact_moment", "contact_area", "max_pressure", "center_of_pressure", "max_strain",
+          "elastic_energy", "mechanical_energy", "dissipation", "tracking_error", "tensions",
+          "joint_reaction", "capsule_force")
+GLENOID_VECTORS = ("center", "inferior", "superior", "posterior", "anterior", "notch")
+GLENOID_SCALARS = ("humeral_head_radius", "glenoid_radius", "radius_inferior_superior",
+                   "radius_posterior_anterior")
+CONTACT = ("aggregate_modulus", "layer_thickness", "damping", "elements", "switch_width",
+           "strain_limit", "rim_width")
+CAPSULE = ("modulus", "thickness", "slack", "toe", "strings")
+
+
+def inputs_of_today() -> dict[str, np.ndarray]:
+    """The scenario's inputs from the model data and defaults of the running code."""
+    model = load_model()
+    options = ScenarioOptions(gh="6dof", window=WINDOW)
+    motion = scenario_motion(options, Skeleton(model))
+    contact = options.contact
+    stored = {"motion_time": motion.time, "motion_q": motion.q,
+              "specific_tension": np.array(model.specific_tension),
+              "muscles": np.array(GH_MUSCLES),
+              "pcsa": np.array([model.muscles[g].pcsa_cm2 for g in GH_MUSCLES]),
+              "contact": np.array([getattr(contact, k) for k in CONTACT], dtype=float),
+              "socket_depth": np.array(contact.socket_depth),
+              "capsule": np.array([getattr(contact.capsule, k) for k in CAPSULE], dtype=float)}
+    for name in GLENOID_VECTORS:
+        stored[f"glenoid_{name}"] = getattr(model.glenoid, name)
+    stored["glenoid_scalars"] = np.array([getattr(model.glenoid, k) for k in GLENOID_SCALARS])
+    for gh in ("6dof", "3dof"):
+        stored[f"xml_{gh}"] = np.array(_scenario_xml(model, gh == "6dof"))
+    return stored
+
+
+def _scenario_xml(model, six_dof: bool) -> str:
+    from shoulder_mj.export.mjcf import mjcf_string
+
+    return mjcf_string(model, model.string_counts(None), gh_translations=six_dof)
+
+
+def run_case(stored, gh: str, margin: float | None, steps: int, **controller) -> tuple:
+    """Seat the head at the window's start and run `steps` 1 ms steps, recording each; the
+    controller keyword arguments go to MuscleTracking (none for the reference)."""
+    model = load_model()
+    glenoid = Glenoid(**{k: np.asarray(stored[f"glenoid_{k}"]) for k in GLENOID_VECTORS},
+                      **dict(zip(GLENOID_SCALARS, map(float, stored["glenoid_scalars"]))))
+    muscles = dict(model.muscles)
+    for name, pcsa in zip(stored["muscles"], stored["pcsa"]):
+        muscles[str(name)] = dataclasses.replace(muscles[str(name)], pcsa_cm2=float(pcsa))
+    model = dataclasses.replace(model, glenoid=glenoid, muscles=muscles,
+                                specific_tension=float(stored["specific_tension"]))
+    spec = mujoco.MjSpec.from_string(str(stored[f"xml_{gh}"]))
+    mj_model = spec.compile()
+    mj_model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_LIMIT  # as scenario_model
+    q = np.asarray(stored["motion_q"])
+    motion = Motion(stored["motion_time"], q, np.zeros_like(q), np.zeros_like(q))
+    contact = None
+    if gh == "6dof":
+        values = dict(zip(CONTACT, stored["contact"].tolist()))
+        values["elements"] = int(values["elements"])
+        capsule = dict(zip(CAPSULE, stored["capsule"].tolist()))
+        capsule["strings"] = int(capsule["strings"])
+        contact = HumeralHeadContact(glenoid, ContactParameters(
+            **values, socket_depth=tuple(stored["socket_depth"].tolist()),
+            capsule=CapsuleParameters(**capsule)))
+    tracking = MuscleTracking(mj_model, model, motion, tuple(map(str, stored["muscles"])),
+                              stability_margin=margin, **controller)
+    simulation = tracking.simulation(contact)
+    tracking.start(simulation)
+    result = simulation.run(steps * mj_model.opt.timestep, 1)
+    return result, tracking.statistics
+
+
+def _write() -> None:
+    stored = inputs_of_today()
+    for name, (gh, margin, steps) in CASES.items():
+        result, statistics = run_case(stored, gh, margin, steps)
+        for field in FIELDS:
+            stored[f"{name}_{field}"] = getattr(result, field)
+        stored[f"{name}_iterations"] = np.array([statistics.solves, statistics.iterations])
+    REFERENCE.parent.mkdir(exist_ok=True)
+    np.savez_compressed(REFERENCE, **stored)
+
+
+@pytest.fixture(scope="module")
+def stored():
+    with np.load(REFERENCE) as data:
+        return dict(data)
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_runs_reproduce_the_reference_to_1e_9(stored, name):
+    gh, margin, steps = CASES[name]
+    result, statistics = run_case(stored, gh, margin, steps)
+    for field in FIELDS:
+        reference, value = stored[f"{name}_{field}"], getattr(result, field)
+        assert value.shape == reference.shape, field
+        scale = np.maximum(1.0, np.abs(np.nan_to_num(reference)))
+        error = np.nan_to_num(np.abs(value - reference) / scale, nan=np.inf)
+        error[np.isnan(value) & np.isnan(reference)] = 0.0
+        assert error.max() <= 1e-9, f"{name}.{field}: {error.max():.2e}"
+    assert statistics.solves == stored[f"{name}_iterations"][0]
+
+
+if __name__ == "__main__" and "--write" in sys.argv:
+    _write()
