@@ -39,8 +39,9 @@ LOADS = (35.7, 200.0, 660.0)  # arm weight; mid; thesis peak contact force at 90
 class AllElements(HumeralHeadContact):
     """The same contact scanning every element (no cap search), for comparison."""
 
-    def _search_cap(self, center, distance, rotation):
-        return np.array([0.0, 0.0, 1.0]), -2.0
+    def sums(self, translation, rotation=None, velocity=None, angular_velocity=None,
+             search=True):
+        return super().sums(translation, rotation, velocity, angular_velocity, search=False)
 
 
 def microseconds(function, repeat: int = 300) -> float:

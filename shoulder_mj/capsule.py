@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .contact_kernel import capsule_sums
 from .errors import InvalidParameterError
 
 
@@ -91,15 +92,10 @@ class Capsule:
         self.stiffness = parameters.modulus * area / self.rest_length  # k = E A / L₀ [N/m]
 
     def evaluate(self, translation: np.ndarray) -> CapsuleResult:
-        """Force, energy and tensions at head-centre translation [m] (glenoid frame)."""
+        """Force, energy and tensions at head-centre translation [m] (glenoid frame); the
+        string law is `contact_kernel.capsule_string` (module docstring)."""
         p = self.parameters
-        span = self.anchors - np.asarray(translation, dtype=float)[:, None]  # centre -> anchor
-        length = np.sqrt(np.einsum("ij,ij->j", span, span))
-        e = np.maximum(length - self.rest_length - p.slack, 0.0)
-        toe = e < p.toe
-        k = self.stiffness
-        tension = np.where(toe, k * e * e / (2.0 * p.toe), k * (e - 0.5 * p.toe))
-        energy = np.where(toe, k * e**3 / (6.0 * p.toe),
-                          k * (0.5 * e * e - 0.5 * p.toe * e + p.toe**2 / 6.0))
-        return CapsuleResult(force=span @ (tension / length), energy=float(energy.sum()),
-                             max_tension=float(tension.max()), taut=int(np.count_nonzero(e)))
+        values = capsule_sums(self.anchors, self.rest_length, self.stiffness, p.slack, p.toe,
+                              np.ascontiguousarray(translation, dtype=float))
+        return CapsuleResult(force=values[:3], energy=float(values[3]),
+                             max_tension=float(values[4]), taut=int(values[5]))

@@ -22,14 +22,13 @@ glenoid-sphere centre is (0, 0, -(r_g - r_h)), (r_g - r_h) lateral of GH (thesis
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
 from .capsule import Capsule, CapsuleParameters, CapsuleResult
-from .contact_kernel import (GAUSS_NODES, GAUSS_WEIGHTS, element_sums, layer_array,
+from .contact_kernel import (GAUSS_NODES, GAUSS_WEIGHTS, cap_rings, contact_sums, layer_array,
                              rising_energy, window_array)
 from .errors import InvalidParameterError
 from .model import Glenoid
@@ -158,31 +157,19 @@ class HeadSurface:
                    (band_area / counts)[ring])
 
     def cap(self, axis: np.ndarray, cos_half_angle: float) -> np.ndarray:
-        """Indices of the elements whose normal n satisfies n·axis > cos_half_angle (unit axis
-        at polar angle α, azimuth φ₀): only the rings within α ± the cap's half-angle, and on
-        each, cos θ_k cos α + sin θ_k sin α cos(φ - φ₀) > κ bounds φ to one arc in closed form.
-        Cost O(rings + elements in the cap), not O(all elements)."""
-        rings = len(self.ring_count)
-        polar = math.acos(min(max(axis[2], -1.0), 1.0))
-        half_angle = math.acos(min(max(cos_half_angle, -1.0), 1.0))
-        first = max(0, int((polar - half_angle) * rings / math.pi))
-        last = min(rings, math.ceil((polar + half_angle) * rings / math.pi) + 1)
-        m = self.ring_count[first:last]
-        if math.sin(polar) < 1e-12:  # axis at a pole: whole rings or nothing
-            bound = np.where(self.ring_cos[first:last] * axis[2] > cos_half_angle, -2.0, 2.0)
-        else:
-            bound = (cos_half_angle - self.ring_cos[first:last] * math.cos(polar)) \
-                / (self.ring_sin[first:last] * math.sin(polar))
-        # half-width of the arc; beyond π (whole ring) or negative (none) where |bound| ≥ 1
-        arc = np.where(bound <= -1.0, 4.0, np.where(bound >= 1.0, -1.0,
-                                                     np.arccos(np.clip(bound, -1.0, 1.0))))
-        phi0 = math.atan2(axis[1], axis[0])
-        lo = np.ceil(m * (phi0 - arc) / (2.0 * math.pi) - 0.5)  # φ_j = 2π (j + ½) / m_k
-        hi = np.floor(m * (phi0 + arc) / (2.0 * math.pi) - 0.5)
-        count = np.clip(hi - lo + 1.0, 0.0, m).astype(np.intp)
-        offset = np.repeat(np.cumsum(count) - count - lo.astype(np.intp), count)
-        return np.repeat(self.ring_start[first:last], count) \
-            + (np.arange(offset.size) - offset) % np.repeat(m, count)
+        """Indices of the elements whose normal n satisfies n·axis > cos_half_angle (unit axis),
+        found ring by ring in closed form (`contact_kernel.cap_rings`)."""
+        first, lo, count = cap_rings(self.ring_cos, self.ring_sin, self.ring_count,
+                                     np.ascontiguousarray(axis, dtype=float), cos_half_angle)
+        rings = np.arange(first, first + count.size)
+        within = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+        return np.repeat(self.ring_start[rings], count) \
+            + (np.repeat(lo, count) + within) % np.repeat(self.ring_count[rings], count)
+
+
+NO_CAPSULE = CapsuleResult(np.zeros(3), 0.0, 0.0, 0)
+"""The capsule state of a contact without capsule strings."""
+_IDENTITY, _ZERO = np.eye(3), np.zeros(3)
 
 
 @dataclass(frozen=True)
@@ -211,7 +198,7 @@ class ContactResult:
     elastic_energy: float
     dissipation: float
     elements: int
-    capsule: CapsuleResult = CapsuleResult(np.zeros(3), 0.0, 0.0, 0)
+    capsule: CapsuleResult = NO_CAPSULE
 
     @property
     def passive_force(self) -> np.ndarray:
@@ -308,72 +295,47 @@ class HumeralHeadContact:
         Per element: pressure w (p(u) + c H(u) u̇) along -ê (Eq 3.5 with a dissipative damping
         sign) plus the rim term -W(u) ∇w, so that the elastic force is -∇ of the stored energy.
         """
-        p = self.parameters
-        r_h, r_g = self.head_radius, self.glenoid_radius
         translation = np.asarray(translation, dtype=float)
-        capsule = CapsuleResult(np.zeros(3), 0.0, 0.0, 0) if self.capsule is None \
-            else self.capsule.evaluate(translation)
-        center = translation - self.glenoid_center
-        distance = float(np.sqrt(center @ center))
-        if distance + r_h <= r_g:
-            return self._no_contact(capsule)
-        rotation = np.eye(3) if rotation is None else np.ascontiguousarray(rotation, dtype=float)
-        velocity = np.zeros(3) if velocity is None else np.ascontiguousarray(velocity, float)
-        omega = np.zeros(3) if angular_velocity is None \
-            else np.ascontiguousarray(angular_velocity, float)
-
-        surface = self.surface
-        index = surface.cap(*self._search_cap(center, distance, rotation))
-        values, status = element_sums(
-            index, surface.normals, surface.areas, rotation, center, velocity, omega, r_h, r_g,
-            p.damping, self.layer.law, GAUSS_NODES, GAUSS_WEIGHTS, self._scale, p.rim_width)
+        capsule = NO_CAPSULE if self.capsule is None else self.capsule.evaluate(translation)
+        values, status = self.sums(translation, rotation, velocity, angular_velocity)
         if status < 2:  # no penetration, or only outside the socket
             return self._no_contact(capsule)
-        af = values[3:12].reshape(3, 3)  # Σ a_i f_iᵀ: the moment is its antisymmetric part
-        peak_point = self._on_glenoid(values[14:17])
-        deepest = float(values[21])
         return ContactResult(
-            force=values[:3].copy(),
-            moment=np.array([af[1, 2] - af[2, 1], af[2, 0] - af[0, 2], af[0, 1] - af[1, 0]]),
-            area=float(values[12]),
-            max_pressure=float(values[13]),
-            center_of_pressure=self._on_glenoid(values[17:20]) if values[20] > 0
-            else peak_point,
-            peak_pressure_point=peak_point,
-            penetration=deepest,
-            max_strain=deepest / p.layer_thickness,
-            elastic_energy=float(values[22]),
-            dissipation=float(values[23]),
-            elements=int(values[24]),
-            capsule=capsule,
-        )
+            force=values[:3], moment=values[32:35], area=float(values[12]),
+            max_pressure=float(values[13]), center_of_pressure=values[26:29],
+            peak_pressure_point=values[29:32], penetration=float(values[21]),
+            max_strain=float(values[21]) / self.parameters.layer_thickness,
+            elastic_energy=float(values[22]), dissipation=float(values[23]),
+            elements=int(values[24]), capsule=capsule)
 
-    def _search_cap(self, center: np.ndarray, distance: float,
-                    rotation: np.ndarray) -> tuple[np.ndarray, float]:
-        """The smaller of two head caps (axis in the humerus frame, cos of the half-angle) that
-        hold every element in contact: the penetration cap |c + r_h n| > r_g ⇔ n·ĉ > (r_g² - d²
-        - r_h²) / (2 d r_h), and the fossa cap: a point within the fossa cone (half-angle β,
-        sin β = largest socket radius / r_g) at |x| ≥ r_g has n·e_LM ≥ (r_g cos β - c·e_LM) / r_h.
-        """
-        r_h, r_g = self.head_radius, self.glenoid_radius
-        cos_penetration = (r_g**2 - distance**2 - r_h**2) / (2.0 * distance * r_h)
-        cos_fossa = (r_g * self._cos_fossa_cone - center[2]) / r_h
-        if cos_fossa > cos_penetration:
-            return rotation[2], cos_fossa  # e_LM in the humerus frame: row 2 of the rotation
-        return rotation.T @ (center / distance), cos_penetration
-
-    def _on_glenoid(self, direction: np.ndarray) -> np.ndarray:
-        """The glenoid-surface point in `direction` from the glenoid-sphere centre."""
-        return self.glenoid_center + self.glenoid_radius * direction / np.linalg.norm(direction)
+    def sums(self, translation: np.ndarray, rotation: np.ndarray | None = None,
+             velocity: np.ndarray | None = None, angular_velocity: np.ndarray | None = None,
+             search: bool = True) -> tuple[np.ndarray, int]:
+        """The cartilage and labrum sums of `evaluate` (arguments as there) from the compiled
+        kernel `contact_kernel.contact_sums` (its docstring lists the values), and its status:
+        0 no penetration, 1 penetration outside the socket only, 2 contact. search False: sum
+        over every head element instead of the cap that can touch (for comparison)."""
+        p, surface = self.parameters, self.surface
+        identity, zero = _IDENTITY, _ZERO
+        return contact_sums(
+            surface.ring_cos, surface.ring_sin, surface.ring_count, surface.ring_start,
+            surface.normals, surface.areas,
+            identity if rotation is None else np.ascontiguousarray(rotation, dtype=float),
+            np.asarray(translation, dtype=float) - self.glenoid_center,
+            zero if velocity is None else np.ascontiguousarray(velocity, dtype=float),
+            zero if angular_velocity is None
+            else np.ascontiguousarray(angular_velocity, dtype=float),
+            self.head_radius, self.glenoid_radius, self._cos_fossa_cone, p.damping,
+            self.layer.law, GAUSS_NODES, GAUSS_WEIGHTS, self._scale, p.rim_width,
+            self.glenoid_center, search)
 
     @cached_property
     def _cos_fossa_cone(self) -> float:
         return float(np.sqrt(1.0 - (self.socket_radii.max() / self.glenoid_radius) ** 2))
 
     def _no_contact(self, capsule: CapsuleResult) -> ContactResult:
-        zero = np.zeros(3)
-        return ContactResult(zero, zero.copy(), 0.0, 0.0, np.full(3, np.nan), np.full(3, np.nan),
-                             0.0, 0.0, 0.0, 0.0, 0, capsule)
+        return ContactResult(np.zeros(3), np.zeros(3), 0.0, 0.0, np.full(3, np.nan),
+                             np.full(3, np.nan), 0.0, 0.0, 0.0, 0.0, 0, capsule)
 
 
 def axisymmetric_force(layer: CartilageLayer, depth: float, head_radius: float,

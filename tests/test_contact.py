@@ -159,8 +159,7 @@ def test_penetration_sign_and_fossa_restriction(contact):
     # its penetration test (|ˢh| > r_g) is large: only the socket (fossa and labrum) counts
     assert contact.evaluate([-35e-3, 0.0, -10e-3]).elements == 0
     # elements searched stay within a few times those in contact, not the whole sphere
-    axis, cos_half = contact._search_cap(np.array([0, 0, 2.8e-3]), 2.8e-3, np.eye(3))
-    searched = contact.surface.cap(axis, cos_half).size
+    searched = contact.sums(np.array([0, 0, 2.8e-3]) + contact.glenoid_center)[0][25]
     assert searched < 2 * contact.evaluate([0.0, 0.0, 0.8e-3]).elements
     assert searched < 0.2 * contact.surface.areas.size
 
@@ -214,6 +213,73 @@ def test_without_labrum_and_capsule_equals_the_previous_model(generic_model):
             assert got == pytest.approx(want, rel=1e-9)
         assert r.elements == n
         assert np.all(r.capsule.force == 0.0) and r.passive_force == pytest.approx(force)
+
+
+def per_element_contact(contact: HumeralHeadContact, t, rotation, v, w) -> dict:
+    """The contact of `HumeralHeadContact.evaluate` written as array expressions over EVERY
+    head element with the layer and window laws (`CartilageLayer.pressure_and_energy`,
+    `fossa_window`): no cap search, no compiled loop; the oracle of the kernel."""
+    surface, p = contact.surface, contact.parameters
+    center = np.asarray(t) - contact.glenoid_center
+    arm = contact.head_radius * rotation @ surface.normals
+    points = arm + center[:, None]
+    radius = np.linalg.norm(points, axis=0)
+    u = np.maximum(radius - contact.glenoid_radius, 0.0)
+    direction = points / radius
+    window, gradient = contact.fossa_window(direction)
+    elastic, energy, switch = contact.layer.pressure_and_energy(u)
+    rate = (np.asarray(v) @ points + np.cross(center, w) @ arm) / radius
+    pressure = window * (elastic + p.damping * switch * rate)
+    area = surface.areas
+    rim = area * energy / radius
+    force = (rim * (gradient * direction[:2]).sum(0) - area * pressure) * direction
+    force[:2] -= rim * gradient
+    touching = (u > 0) & (window > 0)
+    load = area * np.maximum(pressure, 0.0) * (u > 0)
+    peak = np.argmax(np.where(u > 0, pressure, 0.0))
+    cop = (direction * load).sum(1)
+    return {"force": force.sum(1), "moment": np.cross(arm, force, axis=0).sum(1),
+            "area": (area * window * (u > 0)).sum(), "max_pressure": pressure[peak],
+            "peak_pressure_point": contact.glenoid_center + contact.glenoid_radius
+            * direction[:, peak],
+            "center_of_pressure": contact.glenoid_center + contact.glenoid_radius * cop
+            / np.linalg.norm(cop),
+            "penetration": (window * u).max(), "elastic_energy": (area * window * energy).sum(),
+            "dissipation": (area * window * p.damping * switch * rate**2).sum(),
+            "elements": int(np.count_nonzero(touching))}
+
+
+@pytest.mark.parametrize("socket_depth", [(9.0e-3, 5.0e-3), None])
+def test_compiled_evaluation_equals_the_per_element_laws(generic_model, socket_depth):
+    """The compiled contact (cap search, element loop and result assembly in one kernel)
+    against the per-element laws summed over the whole head in numpy, to 1e-9: inside the
+    fossa, on the labrum (rim terms), with sliding and spinning, for the scenario's mesh."""
+    contact = HumeralHeadContact(generic_model.glenoid, ContactParameters(
+        damping=1e6, elements=5000, socket_depth=socket_depth))
+    rng = np.random.default_rng(3)
+    states = [((0.2e-3, -0.1e-3, 0.35e-3), (0.1, 0.2, 0.3)),
+              ((1.5e-3, -1.2e-3, 0.1e-3), (-0.4, 0.9, 1.2)),
+              ((3.1e-3, 0.4e-3, -0.6e-3), (0.7, -0.5, 2.0)),
+              ((-2.4e-3, 1.9e-3, 0.2e-3), (2.0, 0.3, -1.0))]
+    checked = 0
+    for t, rv in states:
+        rotation = Rotation.from_rotvec(rv).as_matrix()
+        v, w = rng.normal(scale=3e-3, size=3), rng.normal(scale=0.5, size=3)
+        result, want = contact.evaluate(t, rotation, v, w), per_element_contact(
+            contact, t, rotation, v, w)
+        if want["elements"] == 0:
+            assert result.elements == 0
+            continue
+        checked += 1
+        scale = np.abs(want["force"]).max()
+        assert np.abs(result.force - want["force"]).max() <= 1e-9 * scale
+        assert np.abs(result.moment - want["moment"]).max() <= 1e-9 * scale * R_H
+        for name in ("area", "max_pressure", "penetration", "elastic_energy", "dissipation"):
+            assert getattr(result, name) == pytest.approx(want[name], rel=1e-9), name
+        for name in ("peak_pressure_point", "center_of_pressure"):
+            assert getattr(result, name) == pytest.approx(want[name], rel=0, abs=1e-12), name
+        assert result.elements == want["elements"]
+    assert checked >= 3
 
 
 def test_labrum_deepens_the_socket_to_the_cited_depth(generic_model):
