@@ -1,7 +1,8 @@
 """The shipped model files on their own (issue 13): every file loads in each tool that installs
 from PyPI (MuJoCo, Pinocchio, yourdfpy, pybullet, check_urdf from cmeel-urdfdom); the MJCFs
-simulate in plain MuJoCo (zero controls, then 10 s of random controls); the MuJoCo muscles give
-F_max at optimal length; the package's own uses are unaffected; an offscreen picture."""
+simulate in plain MuJoCo (zero controls, then 10 s of random controls); the passive joint stops
+are soft joint limits that hold the moment of shoulder_mj.passive (issue 11); the MuJoCo muscles
+give F_max at optimal length; the package's own uses are unaffected; an offscreen picture."""
 
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ from shoulder_mj.names import COORDINATES
 
 FILES = model_files()
 MJCFS = ("mjcf", "mjcf_gh6", "mjcf_muscles")
+STOP_JOINTS = ("elbow_flexion", "forearm_pronation")  # the model's passive stops
 MODEL_MASS = 4.3605  # [kg] clavicle + scapula + humerus + ulna + radius (Table 2.1, male)
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -76,19 +78,101 @@ def test_mjcf_simulates_natively(key):
     worst, slides = 0.0, 0.0
     slide_qpos = [m.joint(n).qposadr[0] for n in ("gh_tx", "gh_ty", "gh_tz")] \
         if key == "mjcf_gh6" else []
+    stops = [m.joint(n) for n in STOP_JOINTS]
+    stop_qpos = [j.qposadr[0] for j in stops]
+    stop_range = np.array([m.jnt_range[j.id] for j in stops])
+    past = np.zeros((len(stops), 2))  # [rad] furthest beyond each joint's lower, upper stop
     for k in range(round(10.0 / m.opt.timestep)):
         d.ctrl[:] = rng.uniform(low, high)
         mujoco.mj_step(m, d)
         if slide_qpos:
             slides = max(slides, np.abs(d.qpos[slide_qpos]).max())
+        q = d.qpos[stop_qpos]
+        past = np.maximum(past, np.column_stack([stop_range[:, 0] - q, q - stop_range[:, 1]]))
         if k % 20 == 0:
             worst = max(worst, np.abs(surface_distances(m, d)).max())
     assert all(w.number == 0 for w in d.warning), f"MuJoCo warnings {d.warning}"
     assert d.time > 10.9 and np.all(np.isfinite(d.qpos))
-    print(f"{key}: settled {settled} m, random controls |d| ≤ {worst} m, slides ≤ {slides} m")
-    bound = 0.015 if key == "mjcf_gh6" else 0.01  # measured 11.9 mm (gh6), 4.6 mm, 3 mm
+    past_deg = np.degrees(past.max(axis=1))
+    print(f"{key}: settled {settled} m, random controls |d| ≤ {worst} m, slides ≤ {slides} m, "
+          f"past the stops {dict(zip(STOP_JOINTS, past_deg.round(2).tolist()))} deg")
+    bound = 0.015 if key == "mjcf_gh6" else 0.01  # measured 7.1 mm (gh6), 3.1 mm, 2.9 mm
     assert worst < bound, f"random controls: TS/AI up to {worst} m off the ribcage"
     assert slides < 0.025, f"the humeral head left the glenoid by {slides} m"
+    # the stops hold: measured 11.9, 12.4, 1.9 deg past the elbow's (60 N m of the stop's
+    # spring at 12 deg), 9.8, 7.1, 0 past the forearm's (mjcf, gh6, muscles); with MuJoCo's
+    # default limits at the coordinate ranges before, 19.4 and 24.6 deg
+    assert past_deg[0] < 15.0 and past_deg[1] < 12.0, f"past the stops by {past_deg} deg"
+
+
+STOP_REST_CASES = [("elbow_flexion", "lower", 1.0), ("elbow_flexion", "lower", 3.0),
+                   ("elbow_flexion", "lower", 5.0), ("elbow_flexion", "upper", 3.0),
+                   ("forearm_pronation", "lower", 1.0), ("forearm_pronation", "lower", 5.0),
+                   ("forearm_pronation", "upper", 5.0)]
+
+
+@pytest.mark.parametrize("key", ("mjcf", "mjcf_gh6"))
+def test_stops_rest_where_passive_predicts(key, generic_model):
+    """Plain MuJoCo, zero tensions, gravity off, every joint's damping raised in memory only so
+    that the arm comes to rest (statics do not depend on it): a torque on the elbow (forearm)
+    that shoulder_mj.passive's stop balances 1, 3 or 5 deg past a limit leaves the joint at rest
+    where the stop's moment equals it to 1 % of K w (MuJoCo's impedance sigmoid against the
+    quintic step, within the transition w; measured 0.65 %), at the predicted angle to 0.01 deg
+    beyond the transition (measured < 1e-4 deg), the limit carrying the whole torque."""
+    m = mujoco.MjModel.from_xml_path(str(FILES[key]))
+    m.opt.gravity[:] = 0.0
+    m.dof_damping[:] = 1.0  # [N m s/rad]
+    stops = {s.coordinate: s for s in generic_model.joint_stops}
+    assert set(stops) == set(STOP_JOINTS)
+    for name, side, past_deg in STOP_REST_CASES:
+        stop, joint = stops[name], m.joint(name)
+        qpos, dof = joint.qposadr[0], joint.dofadr[0]
+        np.testing.assert_allclose(m.jnt_range[joint.id], [stop.lower, stop.upper], atol=1e-9)
+        limit = stop.lower if side == "lower" else stop.upper
+        target = limit + np.radians(past_deg) * (-1.0 if side == "lower" else 1.0)
+        torque = -float(stop.moment(target, 0.0))  # [N m] what the stop balances at target
+        d = mujoco.MjData(m)
+        mujoco.mj_resetDataKeyframe(m, d, m.key("rest").id)
+        d.qpos[qpos] = limit
+        d.qfrc_applied[dof] = torque
+        for _ in range(4000):
+            mujoco.mj_step(m, d)
+        rest = d.qpos[qpos]
+        where = f"{key} {name} {side} +{past_deg} deg"
+        assert all(w.number == 0 for w in d.warning), where
+        assert abs(d.qvel[dof]) < 1e-5 and np.abs(d.qvel).max() < 1e-3, where
+        assert d.qfrc_constraint[dof] == pytest.approx(-torque, rel=1e-4), where
+        error = abs(float(stop.moment(rest, 0.0)) + torque)
+        assert error < 0.01 * stop.stiffness * stop.transition, (where, error)
+        if np.radians(past_deg) > stop.transition:
+            assert abs(rest - target) < np.radians(0.01), (where, np.degrees(rest - target))
+
+
+def test_muscle_file_has_the_tension_files_stops():
+    """The MuJoCo-muscle file's stops are the 3-DOF tension file's: same inertia, same limit
+    parameters (its muscles' passive forces at zero excitation would confound a rest test)."""
+    tension, muscles = (mujoco.MjModel.from_xml_path(str(FILES[k]))
+                        for k in ("mjcf", "mjcf_muscles"))
+    for name in STOP_JOINTS:
+        a, b = tension.joint(name), muscles.joint(name)
+        for field in ("jnt_range", "jnt_solref", "jnt_solimp"):
+            np.testing.assert_array_equal(getattr(tension, field)[a.id],
+                                          getattr(muscles, field)[b.id])
+        assert tension.dof_invweight0[a.dofadr[0]] == pytest.approx(
+            muscles.dof_invweight0[b.dofadr[0]], rel=1e-12)
+
+
+def test_urdf_limits_are_the_mjcf_ranges(generic_model):
+    """Every URDF <limit> is the MJCF joint's range: the stops' angles for the elbow and
+    forearm, the coordinate ranges elsewhere."""
+    pm = pin.buildModelFromUrdf(str(FILES["urdf"]))
+    m = mujoco.MjModel.from_xml_path(str(FILES["mjcf"]))
+    stops = {s.coordinate: (s.lower, s.upper) for s in generic_model.joint_stops}
+    for c in generic_model.coordinates:
+        i = pm.joints[pm.getJointId(c.name)].idx_q
+        limits = [pm.lowerPositionLimit[i], pm.upperPositionLimit[i]]
+        np.testing.assert_allclose(limits, m.jnt_range[m.joint(c.name).id], atol=1e-9)
+        np.testing.assert_allclose(limits, stops.get(c.name, c.range), atol=1e-9)
 
 
 def test_muscles_give_max_force_at_optimal_length():

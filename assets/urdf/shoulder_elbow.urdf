@@ -6,7 +6,9 @@
   - the closed loops: the scapulothoracic constraints (TS and AI on their ribcage ellipsoids) and
     the GH joint's cartilage contact;
   - the muscles: their strings, via points, wrapping obstacles and Hill parameters are in the
-    <shoulder_mj version="1"> element below, which standard parsers ignore.
+    <shoulder_mj version="1"> element below, which standard parsers ignore;
+  - the passive end stops' moments: the elbow and forearm <limit>s are the stops' angles, the
+    stops' springs beyond them are soft joint limits in the MJCF files.
   For them, load the MJCF files next to this one (shoulder_elbow.xml: tendon equalities on the
   ribcage, spatial tendons and tension actuators; shoulder_elbow_muscles.xml: MuJoCo muscles;
   shoulder_elbow_gh6.xml: GH translations) or use the shoulder_mj package (pip install
@@ -212,7 +214,7 @@
     <parent link="ulna" />
     <child link="radius" />
     <axis xyz="0 0 1" />
-    <limit lower="-1.570796327" upper="1.570796327" effort="1000" velocity="20" />
+    <limit lower="-1.396263402" upper="1.396263402" effort="1000" velocity="20" />
   </joint>
   <link name="radius">
     <inertial>

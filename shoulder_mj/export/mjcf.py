@@ -1,20 +1,46 @@
 """MJCF export: hinge joints named as the coordinates, one spatial tendon and one tension (or
 MuJoCo muscle) actuator per string, landmark sites, ribcage ellipsoids, keyframe `rest` (issue 2,
 DESIGN.md), and the elements that make the file simulate on its own in plain MuJoCo (issue 13):
-the scapulothoracic gliding as two tendon equalities, limited GH slides, bone meshes."""
+the scapulothoracic gliding as two tendon equalities, limited GH slides, the passive joint stops
+as soft joint limits (issue 11), bone meshes."""
 
 from __future__ import annotations
 
+import copy
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ModelDataError
-from ..model import BODIES, PARENT, ShoulderModel
+from ..model import BODIES, PARENT, Coordinate, ShoulderModel
+from ..passive import JointStop
 from .strings import muscle_strings
 
 GH_ARMATURE = 1e-6  # [kg m²], ~0.03 % of the humerus axial inertia
+# Near the Z-Y-Z singularities (elevation 0 and 180°) plane and axial rotation turn the humerus
+# about nearly one axis: their difference has little more than the armature's inertia, and under
+# random controls it spun at 10³ rad/s (a radian per step) until the step diverged (bad QACC in
+# 7 of 20 seeds of the 3-DOF file's 10 s random-control test, 10 of 20 of the gh6 file's, seed 0
+# passing by chance). A viscous 0.003 N m s/rad on those two hinges, integrated implicitly,
+# damps that mode (0 of 50 seeds fail in either file; 0.001 still failed 4 of 20) and costs
+# 0.015 N m at 5 rad/s; more delays the MuJoCo-muscle file's girdle settling (1.2 mm off the
+# ribcage after 1 s at 0.01). The package's own simulations zero it (forward.package_dynamics).
+GH_SINGULAR_DAMPING = 0.003  # [N m s/rad] on gh_plane_of_elevation and gh_axial_rotation
+GH_SINGULAR_HINGES = ("gh_plane_of_elevation", "gh_axial_rotation")
+# The passive stops (shoulder_mj.passive) as MuJoCo soft joint limits at the stops' angles. A
+# limit violated by r > 0 and at rest carries f = k d(r)² r / (dmax² (1 - d(r)) w0) (MuJoCo's
+# soft-constraint equilibrium: f = K_ref d r / R with K_ref = k / dmax², R = (1 - d) w0 / d, w0 =
+# dof_invweight0), where solref = (-k, -b) sets k and b directly and solimp shapes the impedance
+# d(r) from d0 to dmax over the stop's transition w. With k = K (1 - dmax) w0 the moment is the
+# stop's K r beyond w; within w, MuJoCo's impedance sigmoid with STOP_IMPEDANCE_SHAPE follows
+# the quintic step to 0.7 % of K w (fitted once; docs/passive.md). A small dmax keeps the limit a
+# spring (the constraint takes only the fraction d of a sudden load rigidly). w0 is the written
+# file's: a model edited afterwards (joints welded, a mass added) has its stop stiffness scaled by
+# its new w0 / this w0 (MuJoCo scales soft constraints by the inverse inertia).
+STOP_IMPEDANCE = (1e-4, 0.05)  # d0 (MuJoCo's smallest), dmax
+STOP_IMPEDANCE_SHAPE = (0.2256, 2.3335)  # sigmoid midpoint, power
+STOP_DAMPING_RATIO = 1.0  # of the limit's reference dynamics r'' = -b r' - k r
 BONE_SEGMENTS = {  # visual capsules between landmarks (simple shapes)
     "thorax": [("IJ", "PX"), ("C7", "T8")],
     "clavicle": [("SC", "AC")],
@@ -147,11 +173,13 @@ def mjcf_string(model: ShoulderModel, counts: dict[str, int], gh_translations: b
             for c in model.coordinates:
                 if c.body == body:
                     joint = ET.SubElement(elem, "joint", name=c.name, type="hinge",
-                                          axis=num(c.axis), range=num(c.range))
+                                          axis=num(c.axis), range=num(joint_range(model, c)))
                     if c.name.startswith("gh_"):
                         # Z-Y-Z is singular with the arm hanging (plane and axial rotation share
                         # an axis): a tiny armature keeps forward dynamics regular there.
                         joint.set("armature", num(GH_ARMATURE))
+                    if c.name in GH_SINGULAR_HINGES:
+                        joint.set("damping", num(GH_SINGULAR_DAMPING))
                     if body in ("clavicle", "scapula"):
                         joint.set("stiffness", num(GIRDLE_STIFFNESS))
                         joint.set("damping", num(GIRDLE_DAMPING))
@@ -212,6 +240,7 @@ def mjcf_string(model: ShoulderModel, counts: dict[str, int], gh_translations: b
         ET.SubElement(spatial, "site", site=f"{string.name}_insertion")
         _actuator(actuator, string, actuators)
     _scapulothoracic_equalities(model, root, elements, tendon)
+    _joint_stops(model, root)
     keyframe = ET.SubElement(root, "keyframe")
     nq = len(model.coordinates) + (3 if gh_translations else 0)
     ET.SubElement(keyframe, "key", name="rest", qpos=num(np.zeros(nq)))
@@ -260,6 +289,46 @@ def _scapulothoracic_equalities(model: ShoulderModel, root: ET.Element,
         ET.SubElement(equality, "tendon", name=name, tendon1=name, polycoef="0 0 0 0 0",
                       solref=num(EQUALITY_SOLREF))
     root.insert(list(root).index(tendon) + 1, equality)
+
+
+def joint_range(model: ShoulderModel, coordinate: Coordinate) -> tuple[float, float]:
+    """The exported joint range [rad] (MJCF `range`, URDF `<limit>`): a stopped coordinate's
+    stop limits (shoulder_mj.passive), otherwise the coordinate's range."""
+    for stop in model.joint_stops:
+        if stop.coordinate == coordinate.name:
+            return stop.lower, stop.upper
+    return coordinate.range
+
+
+def stop_limit_parameters(stop: JointStop, invweight: float) -> tuple[np.ndarray, np.ndarray]:
+    """MJCF (solreflimit, solimplimit) of a stop's soft limit for a joint of MuJoCo weight
+    `invweight` (dof_invweight0 [1/(kg m²)]): static moment K r beyond the transition (comment
+    at STOP_IMPEDANCE)."""
+    d0, dmax = STOP_IMPEDANCE
+    k = stop.stiffness * (1.0 - dmax) * invweight
+    solref = np.array([-k, -2.0 * STOP_DAMPING_RATIO * np.sqrt(k)])
+    solimp = np.array([d0, dmax, stop.transition, *STOP_IMPEDANCE_SHAPE])
+    return solref, solimp
+
+
+def _joint_stops(model: ShoulderModel, root: ET.Element) -> None:
+    """solreflimit/solimplimit of every stopped joint (the range is already the stop's); the
+    joints' weights come from MuJoCo's compilation of the file without its meshes."""
+    if not model.joint_stops:
+        return
+    import mujoco
+
+    bare = copy.deepcopy(root)  # the meshes are files relative to the exported file
+    for parent, child in [(p, c) for p in bare.iter() for c in p
+                          if c.tag == "asset" or c.get("type") == "mesh"]:
+        parent.remove(child)
+    compiled = mujoco.MjModel.from_xml_string(ET.tostring(bare, encoding="unicode"))
+    joints = {j.get("name"): j for j in root.iter("joint")}
+    for stop in model.joint_stops:
+        dof = compiled.jnt_dofadr[compiled.joint(stop.coordinate).id]
+        solref, solimp = stop_limit_parameters(stop, float(compiled.dof_invweight0[dof]))
+        joints[stop.coordinate].set("solreflimit", num(solref))
+        joints[stop.coordinate].set("solimplimit", num(solimp))
 
 
 def _site(elements, frames, name, body, point, group="2") -> None:

@@ -11,7 +11,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ..model import BODIES, PARENT, ShoulderModel
-from .mjcf import num
+from .mjcf import joint_range, num
 from .strings import muscle_strings
 
 EXTENSION_VERSION = "1"
@@ -26,7 +26,9 @@ LIMITATIONS = """
   - the closed loops: the scapulothoracic constraints (TS and AI on their ribcage ellipsoids) and
     the GH joint's cartilage contact;
   - the muscles: their strings, via points, wrapping obstacles and Hill parameters are in the
-    <shoulder_mj version="1"> element below, which standard parsers ignore.
+    <shoulder_mj version="1"> element below, which standard parsers ignore;
+  - the passive end stops' moments: the elbow and forearm <limit>s are the stops' angles, the
+    stops' springs beyond them are soft joint limits in the MJCF files.
   For them, load the MJCF files next to this one (shoulder_elbow.xml: tendon equalities on the
   ribcage, spatial tendons and tension actuators; shoulder_elbow_muscles.xml: MuJoCo muscles;
   shoulder_elbow_gh6.xml: GH translations) or use the shoulder_mj package (pip install
@@ -71,7 +73,8 @@ def urdf_string(model: ShoulderModel, counts: dict[str, int], mesh_dir: str | No
             ET.SubElement(joint, "parent", link=parent)
             ET.SubElement(joint, "child", link=child)
             ET.SubElement(joint, "axis", xyz=num(c.axis))
-            ET.SubElement(joint, "limit", lower=num(c.range[0]), upper=num(c.range[1]),
+            lower, upper = joint_range(model, c)  # a stopped joint: its stops' angles
+            ET.SubElement(joint, "limit", lower=num(lower), upper=num(upper),
                           effort="1000", velocity="20")
             parent = child
         link = ET.SubElement(robot, "link", name=body)
