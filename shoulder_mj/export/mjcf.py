@@ -303,7 +303,7 @@ def joint_range(model: ShoulderModel, coordinate: Coordinate) -> tuple[float, fl
 def stop_limit_parameters(stop: JointStop, invweight: float) -> tuple[np.ndarray, np.ndarray]:
     """MJCF (solreflimit, solimplimit) of a stop's soft limit for a joint of MuJoCo weight
     `invweight` (dof_invweight0 [1/(kg m²)]): static moment K r beyond the transition (comment
-    at STOP_IMPEDANCE)."""
+    at STOP_IMPEDANCE). The stop's damping c is not written: the limit damps with its own b."""
     d0, dmax = STOP_IMPEDANCE
     k = stop.stiffness * (1.0 - dmax) * invweight
     solref = np.array([-k, -2.0 * STOP_DAMPING_RATIO * np.sqrt(k)])
