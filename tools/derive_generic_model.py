@@ -519,7 +519,41 @@ DROPPED_WRAPS = {"infsp_new_cylinder"}
 HUMERAL_HEAD_RADIUS = 0.022
 HEAD_WRAPS = {"DELT2": "Deltoid2_ellipsoid_DELT2", "DELT3": "delt3hum_ellipsoid_DELT3",
               "LAT1": "delt2hum_cylinder", "LAT2": "delt2hum_cylinder",
-              "LAT3": "delt2hum_cylinder", "INFSP": None, "TMIN": None}
+              "LAT3": "delt2hum_cylinder", "INFSP": None, "TMIN": None, "TMAJ": None}
+
+
+# Humeral insertions put where the TSM has them (Seth et al. 2019, whose attachments are Klein
+# Breteler et al. 1999's cadaver measurements), as positions [mm] in the humerus landmark frame
+# (origin GH, z GH - HU, x EL - EM made normal to z, y = z × x), read from the TSM's .osim in
+# OpenSim 4.6 through its markers gu/EpL/EpM (the humerus GH-HU is 284 mm in both models, so no
+# scaling). MoBL's humeral via points and humeral wraps of these muscles are dropped (the TSM
+# runs them straight to the insertion over thorax/scapula wraps; MoBL's other wraps are kept).
+# Reasons, humerothoracic moment arms against the TSM (benchmarks/moment_arms_tsm.txt):
+#   teres major: MoBL inserts 51 mm below GH behind a via point 14 mm medial, 6 mm posterior of
+#     the shaft: abduction arm -29/-37/-47/-49/-45 mm at 15/30/60/90/120° (TSM -29/-33/-36/-35/
+#     -29); lifting MoBL's points to the TSM's 39 mm height alone gave -15 at 15° (TSM -29).
+#     At the TSM's insertion, over the humeral head (HEAD_WRAPS; straight, the string crossed
+#     the head by 13 mm in flexion), it is within 1.3 mm of the TSM in abduction, flexion and
+#     axial rotation at 15-120°.
+TSM_HUMERAL_INSERTIONS = {"TMAJ": (-0.2, 4.1, -39.1)}
+
+
+def humerus_landmark_point(local_mm, lm: dict) -> np.ndarray:
+    """A point given [mm] in the humerus landmark frame (origin GH, z GH - HU, x EL - EM normal
+    to z, y = z × x), in the generic frame [m]."""
+    z = (lm["GH"] - lm["HU"]) / np.linalg.norm(lm["GH"] - lm["HU"])
+    x = lm["EL"] - lm["EM"]
+    x = (x - z * (x @ z)) / np.linalg.norm(x - z * (x @ z))
+    return lm["GH"] + 1e-3 * np.column_stack([x, np.cross(z, x), z]) @ np.asarray(local_mm)
+
+
+def with_tsm_insertion(items: list[dict], local_mm, lm: dict, obstacles: dict) -> list[dict]:
+    """The path with the TSM's humeral insertion, without MoBL's humeral via points and wraps."""
+    def on_humerus(item: dict) -> bool:
+        body = item["body"] if item["type"] == "site" else obstacles[item["obstacle"]]["body"]
+        return body == "humerus"
+    path = [i for i in items[1:-1] if not on_humerus(i)]
+    return [items[0], *path, dict(items[-1], point=humerus_landmark_point(local_mm, lm))]
 
 
 def with_head_wrap(items: list[dict], replaced: str | None, obstacles: dict,
@@ -569,6 +603,8 @@ def mobl_muscles(mobl: Mobl, scaler: Scaler, lm: dict) -> tuple[dict, dict]:
                 items.append(item)
         if CHAIN.index(items[0]["body"]) > CHAIN.index(items[-1]["body"]):
             items.reverse()  # origin = the proximal attachment
+        if mobl_name in TSM_HUMERAL_INSERTIONS:
+            items = with_tsm_insertion(items, TSM_HUMERAL_INSERTIONS[mobl_name], lm, obstacles)
         if mobl_name in HEAD_WRAPS:
             items = with_head_wrap(items, HEAD_WRAPS[mobl_name], obstacles, lm["GH"])
         first, last = items[0], items[-1]

@@ -120,7 +120,6 @@
             <geom name="wrap_elbow_pt_fcu_wrap" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.02042879331 -0.009791034004 -0.283964478" size="0.01463785482" />
             <geom name="wrap_elbowbicbrd_ellipsoid_wrap" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.06458709904 -0.007312898116 -0.2794497266" size="0.01463785482 0.09758569879" zaxis="0.9818607188 0.09044496409 0.1666410433" />
             <geom name="wrap_humeral_head" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0 0 0" size="0.022" />
-            <geom name="wrap_lat_tmaj2hh_sphere" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.004604099288 -0.001606639552 0.009220161196" size="0.02927570964" />
             <geom name="wrap_pec12hum_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0005385390863 0.0008868480754 -0.04962882401" size="0.008782712891 0.03415499458" zaxis="0.0498790059 -0.1009161355 -0.9936438086" />
             <geom name="wrap_pec1hh_ellipsoid_pecm1" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.002224034844 0.001304153045 -0.003839216015" size="0.02161962364" />
             <geom name="wrap_pec23hh_sphere" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.0009058032169 -0.008312554162 0.002205637397" size="0.01951713976" />
@@ -177,11 +176,8 @@
             <site name="subscapularis_2_insertion" pos="-0.01260512937 0.01451256226 0.007338016481" group="2" size="0.002" />
             <site name="subscapularis_3_insertion" pos="-0.01065922065 0.01782226243 0.004134998519" group="2" size="0.002" />
             <site name="teres_minor_1_insertion" pos="0.02187697542 -0.002600417612 -0.01131504224" group="2" size="0.002" />
-            <site name="teres_major_side2" pos="-0.01057500729 -0.01251069731 -0.02052659794" group="4" size="0.002" />
-            <site name="teres_major_via3" pos="-0.01376757564 -0.006440993389 -0.04927391693" group="2" size="0.002" />
-            <site name="teres_major_side4" pos="0.06527768607 0.06630298917 0.02633551276" group="4" size="0.002" />
-            <site name="teres_major_1_insertion" pos="-0.006725186003 0.01179520017 -0.05256130527" group="2" size="0.002" />
-            <site name="teres_major_2_insertion" pos="0.001128595767 0.00576692379 -0.05396771764" group="2" size="0.002" />
+            <site name="teres_major_1_insertion" pos="-0.004746426856 0.006166979455 -0.03886000253" group="2" size="0.002" />
+            <site name="teres_major_2_insertion" pos="0.004346426855 0.002033020546 -0.03933999747" group="2" size="0.002" />
             <site name="coracobrachialis_1_insertion" pos="-0.001040537938 0.00423058942 -0.1471592865" group="2" size="0.002" />
             <site name="triceps_long_via2" pos="-0.0223825409 -0.03461862753 -0.004444548778" group="2" size="0.002" />
             <site name="triceps_long_via3" pos="-0.003105858989 -0.02869782413 -0.1112449916" group="2" size="0.002" />
@@ -653,17 +649,13 @@
     <spatial name="teres_major_1">
       <site site="teres_major_1_origin" />
       <site site="teres_major_via1" />
-      <geom geom="wrap_lat_tmaj2hh_sphere" sidesite="teres_major_side2" />
-      <site site="teres_major_via3" />
-      <geom geom="wrap_tmaj_lathum_cylinder" sidesite="teres_major_side4" />
+      <geom geom="wrap_humeral_head" />
       <site site="teres_major_1_insertion" />
     </spatial>
     <spatial name="teres_major_2">
       <site site="teres_major_2_origin" />
       <site site="teres_major_via1" />
-      <geom geom="wrap_lat_tmaj2hh_sphere" sidesite="teres_major_side2" />
-      <site site="teres_major_via3" />
-      <geom geom="wrap_tmaj_lathum_cylinder" sidesite="teres_major_side4" />
+      <geom geom="wrap_humeral_head" />
       <site site="teres_major_2_insertion" />
     </spatial>
     <spatial name="coracobrachialis_1">

@@ -502,7 +502,6 @@
     <obstacle name="elbowbicbrd_ellipsoid_wrap" type="cylinder" link="humerus" radius="0.01463785482" xyz="0.06458709904 -0.007312898116 -0.2794497266" axis="0.9818607188 0.09044496409 0.1666410433" half_length="0.09758569879" />
     <obstacle name="fcr_torus_wrap" type="sphere" link="radius" radius="0.001806732537" xyz="0.04749111267 0.02723602255 -0.3084621571" />
     <obstacle name="humeral_head" type="sphere" link="humerus" radius="0.022" xyz="0 0 0" />
-    <obstacle name="lat_tmaj2hh_sphere" type="sphere" link="humerus" radius="0.02927570964" xyz="0.004604099288 -0.001606639552 0.009220161196" />
     <obstacle name="pec12hum_cylinder" type="cylinder" link="humerus" radius="0.008782712891" xyz="0.0005385390863 0.0008868480754 -0.04962882401" axis="0.0498790059 -0.1009161355 -0.9936438086" half_length="0.03415499458" />
     <obstacle name="pec1hh_ellipsoid_pecm1" type="sphere" link="humerus" radius="0.02161962364" xyz="-0.002224034844 0.001304153045 -0.003839216015" />
     <obstacle name="pec23hh_sphere" type="sphere" link="humerus" radius="0.01951713976" xyz="-0.0009058032169 -0.008312554162 0.002205637397" />
@@ -814,21 +813,17 @@
       <wrap obstacle="humeral_head" />
       <point kind="insertion" link="humerus" xyz="0.02187697542 -0.002600417612 -0.01131504224" />
     </muscle>
-    <muscle name="teres_major_1" group="teres_major" pcsa_cm2="12.88964285" max_force="425.5" optimal_fiber_length="0.1967164151" tendon_slack_length="0.008370911279" pennation="0" max_contraction_velocity="1.967164151">
+    <muscle name="teres_major_1" group="teres_major" pcsa_cm2="12.88964285" max_force="425.5" optimal_fiber_length="0.1700667201" tendon_slack_length="0.007236881706" pennation="0" max_contraction_velocity="1.700667201">
       <point kind="origin" link="scapula" xyz="-0.1281572936 -0.05709487662 -0.1254115742" />
       <point kind="via" link="scapula" xyz="-0.09818996416 -0.04827724038 -0.1286461867" />
-      <wrap obstacle="lat_tmaj2hh_sphere" sidesite="-0.01057500729 -0.01251069731 -0.02052659794" />
-      <point kind="via" link="humerus" xyz="-0.01376757564 -0.006440993389 -0.04927391693" />
-      <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.06527768607 0.06630298917 0.02633551276" />
-      <point kind="insertion" link="humerus" xyz="-0.006725186003 0.01179520017 -0.05256130527" />
+      <wrap obstacle="humeral_head" />
+      <point kind="insertion" link="humerus" xyz="-0.004746426856 0.006166979455 -0.03886000253" />
     </muscle>
-    <muscle name="teres_major_2" group="teres_major" pcsa_cm2="12.88964285" max_force="425.5" optimal_fiber_length="0.1967164151" tendon_slack_length="0.008370911279" pennation="0" max_contraction_velocity="1.967164151">
+    <muscle name="teres_major_2" group="teres_major" pcsa_cm2="12.88964285" max_force="425.5" optimal_fiber_length="0.1700667201" tendon_slack_length="0.007236881706" pennation="0" max_contraction_velocity="1.700667201">
       <point kind="origin" link="scapula" xyz="-0.1290909502 -0.04327505678 -0.1311683845" />
       <point kind="via" link="scapula" xyz="-0.09818996416 -0.04827724038 -0.1286461867" />
-      <wrap obstacle="lat_tmaj2hh_sphere" sidesite="-0.01057500729 -0.01251069731 -0.02052659794" />
-      <point kind="via" link="humerus" xyz="-0.01376757564 -0.006440993389 -0.04927391693" />
-      <wrap obstacle="tmaj_lathum_cylinder" sidesite="0.06527768607 0.06630298917 0.02633551276" />
-      <point kind="insertion" link="humerus" xyz="0.001128595767 0.00576692379 -0.05396771764" />
+      <wrap obstacle="humeral_head" />
+      <point kind="insertion" link="humerus" xyz="0.004346426855 0.002033020546 -0.03933999747" />
     </muscle>
     <muscle name="coracobrachialis_1" group="coracobrachialis" pcsa_cm2="19.62982036" max_force="648" optimal_fiber_length="0.07003882316" tendon_slack_length="0.1071182001" pennation="0" max_contraction_velocity="0.7003882316">
       <point kind="origin" link="scapula" xyz="-0.02605494638 0.0332427565 -0.03634056557" />
