@@ -1,6 +1,7 @@
 """SLS vs EALS (synthetic EMG) for forward flexion and scapular-plane abduction with 2 kg in the
 hand and the elbow flexed 90° (the thesis's EMG trials, section 6.2.2), and the generic
-abduction joint reaction at 20/60/90/120/150° (issue 5 closing numbers).
+abduction joint reaction at 20/60/90/120/148° with the elbow extended, unloaded and with 2 kg in
+the hand, without reserves (issue 5 and issue 11 closing numbers).
 
     python benchmarks/loadsharing_scenarios.py
 """
@@ -38,6 +39,19 @@ def describe(label: str, result) -> str:
             f"{s['stability_ratio_max']:.2f}{eps}")
 
 
+def jrf_table(result) -> None:
+    elevation = np.degrees(result.elevation)
+    for angle in (20, 60, 90, 120, 148):
+        i = int(np.argmin(np.abs(elevation - angle)))
+        share = 100 * result.jrf[i] / result.body_weight
+        print(f"  {angle:3d}°  {result.jrf[i]:6.0f} N  {share:5.1f} % BW")
+
+
+def elbow_muscles(model) -> list[str]:
+    """Groups inserting on the forearm: every muscle crossing the elbow."""
+    return [g for g, m in model.muscles.items() if m.insertion.body in ("ulna", "radius")]
+
+
 def main() -> None:
     warnings.simplefilter("ignore", RuntimeWarning)
     model = load_model()
@@ -45,15 +59,18 @@ def main() -> None:
     paths = MusclePaths.from_file(export_model(model, "out/loadsharing_scenarios")[MJCF_FILE])
     generic = LoadSharing(model, paths, skeleton)
     motion = preset_motion("scapular-abduction", skeleton=skeleton)
-    result = generic.sls(motion.time, motion.q, motion.qdot, motion.qddot)
-    elevation = np.degrees(result.elevation)
-    print("Generic scapular-plane abduction, SLS, no load (humerothoracic elevation):")
-    for angle in (20, 60, 90, 120, 150):
-        i = int(np.argmin(np.abs(elevation - angle)))
-        share = 100 * result.jrf[i] / result.body_weight
-        print(f"  {angle:3d}°  {result.jrf[i]:6.0f} N  {share:5.1f} % BW")
-    print(describe("  whole motion", result))
+    args = (motion.time, motion.q, motion.qdot, motion.qddot)
     loaded = LoadSharing(model, paths, skeleton, hand_load_kg=2.0)
+    for label, sharing in (("no load", generic), ("2 kg in the hand", loaded)):
+        result = sharing.sls(*args, strict=False)
+        solved = sum(status == "solved" for status in result.status)
+        print(f"Generic scapular-plane abduction, elbow extended, SLS without reserves, {label}: "
+              f"{solved}/{len(result.status)} frames solved (humerothoracic elevation):")
+        jrf_table(result)
+        print(describe("  whole motion", result))
+        print("  largest force of a muscle crossing the elbow: " + ", ".join(
+            f"{g} {group_force(result, g).max():.1f} N" for g in elbow_muscles(model)
+            if group_force(result, g).max() > 1.0))
     for name in ("sagittal-flexion", "scapular-abduction"):
         motion = preset_motion(name, skeleton=skeleton)
         q = motion.q.copy()

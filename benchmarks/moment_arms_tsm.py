@@ -51,6 +51,7 @@ CLAVICLE = ("clav_prot", "clav_elev")
 SCAPULA = ("scapula_abduction", "scapula_elevation", "scapula_upward_rot", "scapula_winging")
 GH = ("plane_elv", "shoulder_elv", "axial_rot")
 STEP = 1e-3  # [rad] central-difference rotation
+GH_WEIGHT = 1e-2  # [1/m] of the GH position against the scapula orientation (below)
 
 
 def unit(v: np.ndarray) -> np.ndarray:
@@ -136,6 +137,13 @@ class Tsm:
         errors = [self.solve(CLAVICLE, lambda p: unit(p["AC"] - p["SC"]) - target_clavicle)]
         target = scapula_frame(ours)
         errors.append(self.solve(SCAPULA, lambda p: (scapula_frame(p) - target).ravel()))
+        # four coordinates for three orientation degrees of freedom: of the orientations that
+        # match, the one with GH nearest ours relative to SC (weighted so little that the
+        # orientation stays matched)
+        gh = ours["GH"] - ours["SC"]
+        self.solve(SCAPULA, lambda p: np.concatenate([(scapula_frame(p) - target).ravel(),
+                                                      GH_WEIGHT * (p["GH"] - p["SC"] - gh)]))
+        errors.append(float(np.abs(scapula_frame(self.points()) - target).max()))
         target = humerus_frame(ours)
         best = None  # GH from a few starts: the Y-X-Y GH has branches (negative elevation)
         for plane in (0.0, np.pi / 4, np.pi / 2):

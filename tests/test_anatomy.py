@@ -81,11 +81,11 @@ def test_glenohumeral_moment_arms_in_published_bands(paths, muscle, coordinate, 
 # Elbow flexion, forearm neutral (Pigeon 1996; Ramsay 2009): (muscle, angle°, band mm)
 ELBOW_TOLERANCE_MM = 10.0
 KNOWN_DEVIATION = pytest.mark.xfail(strict=True, reason=(
-    "MoBL's elbow paths about MoBL's flexion axis give about 0 mm at full extension "
-    "(biceps -0.7, brachioradialis 3.4 mm), not the published 12-20 mm"))
+    "MoBL's brachioradialis path about MoBL's flexion axis gives 3.4 mm at full extension, not "
+    "the published 15-25 mm (the biceps, -0.7 mm before, wraps an elbow cylinder since issue 11)"))
 ELBOW = [
     ("biceps_long", 60, (34, 42)), ("biceps_long", 90, (45, 48)),
-    pytest.param("biceps_long", 0, (12, 15), marks=KNOWN_DEVIATION),
+    ("biceps_long", 0, (12, 15)), ("biceps_short", 0, (12, 15)),
     ("brachialis", 0, (5, 16)), ("brachialis", 60, (19, 23)), ("brachialis", 90, (27, 30)),
     # at 90°: Pigeon 1996 / Ramsay 2009 54-69 mm, Murray et al. 2000 mean peak 77 mm
     ("brachioradialis", 60, (36, 52)), ("brachioradialis", 90, (54, 77)),

@@ -10,6 +10,9 @@ import pytest
 from shoulder_mj.humerothoracic import HumerothoracicMomentArms, elevation_axis
 from shoulder_mj.muscle_paths import MusclePaths
 from shoulder_mj.names import COORDINATES
+from shoulder_mj.rhythm import preset_motion, scapular_plane
+from shoulder_mj.skeleton import Skeleton
+from tests.test_anatomy import frame_at
 
 GH_HINGES = ("gh_plane_of_elevation", "gh_elevation", "gh_axial_rotation")
 @pytest.fixture(scope="module")
@@ -53,3 +56,69 @@ def test_elevation_axis_raises_the_arm():
     for plane in (0.0, 0.6, np.pi / 2):
         h = np.array([np.cos(plane), np.sin(plane), 0.0])
         assert np.cross(elevation_axis(plane), [0.0, 0.0, -1.0]) @ h == pytest.approx(1.0)
+
+
+# Seth et al. 2019 thoracoscapular model (TSM), OpenSim 4.6, posed on this model's landmark
+# frames at the same postures (benchmarks/moment_arms_tsm.py; output moment_arms_tsm.txt):
+# group-mean moment arms [mm] at humerothoracic 15/30/60/90/120°, per motion and axis
+# ("elevation": abduction in the scapular plane, flexion in the sagittal plane).
+TSM_ANGLES = (15, 30, 60, 90, 120)
+TSM = {
+    "teres_major": {
+        ("scapular-abduction", "elevation"): (-29.3, -32.9, -36.4, -35.0, -29.0),
+        ("scapular-abduction", "external_rotation"): (-2.0, -2.4, -3.0, -3.0, -2.6),
+        ("sagittal-flexion", "elevation"): (-36.2, -38.5, -38.0, -31.8, -21.8),
+        ("sagittal-flexion", "external_rotation"): (-1.1, -0.9, -0.4, -0.1, 0.2)},
+    "teres_minor": {
+        ("scapular-abduction", "elevation"): (-9.6, -9.7, -9.1, -7.5, -4.9),
+        ("scapular-abduction", "external_rotation"): (17.7, 18.7, 19.4, 18.1, 14.7),
+        ("sagittal-flexion", "elevation"): (-2.3, -5.9, -12.7, -16.9, -17.7),
+        ("sagittal-flexion", "external_rotation"): (17.0, 17.3, 15.9, 12.0, 6.6)},
+    "pectoralis_major_clavicular": {
+        ("scapular-abduction", "elevation"): (-12.9, -10.3, -3.6, 4.0, 12.0),
+        ("scapular-abduction", "external_rotation"): (-5.8, -5.2, -3.6, -1.9, -0.0),
+        ("sagittal-flexion", "elevation"): (26.2, 24.1, 13.8, -2.1, -14.7),
+        ("sagittal-flexion", "external_rotation"): (-6.8, -7.4, -8.8, -9.8, -9.7)},
+    "pectoralis_major_sternal": {
+        ("scapular-abduction", "elevation"): (-13.5, -13.6, -11.3, -6.2, 0.9),
+        ("scapular-abduction", "external_rotation"): (-7.3, -7.4, -6.6, -4.7, -2.0),
+        ("sagittal-flexion", "elevation"): (10.3, 5.1, -5.6, -12.7, -15.0),
+        ("sagittal-flexion", "external_rotation"): (-7.5, -8.1, -9.1, -9.6, -9.7)},
+    "latissimus_dorsi_iliac": {
+        ("scapular-abduction", "elevation"): (-23.3, -38.8, -50.0, -46.3, -35.1),
+        ("scapular-abduction", "external_rotation"): (-1.5, -2.3, -3.1, -2.9, -2.4),
+        ("sagittal-flexion", "elevation"): (-21.5, -38.0, -50.0, -46.7, -35.4),
+        ("sagittal-flexion", "external_rotation"): (0.5, 1.1, 1.4, 1.4, 1.1)},
+}
+TSM_BAND_MM = 10.0
+LATISSIMUS_PATH = pytest.mark.xfail(strict=True, reason=(
+    "MoBL's iliac latissimus runs from near the lumbar midline over the scapula's inferior angle "
+    "(a via point; the muscle runs over the angle, Paksoy et al. 2024), the TSM's straight up the "
+    "lateral thorax: 12.9 mm more adduction arm at 30° abduction, 10.3 mm more extension arm at "
+    "15° flexion; the TSM's insertion made it worse (docs/passive.md)"))
+
+
+@pytest.fixture(scope="module")
+def standard_arms(generic_model, paths):
+    """{(motion, axis): {muscle: (5,) group means [mm]}} at TSM_ANGLES."""
+    skeleton = Skeleton(generic_model)
+    arms = HumerothoracicMomentArms(paths)
+    groups = np.array([n.rsplit("_", 1)[0] for n in paths.string_names])
+    out = {}
+    for motion, plane in (("scapular-abduction", scapular_plane(skeleton)),
+                          ("sagittal-flexion", np.pi / 2)):
+        q = preset_motion(motion, samples=151, skeleton=skeleton).q
+        rows = [arms(q[frame_at(151, a)], elevation_axis(plane)) for a in TSM_ANGLES]
+        for k, axis in enumerate(("elevation", "external_rotation")):
+            out[motion, axis] = {m: 1e3 * np.array([r[k][groups == m].mean() for r in rows])
+                                 for m in TSM}
+    return out
+
+
+@pytest.mark.parametrize("muscle", [
+    "teres_major", "teres_minor", "pectoralis_major_clavicular", "pectoralis_major_sternal",
+    pytest.param("latissimus_dorsi_iliac", marks=LATISSIMUS_PATH)])
+def test_moment_arms_within_10_mm_of_the_tsm(standard_arms, muscle):
+    for key, theirs in TSM[muscle].items():
+        ours = standard_arms[key][muscle]
+        assert np.abs(ours - theirs).max() <= TSM_BAND_MM, (key, ours.round(1), theirs)

@@ -150,7 +150,7 @@ def test_extended_elbow_is_carried_by_its_stop(generic_model, skeleton, paths, a
     """Scapular-plane abduction with the elbow extended, without reserves: every frame solves,
     the stop takes the elbow's flexion torque (the muscles' elbow moment plus the stop reaction
     is τ_ID) and the muscles that cross only the elbow stay below 50 N (measured: 6.8 N
-    unloaded, 23.7 N with 2 kg)."""
+    unloaded, 23.7 N with 2 kg, before issue 11's biceps elbow wrap)."""
     sharing = LoadSharing(generic_model, paths, skeleton, hand_load_kg=load)
     result = sharing.sls(abduction.time, abduction.q, abduction.qdot, abduction.qddot)
     assert set(result.status) == {"solved"}
@@ -159,8 +159,27 @@ def test_extended_elbow_is_carried_by_its_stop(generic_model, skeleton, paths, a
     muscles = np.einsum("nk,nk->n", mech.moment_arms[:, ELBOW], result.forces)
     np.testing.assert_allclose(muscles + stop_moment[:, ELBOW], mech.dynamics.torques[:, ELBOW],
                                atol=1e-6)
-    assert np.all(stop_moment[:, ELBOW] > 0.0)  # the extension stop pushes toward flexion
+    assert np.all(stop_moment[:, ELBOW] >= 0.0)  # the extension stop pushes toward flexion
+    # it carries the flexion torque the muscles leave: unloaded, on 28 of 31 frames (near the
+    # hanging arm, frames 1-3, the biceps' 13.5 mm elbow arm at extension covers all of it)
+    assert np.mean(stop_moment[:, ELBOW] > 0.0) > 0.85
     groups = list(result.groups)
     elbow_only = [groups.index(g) for g in elbow_only_groups(generic_model)]
     assert len(elbow_only) >= 6
     assert result.group_forces[:, elbow_only].max() < 50.0
+
+
+def test_unloaded_abduction_recruits_no_elbow_muscle_above_50_n(generic_model, skeleton, paths):
+    """The standard unloaded scapular abduction (151 frames, SLS, no reserves): every muscle
+    crossing the elbow, the biceps and triceps long heads included, stays ≤ 50 N (issue 11;
+    measured 33.7 N biceps long, 37.6 N triceps long; before the biceps' elbow wrap, with about
+    0 mm elbow moment arm at extension, 91 and 58 N biceps long and short)."""
+    motion = preset_motion("scapular-abduction", samples=151, skeleton=skeleton)
+    result = LoadSharing(generic_model, paths, skeleton).sls(
+        motion.time, motion.q, motion.qdot, motion.qddot)
+    assert set(result.status) == {"solved"}
+    crossing = [g for g, m in generic_model.muscles.items()
+                if m.insertion.body in ("ulna", "radius")]
+    assert {"biceps_long", "biceps_short", "triceps_long", "brachialis"} <= set(crossing)
+    forces = result.group_forces[:, [list(result.groups).index(g) for g in crossing]]
+    assert forces.max() <= 50.0, dict(zip(crossing, forces.max(axis=0).round(1)))

@@ -519,7 +519,8 @@ DROPPED_WRAPS = {"infsp_new_cylinder"}
 HUMERAL_HEAD_RADIUS = 0.022
 HEAD_WRAPS = {"DELT2": "Deltoid2_ellipsoid_DELT2", "DELT3": "delt3hum_ellipsoid_DELT3",
               "LAT1": "delt2hum_cylinder", "LAT2": "delt2hum_cylinder",
-              "LAT3": "delt2hum_cylinder", "INFSP": None, "TMIN": None, "TMAJ": None}
+              "LAT3": "delt2hum_cylinder", "INFSP": None, "TMIN": None,
+              "TMAJ": None}
 
 
 # Humeral insertions put where the TSM has them (Seth et al. 2019, whose attachments are Klein
@@ -528,14 +529,53 @@ HEAD_WRAPS = {"DELT2": "Deltoid2_ellipsoid_DELT2", "DELT3": "delt3hum_ellipsoid_
 # OpenSim 4.6 through its markers gu/EpL/EpM (the humerus GH-HU is 284 mm in both models, so no
 # scaling). MoBL's humeral via points and humeral wraps of these muscles are dropped (the TSM
 # runs them straight to the insertion over thorax/scapula wraps; MoBL's other wraps are kept).
-# Reasons, humerothoracic moment arms against the TSM (benchmarks/moment_arms_tsm.txt):
-#   teres major: MoBL inserts 51 mm below GH behind a via point 14 mm medial, 6 mm posterior of
-#     the shaft: abduction arm -29/-37/-47/-49/-45 mm at 15/30/60/90/120° (TSM -29/-33/-36/-35/
-#     -29); lifting MoBL's points to the TSM's 39 mm height alone gave -15 at 15° (TSM -29).
-#     At the TSM's insertion, over the humeral head (HEAD_WRAPS; straight, the string crossed
-#     the head by 13 mm in flexion), it is within 1.3 mm of the TSM in abduction, flexion and
-#     axial rotation at 15-120°.
-TSM_HUMERAL_INSERTIONS = {"TMAJ": (-0.2, 4.1, -39.1)}
+# A string's force on the arm acts at its first humeral point, so MoBL's via points, not its
+# insertions, set these moment arms. Humerothoracic moment arms [mm] at 15/30/60/90/120° against
+# the TSM (benchmarks/moment_arms_tsm.txt; tests/test_humerothoracic.py asserts ≤ 10 mm):
+#   teres major: MoBL's via point 14 mm medial and 6 mm behind the shaft, about 53 mm below GH:
+#     abduction -29/-37/-47/-49/-45 (TSM -29/-33/-36/-35/-29), flexion 12 mm too large from
+#     90°; lifting MoBL's points to the TSM's 39 mm height alone gave -15 at 15°. Now within
+#     1.3 mm of the TSM in abduction, flexion and rotation, over the humeral head (HEAD_WRAPS;
+#     straight, the string crossed the head by 13 mm in flexion).
+#   teres minor: abduction -17.6 at 15° (TSM -9.6), flexion 9.6 mm off at 120°; now within
+#     2.2 mm. The TSM's point lies 21.3 mm from GH, inside this model's 22 mm head sphere: it
+#     is moved radially to 1 mm outside it (on the greater tubercle's surface).
+#   pectoralis major clavicular: MoBL's via point over the front of the head (20 mm anterior,
+#     20 mm below GH): flexion 11.6/8.9/1.6 (TSM 26.2/24.1/13.8), abduction 12 mm too large at
+#     15-30°; now within 5.2 mm.
+#   pectoralis major sternal: MoBL's via point 39 mm below GH: flexion -31.6 at 90° (TSM
+#     -12.7), rotation 10-12 mm too internal; now within 8.4 mm (its thoracic via point stays).
+TSM_HUMERAL_INSERTIONS = {"TMAJ": (-0.2, 4.1, -39.1), "TMIN": (11.2, -15.9, -8.8),
+                          "PECM1": (-1.0, 9.9, -42.3), "PECM2": (-2.1, 10.0, -26.4)}
+
+
+# The biceps over the front of the elbow: a cylinder on the humerus about the elbow flexion axis
+# (through HU along EL - EM) with a sidesite in front of it. Published biceps moment arms at full
+# extension are 12-15 mm (Pigeon et al. 1996; Murray et al. 2000; tests/test_anatomy.py band): the
+# tendon crosses the joint in front of the brachialis and capsule. MyoArm's long head has no
+# elbow wrap (MoBL's conditional via point BIClong-P9 is not in the MJCF) and the short head's
+# ellipsoid sits on the lateral epicondyle: -0.7 / -2.0 mm at extension, so the biceps' shoulder
+# action cost nothing at the elbow (unloaded abduction recruited them to 91 / 58 N with every
+# other elbow muscle at 0). The listed MoBL wrap is replaced (None: added before the forearm).
+BICEPS_ELBOW_RADIUS = 0.0135  # [m] the middle of the 12-15 mm band
+ELBOW_WRAPS = {"BIClong": None, "BICshort": "Elbow_BIC_BRD_ellipsoid_BICshort"}
+
+
+def with_elbow_wrap(items: list[dict], replaced: str | None, obstacles: dict,
+                    lm: dict) -> list[dict]:
+    """The path over the anterior elbow cylinder (in place of `replaced`, or before the first
+    forearm point)."""
+    axis = (lm["EL"] - lm["EM"]) / np.linalg.norm(lm["EL"] - lm["EM"])
+    front = humerus_landmark_point((0.0, 30.0, 0.0), lm) - lm["GH"]  # 30 mm anterior, ⊥ shaft
+    obstacles["biceps_elbow"] = {
+        "type": "cylinder", "body": "humerus", "center": lm["HU"], "axis": axis,
+        "radius": BICEPS_ELBOW_RADIUS, "half_length": 0.03,
+        "source": "cylinder about the elbow flexion axis, radius = biceps moment arm at full "
+                  "extension 12-15 mm (Pigeon et al. 1996; Murray et al. 2000)"}
+    wrap = {"type": "wrap", "obstacle": "biceps_elbow", "sidesite": lm["HU"] + front}
+    kept = [i for i in items if i.get("obstacle") != (replaced or "").lower()]
+    k = next(n for n, i in enumerate(kept) if i.get("body") in ("ulna", "radius"))
+    return kept[:k] + [wrap] + kept[k:]
 
 
 def humerus_landmark_point(local_mm, lm: dict) -> np.ndarray:
@@ -553,7 +593,11 @@ def with_tsm_insertion(items: list[dict], local_mm, lm: dict, obstacles: dict) -
         body = item["body"] if item["type"] == "site" else obstacles[item["obstacle"]]["body"]
         return body == "humerus"
     path = [i for i in items[1:-1] if not on_humerus(i)]
-    return [items[0], *path, dict(items[-1], point=humerus_landmark_point(local_mm, lm))]
+    local = np.asarray(local_mm, float)
+    outside = 1e3 * HUMERAL_HEAD_RADIUS + 1.0  # [mm] on the head's surface, not inside it
+    if np.linalg.norm(local) < outside:
+        local *= outside / np.linalg.norm(local)
+    return [items[0], *path, dict(items[-1], point=humerus_landmark_point(local, lm))]
 
 
 def with_head_wrap(items: list[dict], replaced: str | None, obstacles: dict,
@@ -607,6 +651,8 @@ def mobl_muscles(mobl: Mobl, scaler: Scaler, lm: dict) -> tuple[dict, dict]:
             items = with_tsm_insertion(items, TSM_HUMERAL_INSERTIONS[mobl_name], lm, obstacles)
         if mobl_name in HEAD_WRAPS:
             items = with_head_wrap(items, HEAD_WRAPS[mobl_name], obstacles, lm["GH"])
+        if mobl_name in ELBOW_WRAPS:
+            items = with_elbow_wrap(items, ELBOW_WRAPS[mobl_name], obstacles, lm)
         first, last = items[0], items[-1]
         nxt = next(i for i in items[1:] if i["type"] == "site")
         prev = next(i for i in reversed(items[:-1]) if i["type"] == "site")

@@ -67,7 +67,7 @@
                 <geom name="wrap_sup_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.009016223907 0.01301108319 -0.06682211557" size="0.009635906865 0.02408976716" zaxis="0.3699867788 -0.06185065824 -0.9269758787" />
                 <site name="biceps_short_via6" pos="-0.007355518603 0.03463088647 -0.04482814903" group="2" size="0.002" />
                 <site name="biceps_short_1_insertion" pos="0.0006380215334 0.0220972501 -0.05941565486" group="2" size="0.002" />
-                <site name="biceps_long_via9" pos="-0.005778588273 0.03442133292 -0.04908359648" group="2" size="0.002" />
+                <site name="biceps_long_via10" pos="-0.005778588273 0.03442133292 -0.04908359648" group="2" size="0.002" />
                 <site name="biceps_long_1_insertion" pos="0.0006380215329 0.0220972501 -0.05941565486" group="2" size="0.002" />
                 <site name="brachioradialis_via2" pos="0.05419436176 -0.001913489515 -0.1655903086" group="2" size="0.002" />
                 <site name="brachioradialis_1_insertion" pos="0.07005445082 0.005614552905 -0.2771789271" group="2" size="0.002" />
@@ -112,16 +112,14 @@
             <site name="landmark_EM" pos="-0.04054468004 0 -0.2869336365" rgba="0.1 0.3 0.9 1" />
             <site name="landmark_EL" pos="0.04054468004 0 -0.2805239906" rgba="0.1 0.3 0.9 1" />
             <site name="landmark_HU" pos="0 0 -0.2837288136" rgba="0.1 0.3 0.9 1" />
+            <geom name="wrap_biceps_elbow" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0 0 -0.2837288136" size="0.0135 0.03" zaxis="0.9968905682 0 0.07879844605" />
             <geom name="wrap_biclong_ellipsoid_biclong" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.001563638388 0.003175635768 0.001458156763" size="0.01951713976" />
             <geom name="wrap_delt1hh_ellipsoid_delt1" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.008944106914 -0.02705311158 -0.00708334805" size="0.02900832482" />
             <geom name="wrap_delt2hum_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.005104745921 -0.0005573125578 -0.09336687395" size="0.01063684117 0.1171028385" zaxis="0.06094695371 -0.04401620356 -0.9971700169" />
-            <geom name="wrap_elbow_bic_brd_ellipsoid_bicshort" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.04186956171 -0.005258084648 -0.2821715526" size="0.01589270932" />
             <geom name="wrap_elbow_pt_ecrl_wrap" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.01698416531 -0.01188045016 -0.2921039633" size="0.02634813867" />
             <geom name="wrap_elbow_pt_fcu_wrap" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.02042879331 -0.009791034004 -0.283964478" size="0.01463785482" />
             <geom name="wrap_elbowbicbrd_ellipsoid_wrap" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.06458709904 -0.007312898116 -0.2794497266" size="0.01463785482 0.09758569879" zaxis="0.9818607188 0.09044496409 0.1666410433" />
             <geom name="wrap_humeral_head" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0 0 0" size="0.022" />
-            <geom name="wrap_pec12hum_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.0005385390863 0.0008868480754 -0.04962882401" size="0.008782712891 0.03415499458" zaxis="0.0498790059 -0.1009161355 -0.9936438086" />
-            <geom name="wrap_pec1hh_ellipsoid_pecm1" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.002224034844 0.001304153045 -0.003839216015" size="0.02161962364" />
             <geom name="wrap_pec23hh_sphere" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.0009058032169 -0.008312554162 0.002205637397" size="0.01951713976" />
             <geom name="wrap_subscap_ellipsoid_subsc" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.005894627341 0.002976718401 -0.003382083181" size="0.01675829447" />
             <geom name="wrap_supsp_ellipsoid_supsp" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0.001644836689 0.001164981084 0.008058773163" size="0.0197270466" />
@@ -129,14 +127,10 @@
             <geom name="wrap_tmaj_lathum_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.00349442184 -4.688645658e-05 -0.04342733574" size="0.006830998915 0.01951713976" zaxis="0.0735093948 -0.08834550398 -0.9933737669" />
             <geom name="wrap_tri_cylinder" type="cylinder" group="3" rgba="0.2 0.8 0.8 0.25" pos="-0.398634416 0.01684242348 -0.3024300017" size="0.01561371181 0.04879284939" zaxis="0.9817786692 -0.05281926079 0.1825397776" />
             <geom name="wrap_trilonghh_ellipsoid_trilong" type="sphere" group="3" rgba="0.2 0.8 0.8 0.25" pos="0 0 0" size="0.01951713976" />
-            <site name="pectoralis_major_clavicular_side2" pos="-0.002667267316 0.002150839607 -0.02486983037" group="4" size="0.002" />
-            <site name="pectoralis_major_clavicular_via3" pos="0.009601152172 0.01967325735 -0.01954973866" group="2" size="0.002" />
-            <site name="pectoralis_major_clavicular_1_insertion" pos="0.009906534542 0.01006285075 -0.04075947173" group="2" size="0.002" />
-            <site name="pectoralis_major_sternal_via4" pos="0.003276603804 0.01910830568 -0.03921895917" group="2" size="0.002" />
-            <site name="pectoralis_major_sternal_side5" pos="0.08895982069 0.08619383102 0.04006626692" group="4" size="0.002" />
-            <site name="pectoralis_major_sternal_1_insertion" pos="0.01775363917 0.01651405517 -0.03843360377" group="2" size="0.002" />
-            <site name="pectoralis_major_sternal_2_insertion" pos="0.0100480848 0.01106138521 -0.04173403132" group="2" size="0.002" />
-            <site name="pectoralis_major_sternal_3_insertion" pos="0.002342530421 0.005608715244 -0.04503445887" group="2" size="0.002" />
+            <site name="pectoralis_major_clavicular_1_insertion" pos="-0.001000000001 0.0099 -0.0423" group="2" size="0.002" />
+            <site name="pectoralis_major_sternal_1_insertion" pos="0.004139759084 0.01745925923 -0.02407086749" group="2" size="0.002" />
+            <site name="pectoralis_major_sternal_2_insertion" pos="-0.002100000001 0.01 -0.0264" group="2" size="0.002" />
+            <site name="pectoralis_major_sternal_3_insertion" pos="-0.008339759085 0.002540740767 -0.02872913251" group="2" size="0.002" />
             <site name="pectoralis_major_ribs_via4" pos="-0.001521124003 0.0147246978 -0.0444714358" group="2" size="0.002" />
             <site name="pectoralis_major_ribs_1_insertion" pos="0.0116459204 0.01791584518 -0.04036485613" group="2" size="0.002" />
             <site name="pectoralis_major_ribs_2_insertion" pos="0.007834554284 0.004105048568 -0.04480730874" group="2" size="0.002" />
@@ -175,7 +169,7 @@
             <site name="subscapularis_1_insertion" pos="-0.01455103809 0.01120286209 0.01054103444" group="2" size="0.002" />
             <site name="subscapularis_2_insertion" pos="-0.01260512937 0.01451256226 0.007338016481" group="2" size="0.002" />
             <site name="subscapularis_3_insertion" pos="-0.01065922065 0.01782226243 0.004134998519" group="2" size="0.002" />
-            <site name="teres_minor_1_insertion" pos="0.02187697542 -0.002600417612 -0.01131504224" group="2" size="0.002" />
+            <site name="teres_minor_1_insertion" pos="0.01206732778 -0.01713129569 -0.009481471829" group="2" size="0.002" />
             <site name="teres_major_1_insertion" pos="-0.004746426856 0.006166979455 -0.03886000253" group="2" size="0.002" />
             <site name="teres_major_2_insertion" pos="0.004346426855 0.002033020546 -0.03933999747" group="2" size="0.002" />
             <site name="coracobrachialis_1_insertion" pos="-0.001040537938 0.00423058942 -0.1471592865" group="2" size="0.002" />
@@ -197,7 +191,7 @@
             <site name="biceps_short_via2" pos="-0.007039593735 0.009715712988 -0.07453915296" group="2" size="0.002" />
             <site name="biceps_short_via3" pos="-0.004657517672 0.01438913302 -0.1189897832" group="2" size="0.002" />
             <site name="biceps_short_via4" pos="0.002234730446 0.01857017285 -0.171699035" group="2" size="0.002" />
-            <site name="biceps_short_side5" pos="-0.005577659064 0.01010643879 -0.2700904873" group="4" size="0.002" />
+            <site name="biceps_short_side5" pos="0 0.03 -0.2837288136" group="4" size="0.002" />
             <site name="biceps_long_side2" pos="0.002309531196 0.0229388999 0.01033353401" group="4" size="0.002" />
             <site name="biceps_long_via3" pos="0.008163666229 0.01878096052 0.02026152892" group="2" size="0.002" />
             <site name="biceps_long_via4" pos="0.01309316234 0.02246602758 -0.004958366496" group="2" size="0.002" />
@@ -205,6 +199,7 @@
             <site name="biceps_long_via6" pos="0.002115744274 0.008743078656 -0.07569268748" group="2" size="0.002" />
             <site name="biceps_long_via7" pos="0.006082444165 0.01384809114 -0.1185231071" group="2" size="0.002" />
             <site name="biceps_long_via8" pos="0.002234730446 0.01857017285 -0.171699035" group="2" size="0.002" />
+            <site name="biceps_long_side9" pos="0 0.03 -0.2837288136" group="4" size="0.002" />
             <site name="brachialis_1_origin" pos="0.004002346593 0.002881747807 -0.1697959425" group="2" size="0.002" />
             <site name="brachialis_side1" pos="0.02912350763 0.01165784383 -0.2529675227" group="4" size="0.002" />
             <site name="brachioradialis_1_origin" pos="0.009910050326 -0.01415871636 -0.19428994" group="2" size="0.002" />
@@ -426,35 +421,24 @@
     <spatial name="pectoralis_major_clavicular_1">
       <site site="pectoralis_major_clavicular_1_origin" />
       <site site="pectoralis_major_clavicular_via1" />
-      <geom geom="wrap_pec1hh_ellipsoid_pecm1" sidesite="pectoralis_major_clavicular_side2" />
-      <site site="pectoralis_major_clavicular_via3" />
       <site site="pectoralis_major_clavicular_1_insertion" />
     </spatial>
     <spatial name="pectoralis_major_sternal_1">
       <site site="pectoralis_major_sternal_1_origin" />
       <geom geom="wrap_thorax_ellipsoid_pecm2" sidesite="pectoralis_major_sternal_side1" />
       <site site="pectoralis_major_sternal_via2" />
-      <geom geom="wrap_tmaj_lat_pec_corbhh_sphere" />
-      <site site="pectoralis_major_sternal_via4" />
-      <geom geom="wrap_pec12hum_cylinder" sidesite="pectoralis_major_sternal_side5" />
       <site site="pectoralis_major_sternal_1_insertion" />
     </spatial>
     <spatial name="pectoralis_major_sternal_2">
       <site site="pectoralis_major_sternal_2_origin" />
       <geom geom="wrap_thorax_ellipsoid_pecm2" sidesite="pectoralis_major_sternal_side1" />
       <site site="pectoralis_major_sternal_via2" />
-      <geom geom="wrap_tmaj_lat_pec_corbhh_sphere" />
-      <site site="pectoralis_major_sternal_via4" />
-      <geom geom="wrap_pec12hum_cylinder" sidesite="pectoralis_major_sternal_side5" />
       <site site="pectoralis_major_sternal_2_insertion" />
     </spatial>
     <spatial name="pectoralis_major_sternal_3">
       <site site="pectoralis_major_sternal_3_origin" />
       <geom geom="wrap_thorax_ellipsoid_pecm2" sidesite="pectoralis_major_sternal_side1" />
       <site site="pectoralis_major_sternal_via2" />
-      <geom geom="wrap_tmaj_lat_pec_corbhh_sphere" />
-      <site site="pectoralis_major_sternal_via4" />
-      <geom geom="wrap_pec12hum_cylinder" sidesite="pectoralis_major_sternal_side5" />
       <site site="pectoralis_major_sternal_3_insertion" />
     </spatial>
     <spatial name="pectoralis_major_ribs_1">
@@ -696,7 +680,7 @@
       <site site="biceps_short_via2" />
       <site site="biceps_short_via3" />
       <site site="biceps_short_via4" />
-      <geom geom="wrap_elbow_bic_brd_ellipsoid_bicshort" sidesite="biceps_short_side5" />
+      <geom geom="wrap_biceps_elbow" sidesite="biceps_short_side5" />
       <site site="biceps_short_via6" />
       <site site="biceps_short_1_insertion" />
     </spatial>
@@ -710,7 +694,8 @@
       <site site="biceps_long_via6" />
       <site site="biceps_long_via7" />
       <site site="biceps_long_via8" />
-      <site site="biceps_long_via9" />
+      <geom geom="wrap_biceps_elbow" sidesite="biceps_long_side9" />
+      <site site="biceps_long_via10" />
       <site site="biceps_long_1_insertion" />
     </spatial>
     <spatial name="brachialis_1">

@@ -489,6 +489,7 @@
     <ellipsoid name="thorax_ellipsoid_TS" link="thorax" center="0.003137686346 -0.02539664116 -0.1638834344" semi_axes="0.2073208942 0.153042497 0.2186347419" />
     <ellipsoid name="thorax_ellipsoid_AI" link="thorax" center="0.003137686346 -0.02539664116 -0.1638834344" semi_axes="0.1754598391 0.1211814419 0.1867736868" />
     <glenoid link="scapula" humeral_head_radius="0.03" glenoid_radius="0.032" radius_inferior_superior="0.0195" radius_posterior_anterior="0.0145" />
+    <obstacle name="biceps_elbow" type="cylinder" link="humerus" radius="0.0135" xyz="0 0 -0.2837288136" axis="0.9968905682 0 0.07879844605" half_length="0.03" />
     <obstacle name="biclong_ellipsoid_biclong" type="sphere" link="humerus" radius="0.01951713976" xyz="0.001563638388 0.003175635768 0.001458156763" />
     <obstacle name="delt1hh_ellipsoid_delt1" type="sphere" link="humerus" radius="0.02900832482" xyz="-0.008944106914 -0.02705311158 -0.00708334805" />
     <obstacle name="delt2hum_cylinder" type="cylinder" link="humerus" radius="0.01063684117" xyz="0.005104745921 -0.0005573125578 -0.09336687395" axis="0.06094695371 -0.04401620356 -0.9971700169" half_length="0.1171028385" />
@@ -496,14 +497,11 @@
     <obstacle name="ecrb_torus_wrap" type="sphere" link="radius" radius="0.002408976716" xyz="0.05927449607 -0.01765871226 -0.3162819047" />
     <obstacle name="ecrl_torus_wrap" type="sphere" link="radius" radius="0.009635906865" xyz="0.07081605127 -0.02033838544 -0.3156875926" />
     <obstacle name="ecu_torus_wrap" type="sphere" link="radius" radius="0.003613465074" xyz="0.00204572208 -0.007691737506 -0.3081672003" />
-    <obstacle name="elbow_bic_brd_ellipsoid_bicshort" type="sphere" link="humerus" radius="0.01589270932" xyz="0.04186956171 -0.005258084648 -0.2821715526" />
     <obstacle name="elbow_pt_ecrl_wrap" type="sphere" link="humerus" radius="0.02634813867" xyz="0.01698416531 -0.01188045016 -0.2921039633" />
     <obstacle name="elbow_pt_fcu_wrap" type="sphere" link="humerus" radius="0.01463785482" xyz="-0.02042879331 -0.009791034004 -0.283964478" />
     <obstacle name="elbowbicbrd_ellipsoid_wrap" type="cylinder" link="humerus" radius="0.01463785482" xyz="0.06458709904 -0.007312898116 -0.2794497266" axis="0.9818607188 0.09044496409 0.1666410433" half_length="0.09758569879" />
     <obstacle name="fcr_torus_wrap" type="sphere" link="radius" radius="0.001806732537" xyz="0.04749111267 0.02723602255 -0.3084621571" />
     <obstacle name="humeral_head" type="sphere" link="humerus" radius="0.022" xyz="0 0 0" />
-    <obstacle name="pec12hum_cylinder" type="cylinder" link="humerus" radius="0.008782712891" xyz="0.0005385390863 0.0008868480754 -0.04962882401" axis="0.0498790059 -0.1009161355 -0.9936438086" half_length="0.03415499458" />
-    <obstacle name="pec1hh_ellipsoid_pecm1" type="sphere" link="humerus" radius="0.02161962364" xyz="-0.002224034844 0.001304153045 -0.003839216015" />
     <obstacle name="pec23hh_sphere" type="sphere" link="humerus" radius="0.01951713976" xyz="-0.0009058032169 -0.008312554162 0.002205637397" />
     <obstacle name="ribcage_serratus_lower" type="cylinder" link="thorax" radius="0.08892636406" xyz="0.05741608359 -0.02539664116 -0.185" axis="0 0 1" half_length="0.1" />
     <obstacle name="ribcage_serratus_middle" type="cylinder" link="thorax" radius="0.07089086664" xyz="0.07196613568 -0.02539664116 -0.105" axis="0 0 1" half_length="0.1" />
@@ -590,39 +588,28 @@
       <point kind="origin" link="thorax" xyz="0.04101038942 0.04936703326 -0.085" />
       <point kind="insertion" link="scapula" xyz="-0.02553541698 0.03279245138 -0.03426483874" />
     </muscle>
-    <muscle name="pectoralis_major_clavicular_1" group="pectoralis_major_clavicular" pcsa_cm2="12.38980946" max_force="409" optimal_fiber_length="0.1257745946" tendon_slack_length="0.01615453508" pennation="0" max_contraction_velocity="1.257745945">
+    <muscle name="pectoralis_major_clavicular_1" group="pectoralis_major_clavicular" pcsa_cm2="12.38980946" max_force="409" optimal_fiber_length="0.111459269" tendon_slack_length="0.01431586941" pennation="0" max_contraction_velocity="1.11459269">
       <point kind="origin" link="clavicle" xyz="0.04874477553 0.008241960793 -0.007444009783" />
       <point kind="via" link="clavicle" xyz="0.05283180541 0.03147280802 -0.00434695634" />
-      <wrap obstacle="pec1hh_ellipsoid_pecm1" sidesite="-0.002667267316 0.002150839607 -0.02486983037" />
-      <point kind="via" link="humerus" xyz="0.009601152172 0.01967325735 -0.01954973866" />
-      <point kind="insertion" link="humerus" xyz="0.009906534542 0.01006285075 -0.04075947173" />
+      <point kind="insertion" link="humerus" xyz="-0.001000000001 0.0099 -0.0423" />
     </muscle>
-    <muscle name="pectoralis_major_sternal_1" group="pectoralis_major_sternal" pcsa_cm2="6.896691002" max_force="227.6666667" optimal_fiber_length="0.1599156247" tendon_slack_length="0.02771870828" pennation="0" max_contraction_velocity="1.599156247">
+    <muscle name="pectoralis_major_sternal_1" group="pectoralis_major_sternal" pcsa_cm2="6.896691002" max_force="227.6666667" optimal_fiber_length="0.1465968495" tendon_slack_length="0.02541012058" pennation="0" max_contraction_velocity="1.465968495">
       <point kind="origin" link="thorax" xyz="0.03285612696 0.03077767453 -0.03293144802" />
       <wrap obstacle="thorax_ellipsoid_pecm2" sidesite="0.8498943437 0.7352272467 0.661350964" />
       <point kind="via" link="thorax" xyz="0.09472741366 0.02237347564 -0.03338114282" />
-      <wrap obstacle="tmaj_lat_pec_corbhh_sphere" />
-      <point kind="via" link="humerus" xyz="0.003276603804 0.01910830568 -0.03921895917" />
-      <wrap obstacle="pec12hum_cylinder" sidesite="0.08895982069 0.08619383102 0.04006626692" />
-      <point kind="insertion" link="humerus" xyz="0.01775363917 0.01651405517 -0.03843360377" />
+      <point kind="insertion" link="humerus" xyz="0.004139759084 0.01745925923 -0.02407086749" />
     </muscle>
-    <muscle name="pectoralis_major_sternal_2" group="pectoralis_major_sternal" pcsa_cm2="6.896691002" max_force="227.6666667" optimal_fiber_length="0.1599156247" tendon_slack_length="0.02771870828" pennation="0" max_contraction_velocity="1.599156247">
+    <muscle name="pectoralis_major_sternal_2" group="pectoralis_major_sternal" pcsa_cm2="6.896691002" max_force="227.6666667" optimal_fiber_length="0.1465968495" tendon_slack_length="0.02541012058" pennation="0" max_contraction_velocity="1.465968495">
       <point kind="origin" link="thorax" xyz="0.02727195375 0.02822547705 -0.01954825318" />
       <wrap obstacle="thorax_ellipsoid_pecm2" sidesite="0.8498943437 0.7352272467 0.661350964" />
       <point kind="via" link="thorax" xyz="0.09472741366 0.02237347564 -0.03338114282" />
-      <wrap obstacle="tmaj_lat_pec_corbhh_sphere" />
-      <point kind="via" link="humerus" xyz="0.003276603804 0.01910830568 -0.03921895917" />
-      <wrap obstacle="pec12hum_cylinder" sidesite="0.08895982069 0.08619383102 0.04006626692" />
-      <point kind="insertion" link="humerus" xyz="0.0100480848 0.01106138521 -0.04173403132" />
+      <point kind="insertion" link="humerus" xyz="-0.002100000001 0.01 -0.0264" />
     </muscle>
-    <muscle name="pectoralis_major_sternal_3" group="pectoralis_major_sternal" pcsa_cm2="6.896691002" max_force="227.6666667" optimal_fiber_length="0.1599156247" tendon_slack_length="0.02771870828" pennation="0" max_contraction_velocity="1.599156247">
+    <muscle name="pectoralis_major_sternal_3" group="pectoralis_major_sternal" pcsa_cm2="6.896691002" max_force="227.6666667" optimal_fiber_length="0.1465968495" tendon_slack_length="0.02541012058" pennation="0" max_contraction_velocity="1.465968495">
       <point kind="origin" link="thorax" xyz="0.02168778053 0.02567327957 -0.006165058343" />
       <wrap obstacle="thorax_ellipsoid_pecm2" sidesite="0.8498943437 0.7352272467 0.661350964" />
       <point kind="via" link="thorax" xyz="0.09472741366 0.02237347564 -0.03338114282" />
-      <wrap obstacle="tmaj_lat_pec_corbhh_sphere" />
-      <point kind="via" link="humerus" xyz="0.003276603804 0.01910830568 -0.03921895917" />
-      <wrap obstacle="pec12hum_cylinder" sidesite="0.08895982069 0.08619383102 0.04006626692" />
-      <point kind="insertion" link="humerus" xyz="0.002342530421 0.005608715244 -0.04503445887" />
+      <point kind="insertion" link="humerus" xyz="-0.008339759085 0.002540740767 -0.02872913251" />
     </muscle>
     <muscle name="pectoralis_major_ribs_1" group="pectoralis_major_ribs" pcsa_cm2="8.648632274" max_force="285.5" optimal_fiber_length="0.1667485038" tendon_slack_length="0.03918134243" pennation="0" max_contraction_velocity="1.667485038">
       <point kind="origin" link="thorax" xyz="0.05214724973 0.0575658147 -0.1163991636" />
@@ -807,11 +794,11 @@
       <wrap obstacle="subscap_ellipsoid_subsc" sidesite="-0.009586019123 0.01482195645 0.009986198163" />
       <point kind="insertion" link="humerus" xyz="-0.01065922065 0.01782226243 0.004134998519" />
     </muscle>
-    <muscle name="teres_minor_1" group="teres_minor" pcsa_cm2="6.8" max_force="224.4748" optimal_fiber_length="0.07381753991" tendon_slack_length="0.06844899156" pennation="0" max_contraction_velocity="0.7381753991">
+    <muscle name="teres_minor_1" group="teres_minor" pcsa_cm2="6.8" max_force="224.4748" optimal_fiber_length="0.06568006709" tendon_slack_length="0.06090333494" pennation="0" max_contraction_velocity="0.6568006709">
       <point kind="origin" link="scapula" xyz="-0.09876718017 -0.05601133408 -0.09880303347" />
       <point kind="via" link="scapula" xyz="-0.0922350109 -0.05664408566 -0.09802561123" />
       <wrap obstacle="humeral_head" />
-      <point kind="insertion" link="humerus" xyz="0.02187697542 -0.002600417612 -0.01131504224" />
+      <point kind="insertion" link="humerus" xyz="0.01206732778 -0.01713129569 -0.009481471829" />
     </muscle>
     <muscle name="teres_major_1" group="teres_major" pcsa_cm2="12.88964285" max_force="425.5" optimal_fiber_length="0.1700667201" tendon_slack_length="0.007236881706" pennation="0" max_contraction_velocity="1.700667201">
       <point kind="origin" link="scapula" xyz="-0.1281572936 -0.05709487662 -0.1254115742" />
@@ -857,17 +844,17 @@
       <wrap obstacle="tri_cylinder" sidesite="0.04096387953 -0.02418826247 -0.2765881037" />
       <point kind="insertion" link="ulna" xyz="-0.001410640988 -0.02720963961 0.01057822287" />
     </muscle>
-    <muscle name="biceps_short_1" group="biceps_short" pcsa_cm2="13.19560147" max_force="435.6" optimal_fiber_length="0.1433830737" tendon_slack_length="0.2087249437" pennation="0" max_contraction_velocity="1.433830737">
+    <muscle name="biceps_short_1" group="biceps_short" pcsa_cm2="13.19560147" max_force="435.6" optimal_fiber_length="0.144135423" tendon_slack_length="0.2098201502" pennation="0" max_contraction_velocity="1.44135423">
       <point kind="origin" link="scapula" xyz="-0.02553541697 0.03279245138 -0.03426483874" />
       <point kind="via" link="scapula" xyz="-0.02191276574 0.02490007338 -0.06821149931" />
       <point kind="via" link="humerus" xyz="-0.007039593735 0.009715712988 -0.07453915296" />
       <point kind="via" link="humerus" xyz="-0.004657517672 0.01438913302 -0.1189897832" />
       <point kind="via" link="humerus" xyz="0.002234730446 0.01857017285 -0.171699035" />
-      <wrap obstacle="elbow_bic_brd_ellipsoid_bicshort" sidesite="-0.005577659064 0.01010643879 -0.2700904873" />
+      <wrap obstacle="biceps_elbow" sidesite="0 0.03 -0.2837288136" />
       <point kind="via" link="radius" xyz="-0.007355518603 0.03463088647 -0.04482814903" />
       <point kind="insertion" link="radius" xyz="0.0006380215334 0.0220972501 -0.05941565486" />
     </muscle>
-    <muscle name="biceps_long_1" group="biceps_long" pcsa_cm2="18.91187786" max_force="624.3" optimal_fiber_length="0.1194926926" tendon_slack_length="0.2812261038" pennation="0" max_contraction_velocity="1.194926926">
+    <muscle name="biceps_long_1" group="biceps_long" pcsa_cm2="18.91187786" max_force="624.3" optimal_fiber_length="0.1199269275" tendon_slack_length="0.2822480757" pennation="0" max_contraction_velocity="1.199269275">
       <point kind="origin" link="scapula" xyz="-0.02752323702 -0.02035230464 -0.02977887036" />
       <point kind="via" link="scapula" xyz="-0.01396547086 -0.01584720132 -0.0178419499" />
       <wrap obstacle="biclong_ellipsoid_biclong" sidesite="0.002309531196 0.0229388999 0.01033353401" />
@@ -877,6 +864,7 @@
       <point kind="via" link="humerus" xyz="0.002115744274 0.008743078656 -0.07569268748" />
       <point kind="via" link="humerus" xyz="0.006082444165 0.01384809114 -0.1185231071" />
       <point kind="via" link="humerus" xyz="0.002234730446 0.01857017285 -0.171699035" />
+      <wrap obstacle="biceps_elbow" sidesite="0 0.03 -0.2837288136" />
       <point kind="via" link="radius" xyz="-0.005778588273 0.03442133292 -0.04908359648" />
       <point kind="insertion" link="radius" xyz="0.0006380215329 0.0220972501 -0.05941565486" />
     </muscle>
