@@ -397,7 +397,9 @@ def test_sensitivity_matches_finite_differences(eals, sharing, motion, synthetic
     np.testing.assert_allclose(predicted.forces, moved.forces - eals.forces, atol=1e-8)
     np.testing.assert_allclose(predicted.joint_reaction,
                                moved.joint_reaction - eals.joint_reaction, atol=1e-8)
-    assert np.abs(predicted.jrf).max() > 5e-3  # the EMG matters (measured 1.07e-2 N)
+    # the EMG matters: measured 1.83e-3 N since issue 11's muscle attachments and biceps elbow
+    # wrap, 1.07e-2 before; 5 orders above the 1e-8 agreement asserted above
+    assert np.abs(predicted.jrf).max() > 1e-3
 
 
 def test_emg_tendon_forces_from_the_hill_model(generic_model, paths):

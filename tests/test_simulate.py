@@ -44,8 +44,10 @@ def test_contact_force_matches_the_ball_joint_near_90_degrees(near_90):
     difference = (three - six) / six
     assert np.abs(difference).max() < 0.06
     assert difference.min() > 0.0  # systematic, not noise
-    # measured minimum 328.7 N since the landmarks and rest posture of issue 11 (above 330 before)
-    assert 320.0 < six.min() and six.max() < 420.0, (six.min(), six.max())
+    # measured 318.1-328.4 N since issue 11's muscle attachments and biceps elbow wrap (the
+    # unloaded SLS reaction fell by 120 N at 90°, docs/passive.md); minimum 328.7 N after its
+    # landmarks and rest posture, above 330 before
+    assert 300.0 < six.min() and six.max() < 420.0, (six.min(), six.max())
 
 
 def test_six_dof_joint_reaction_is_the_contact_force(near_90):

@@ -195,8 +195,9 @@ def test_minimum_activation_bounds_every_tension(models, generic_model, abductio
 def test_infeasible_tracking_names_time_and_reason_and_keeps_the_samples(generic_model,
                                                                           abduction):
     """A 10 kg hand load: the muscles run out of ways to keep the joint load in the cone at
-    1.81 s (1.96 s before the landmarks and rest posture of issue 11); the error says when and
-    why and carries the samples before it."""
+    1.83-1.84 s (1.81 s before issue 11's muscle attachments and biceps elbow wrap, 1.96 s before
+    its landmarks and rest posture); the error says when and why and carries the samples before
+    it."""
     heavy = scenario_model(generic_model, False, load_kg=10.0)
     controller = MuscleTracking(heavy, generic_model, window(abduction, 1.5, 2.5),
                                 stability_margin=STABILITY_MARGIN)
@@ -207,7 +208,7 @@ def test_infeasible_tracking_names_time_and_reason_and_keeps_the_samples(generic
     assert "outside the stability cone" in str(info.value)
     partial = info.value.partial
     assert partial.time[0] == pytest.approx(1.5)
-    assert 1.7 < partial.time[-1] < 1.81  # recorded every 10 ms: 1.80 s
+    assert 1.7 < partial.time[-1] < 1.85  # recorded every 10 ms: 1.83 s (1.80 s before)
 
 
 def test_bad_options_are_named(models, generic_model, abduction):
