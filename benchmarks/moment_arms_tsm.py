@@ -10,7 +10,9 @@ Runs in the OpenSim venv (no shoulder_mj import): the first command writes our p
 anatomical moment arms. The TSM is put in the same posture by its landmarks, least squares from
 its default pose, in thorax axes (ours x lateral, y anterior, z up; OpenSim's thorax x anterior,
 y up, z lateral): its clavicle coordinates turn SC→AC (its clavicle marker acc) onto ours, its
-four scapula coordinates its AA/TS/AI frame (x AA - TS, y normal of the AA-TS-AI plane), its
+four scapula coordinates its AA/TS/AI frame (x AA - TS, y normal of the AA-TS-AI plane; of the
+matching orientations, four coordinates for three degrees of freedom, the one with GH nearest
+ours relative to SC: left to the start, the TSM's GH ended 65 mm lower than ours at 120°), its
 three GH coordinates its humerus frame (z GH - HU, x EpL - EpM; GH = marker gu). The TSM's
 elbow is locked extended, its forearm at its default.
 A moment arm about a thorax axis u through GH is r = -dL/dθ for a rotation θ of the humerus
