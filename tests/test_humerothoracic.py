@@ -95,7 +95,8 @@ LATISSIMUS_PATH = pytest.mark.xfail(strict=True, reason=(
     "MoBL's iliac latissimus runs from near the lumbar midline over the scapula's inferior angle "
     "(a via point; the muscle runs over the angle, Paksoy et al. 2024), the TSM's straight up the "
     "lateral thorax: 12.9 mm more adduction arm at 30° abduction, 10.3 mm more extension arm at "
-    "15° flexion; the TSM's insertion made it worse (docs/passive.md)"))
+    "15° flexion; the TSM's insertion made it worse; in rotation ours is the internal rotator "
+    "the cadavers show (Ackland et al. 2011), the TSM's is not (docs/passive.md)"))
 
 
 @pytest.fixture(scope="module")
