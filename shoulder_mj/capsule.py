@@ -11,14 +11,25 @@ glenohumeral ligament does). A string of rest length L₀ (anchor to the referen
 is slack up to L₀ + slack, then rises through a C¹ quadratic toe of length `toe` to its linear
 stiffness k = E A / L₀: tension T(e) = k e²/(2 t) for 0 ≤ e ≤ t, k (e - t/2) beyond, with
 e = L - L₀ - slack, from the potential V(e) = k e³/(6 t), resp. k (e²/2 - t e/2 + t²/6), so the
-capsule is exactly conservative. A = thickness × rim arc per string.
+elastic part of the capsule is exactly conservative. A = thickness × rim arc per string. Each
+taut string is also viscous (Kelvin–Voigt; ligaments are viscoelastic): a tension c w ė along
+it, ė the string's elongation rate and w = min(e / toe, 1), so that it engages continuously with
+the string, cut where the string would push (total tension ≥ 0); its power is never positive
+(`CapsuleResult.dissipation`).
 
 Sources: E = 5.5 MPa / 0.11 = 50 MPa and thickness 2.79 mm from Bigliani et al. (1992, J Orthop
 Res 10:187, inferior glenohumeral ligament: stress at failure 5.5 MPa, midsubstance strain at
 failure 11 %, superior band 2.79 mm thick), i.e. the secant modulus to failure; slack 1 mm: the
 head moves about 2.5 mm superior–inferior over functional positions in vivo (Massimini et al.
 2012, dual fluoroscopy), within which the capsule is lax; toe 0.5 mm and 16 strings are our
-choices (sensitivity: benchmarks/README_simulate.md). The strings act on the head centre only:
+choices (sensitivity: benchmarks/README_passive.md). Damping c = 2 √(k m) = 360 N s/m with
+m = 0.83 kg, the effective mass the head moves with in the muscle-driven scenario
+(docs/contact.md): one taut string critically damps the head, the rule the cartilage damping
+follows (the arm's contact mode near-critically damped, docs/contact.md). No published viscous
+constant of the GH capsule at these rates was found, so the value is our choice; without it (or
+at 0.4 of it) the head's sliding mode on the posterior labrum against the anterior strings grows
+into a 40 Hz oscillation with the tracking controller on issue 11's glenoid
+(benchmarks/README_passive.md). The strings act on the head centre only:
 the capsule's tightening with rotation (winding at the range ends of axial rotation and
 elevation) is not modelled.
 """
@@ -36,15 +47,20 @@ from .errors import InvalidParameterError
 @dataclass(frozen=True)
 class CapsuleParameters:
     """Capsule strings (module docstring): modulus E [Pa], thickness [m], slack [m] (string
-    elongation before it engages), toe [m] (length of the quadratic toe), strings (count)."""
+    elongation before it engages), toe [m] (length of the quadratic toe), strings (count),
+    damping c [N s/m] of each taut string (0: elastic only)."""
 
     modulus: float = 50e6
     thickness: float = 2.79e-3
     slack: float = 1.0e-3
     toe: float = 0.5e-3
     strings: int = 16
+    damping: float = 360.0
 
     def __post_init__(self):
+        if not (np.isfinite(self.damping) and self.damping >= 0):
+            raise InvalidParameterError(f"CapsuleParameters.damping must be >= 0 [N s/m], "
+                                        f"got {self.damping!r}")
         for name in ("modulus", "thickness", "toe"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
@@ -62,12 +78,14 @@ class CapsuleParameters:
 @dataclass(frozen=True)
 class CapsuleResult:
     """Capsule state: force [N] on the humerus at the head centre (glenoid frame), stored
-    energy [J], largest string tension [N] and the number of taut strings."""
+    energy [J], largest string tension [N] (elastic and viscous), the number of taut strings
+    and the power taken by the strings' damping [W] (≥ 0)."""
 
     force: np.ndarray
     energy: float
     max_tension: float
     taut: int
+    dissipation: float = 0.0
 
 
 class Capsule:
@@ -91,11 +109,19 @@ class Capsule:
         area = parameters.thickness * perimeter / parameters.strings
         self.stiffness = parameters.modulus * area / self.rest_length  # k = E A / L₀ [N/m]
 
-    def evaluate(self, translation: np.ndarray) -> CapsuleResult:
-        """Force, energy and tensions at head-centre translation [m] (glenoid frame); the
-        string law is `contact_kernel.capsule_string` (module docstring)."""
+    def evaluate(self, translation: np.ndarray,
+                 velocity: np.ndarray | None = None) -> CapsuleResult:
+        """Force, energy and tensions at head-centre translation [m] and velocity [m/s] (glenoid
+        frame; None: at rest, elastic only); the string law is `contact_kernel.capsule_string`
+        (module docstring)."""
         p = self.parameters
         values = capsule_sums(self.anchors, self.rest_length, self.stiffness, p.slack, p.toe,
-                              np.ascontiguousarray(translation, dtype=float))
+                              np.ascontiguousarray(translation, dtype=float),
+                              _AT_REST if velocity is None
+                              else np.ascontiguousarray(velocity, dtype=float), p.damping)
         return CapsuleResult(force=values[:3], energy=float(values[3]),
-                             max_tension=float(values[4]), taut=int(values[5]))
+                             max_tension=float(values[4]), taut=int(values[5]),
+                             dissipation=float(values[6]))
+
+
+_AT_REST = np.zeros(3)

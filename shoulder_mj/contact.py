@@ -182,7 +182,8 @@ class ContactResult:
     pressure-weighted mean direction of the contact; peak_pressure_point [m]: where
     max_pressure acts (glenoid frame);
     penetration [m] and max_strain: largest u and u/b in the socket; elastic_energy [J] stored
-    in the layer; dissipation [W] ≥ 0: power taken by the damping; elements: elements in
+    in the layer; dissipation [W] ≥ 0: power taken by the damping (the layer's and the
+    capsule's); elements: elements in
     contact; capsule: the capsule strings' state (`shoulder_mj.capsule`; zero without one).
     The cartilage and labrum make `force`; the humerus feels `passive_force`, both.
     """
@@ -296,7 +297,8 @@ class HumeralHeadContact:
         sign) plus the rim term -W(u) ∇w, so that the elastic force is -∇ of the stored energy.
         """
         translation = np.asarray(translation, dtype=float)
-        capsule = NO_CAPSULE if self.capsule is None else self.capsule.evaluate(translation)
+        capsule = NO_CAPSULE if self.capsule is None \
+            else self.capsule.evaluate(translation, velocity)
         values, status = self.sums(translation, rotation, velocity, angular_velocity)
         if status < 2:  # no penetration, or only outside the socket
             return self._no_contact(capsule)
@@ -305,7 +307,8 @@ class HumeralHeadContact:
             max_pressure=float(values[13]), center_of_pressure=values[26:29],
             peak_pressure_point=values[29:32], penetration=float(values[21]),
             max_strain=float(values[21]) / self.parameters.layer_thickness,
-            elastic_energy=float(values[22]), dissipation=float(values[23]),
+            elastic_energy=float(values[22]),
+            dissipation=float(values[23]) + capsule.dissipation,
             elements=int(values[24]), capsule=capsule)
 
     def sums(self, translation: np.ndarray, rotation: np.ndarray | None = None,
@@ -335,7 +338,7 @@ class HumeralHeadContact:
 
     def _no_contact(self, capsule: CapsuleResult) -> ContactResult:
         return ContactResult(np.zeros(3), np.zeros(3), 0.0, 0.0, np.full(3, np.nan),
-                             np.full(3, np.nan), 0.0, 0.0, 0.0, 0.0, 0, capsule)
+                             np.full(3, np.nan), 0.0, 0.0, 0.0, capsule.dissipation, 0, capsule)
 
 
 def axisymmetric_force(layer: CartilageLayer, depth: float, head_radius: float,

@@ -142,11 +142,13 @@ def capsule_string(extension: float, stiffness: float, toe: float) -> tuple[floa
 
 @njit(cache=True, error_model="numpy")
 def capsule_sums(anchors: np.ndarray, rest_length: np.ndarray, stiffness: np.ndarray,
-                 slack: float, toe: float, translation: np.ndarray) -> np.ndarray:
-    """The capsule strings pulling the head centre at `translation` [m] towards their anchors
-    (3, n) (glenoid frame): (force on the humerus (3) [N], energy [J], largest tension [N],
-    taut strings)."""
-    out = np.zeros(6)
+                 slack: float, toe: float, translation: np.ndarray, velocity: np.ndarray,
+                 damping: float) -> np.ndarray:
+    """The capsule strings pulling the head centre at `translation` [m], moving at `velocity`
+    [m/s], towards their anchors (3, n) (glenoid frame): (force on the humerus (3) [N], energy
+    [J], largest tension [N], taut strings, dissipation [W]). A taut string adds the viscous
+    tension damping · min(e/toe, 1) · ė (ė its elongation rate), cut where it would push."""
+    out = np.zeros(7)
     for j in range(rest_length.size):
         s0 = anchors[0, j] - translation[0]
         s1 = anchors[1, j] - translation[1]
@@ -154,6 +156,11 @@ def capsule_sums(anchors: np.ndarray, rest_length: np.ndarray, stiffness: np.nda
         length = math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
         extension = length - rest_length[j] - slack
         tension, energy = capsule_string(extension, stiffness[j], toe)
+        if extension > 0.0 and damping > 0.0:
+            rate = -(velocity[0] * s0 + velocity[1] * s1 + velocity[2] * s2) / length
+            total = max(tension + damping * min(extension / toe, 1.0) * rate, 0.0)
+            out[6] += (total - tension) * rate
+            tension = total
         out[0] += s0 * tension / length
         out[1] += s1 * tension / length
         out[2] += s2 * tension / length

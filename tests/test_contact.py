@@ -6,6 +6,7 @@ import pytest
 from scipy.integrate import quad
 from scipy.spatial.transform import Rotation
 
+from shoulder_mj.capsule import CapsuleParameters
 from shoulder_mj.contact import (ContactParameters, HeadSurface,
                                  HumeralHeadContact, axisymmetric_force)
 from shoulder_mj.errors import InvalidParameterError
@@ -20,7 +21,8 @@ def contact(generic_model):
 
 @pytest.fixture(scope="module")
 def elastic(generic_model):
-    return HumeralHeadContact(generic_model.glenoid, ContactParameters(damping=0.0))
+    return HumeralHeadContact(generic_model.glenoid, ContactParameters(
+        damping=0.0, capsule=CapsuleParameters(damping=0.0)))
 
 
 def test_layer_pressure_is_blankevoort_and_c1(contact):
@@ -137,7 +139,8 @@ def test_damping_dissipates(contact, elastic):
         velocity, omega = rng.normal(scale=0.02, size=3), rng.normal(scale=2.0, size=3)
         moving = contact.evaluate(translation, rotation, velocity, omega)
         still = elastic.evaluate(translation, rotation, velocity, omega)
-        power = (moving.force - still.force) @ velocity + (moving.moment - still.moment) @ omega
+        power = (moving.passive_force - still.passive_force) @ velocity \
+            + (moving.moment - still.moment) @ omega
         assert moving.dissipation >= 0.0
         assert power == pytest.approx(-moving.dissipation, rel=1e-9, abs=1e-15)
     pressing = contact.evaluate([0.0, 0.0, 0.2e-3], velocity=[0.0, 0.0, 0.01])
@@ -320,3 +323,31 @@ def test_capsule_is_slack_then_conservative(generic_model):
         assert state.force == pytest.approx(-np.array(gradient), rel=1e-5, abs=1e-6)
     # k = E A / L0 with Bigliani's 50 MPa and 2.79 mm: tens of N/mm per string
     assert 20e3 < capsule.stiffness.min() and capsule.stiffness.max() < 60e3
+
+
+def test_capsule_damping_dissipates_and_engages_with_the_string(generic_model):
+    """Taut strings are viscous too (capsule.py): their force minus the elastic one has power
+    minus the reported dissipation, never positive; slack strings (and the head at rest) add
+    nothing; a string never pushes."""
+    contact = HumeralHeadContact(generic_model.glenoid)
+    capsule = contact.capsule
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        t = rng.uniform(-2.5e-3, 2.5e-3, 3)
+        v = rng.normal(scale=0.05, size=3)
+        moving, still = capsule.evaluate(t, v), capsule.evaluate(t)
+        assert moving.energy == still.energy and moving.dissipation >= 0.0
+        assert (moving.force - still.force) @ v == pytest.approx(-moving.dissipation,
+                                                                 rel=1e-9, abs=1e-15)
+    slack = capsule.evaluate([0.5e-3, -0.3e-3, 0.0], [0.3, 0.2, 0.1])
+    assert slack.dissipation == 0.0 and np.all(slack.force == 0.0)
+    t, v = np.array([-2.0e-3, 0.3e-3, -0.5e-3]), np.array([0.0, 0.0, 0.0])
+    state = capsule.evaluate(t, v)
+    assert state.dissipation == 0.0 and state.force == pytest.approx(capsule.evaluate(t).force)
+    # the contact reports the capsule's dissipation with the layer's (the head off the glenoid)
+    off = contact.evaluate([0.0, 0.0, -3e-3], velocity=[0.0, 0.0, -0.2])
+    assert off.elements == 0 and off.dissipation == off.capsule.dissipation > 0.0
+    rushing_in = capsule.evaluate(t, 1e3 * t)  # shortening faster than the toe can take
+    assert rushing_in.max_tension >= 0.0
+    with pytest.raises(InvalidParameterError, match="damping"):
+        CapsuleParameters(damping=-1.0)

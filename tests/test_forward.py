@@ -7,6 +7,7 @@ import pytest
 from scipy.optimize import brentq
 from scipy.spatial.transform import Rotation
 
+from shoulder_mj.capsule import CapsuleParameters
 from shoulder_mj.contact import (ContactParameters, HumeralHeadContact, axisymmetric_force,
                                  fossa_energy)
 from shoulder_mj.errors import InvalidParameterError, SolverError
@@ -320,7 +321,8 @@ def test_labrum_and_capsule_conserve_energy(exported, generic_model):
     """The bounce with the labrum and the capsule, undamped, thrown harder sideways: the patch
     runs past the bony fossa rim onto the labrum and the capsule strings tighten; the
     mechanical energy (kinetic, gravity, layer and capsule) stays put: no gain without input."""
-    contact = HumeralHeadContact(generic_model.glenoid, ContactParameters(damping=0.0))
+    contact = HumeralHeadContact(generic_model.glenoid, ContactParameters(
+        damping=0.0, capsule=CapsuleParameters(damping=0.0)))
     simulation = ForwardSimulation(translations_only(exported), contact)
     simulation.reset()
     axes = glenoid_axes_in_world(simulation)
