@@ -257,8 +257,9 @@ def test_compiled_evaluation_equals_the_per_element_laws(generic_model, socket_d
     """The compiled contact (cap search, element loop and result assembly in one kernel)
     against the per-element laws summed over the whole head in numpy, to 1e-9: inside the
     fossa, on the labrum (rim terms), with sliding and spinning, for the scenario's mesh."""
-    contact = HumeralHeadContact(generic_model.glenoid, ContactParameters(
-        damping=1e6, elements=5000, socket_depth=socket_depth))
+    contact = HumeralHeadContact(generic_model.glenoid, ContactParameters(  # the layer's only
+        damping=1e6, elements=5000, socket_depth=socket_depth,
+        capsule=CapsuleParameters(damping=0.0)))
     rng = np.random.default_rng(3)
     states = [((0.2e-3, -0.1e-3, 0.35e-3), (0.1, 0.2, 0.3)),
               ((1.5e-3, -1.2e-3, 0.1e-3), (-0.4, 0.9, 1.2)),

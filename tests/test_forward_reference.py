@@ -101,7 +101,7 @@ def run_case(stored, gh: str, margin: float | None, steps: int, **controller) ->
         capsule["strings"] = int(capsule["strings"])
         contact = HumeralHeadContact(glenoid, ContactParameters(
             **values, socket_depth=tuple(stored["socket_depth"].tolist()),
-            capsule=CapsuleParameters(**capsule)))
+            capsule=CapsuleParameters(**capsule, damping=0.0)))  # elastic then
     tracking = MuscleTracking(mj_model, model, motion, tuple(map(str, stored["muscles"])),
                               stability_margin=margin, **controller)
     simulation = tracking.simulation(contact)
