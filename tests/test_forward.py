@@ -317,18 +317,23 @@ def test_prescribed_motion_from_a_preset_and_a_storage(generic_model):
         PrescribedMotion.from_motion(preset, ["elbow"])
 
 
-def test_labrum_and_capsule_conserve_energy(exported, generic_model):
-    """The bounce with the labrum and the capsule, undamped, thrown harder sideways: the patch
-    runs past the bony fossa rim onto the labrum and the capsule strings tighten; the
-    mechanical energy (kinetic, gravity, layer and capsule) stays put: no gain without input."""
-    contact = HumeralHeadContact(generic_model.glenoid, ContactParameters(
-        damping=0.0, capsule=CapsuleParameters(damping=0.0)))
+def sideways_bounce(exported, contact: HumeralHeadContact):
+    """The bounce with the labrum and the capsule, thrown harder sideways: the patch runs past
+    the bony fossa rim onto the labrum and the capsule strings tighten."""
     simulation = ForwardSimulation(translations_only(exported), contact)
     simulation.reset()
     axes = glenoid_axes_in_world(simulation)
     simulation.mj_model.opt.gravity[:] = 2 * 9.81 * axes @ np.array([0.15, 0.05, 1.0])
     simulation.reset(translation=(0.0, 0.0, -0.2e-3), translation_velocity=(0.15, 0.08, 0.05))
-    result = simulation.run(0.3)
+    return simulation.run(0.3)
+
+
+def test_labrum_and_capsule_conserve_energy(exported, generic_model):
+    """The sideways bounce undamped: the mechanical energy (kinetic, gravity, layer and
+    capsule) stays put: no gain without input."""
+    contact = HumeralHeadContact(generic_model.glenoid, ContactParameters(
+        damping=0.0, capsule=CapsuleParameters(damping=0.0)))
+    result = sideways_bounce(exported, contact)
     fossa = np.linalg.norm(result.center_of_pressure[:, :2] / contact.fossa_radii, axis=1)
     assert np.nanmax(fossa) > 1.0  # on the labrum
     assert np.abs(result.capsule_force).max() > 1.0  # the capsule pulled
@@ -336,3 +341,20 @@ def test_labrum_and_capsule_conserve_energy(exported, generic_model):
     drift = np.abs(result.mechanical_energy - result.mechanical_energy[0]).max()
     assert drift < 5e-4 * exchanged  # measured 1.1e-4 (RK4, 0.5 ms)
     assert exchanged > 0.05
+
+
+def test_labrum_and_capsule_damping_never_create_energy(exported, generic_model):
+    """The sideways bounce with the default layer and capsule damping: the mechanical energy
+    never rises, and what it loses is the reported dissipation (layer and capsule strings)."""
+    contact = HumeralHeadContact(generic_model.glenoid, ContactParameters())
+    result = sideways_bounce(exported, contact)
+    layer_only = sideways_bounce(exported, HumeralHeadContact(
+        generic_model.glenoid, ContactParameters(capsule=CapsuleParameters(damping=0.0))))
+    energy = result.mechanical_energy - result.mechanical_energy[0]
+    assert np.all(result.dissipation >= 0.0)
+    assert np.diff(energy).max() < 1e-6 * np.abs(energy).max()  # never increases
+    dissipated = np.sum(0.5 * (result.dissipation[1:] + result.dissipation[:-1])
+                        * np.diff(result.time))
+    assert -energy[-1] == pytest.approx(dissipated, rel=1e-2)  # E(0) - E(t) = ∫ dissipation
+    # the strings' damping takes its share on top of the layer's
+    assert -energy[-1] > -(layer_only.mechanical_energy[-1] - layer_only.mechanical_energy[0])

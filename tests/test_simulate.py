@@ -4,6 +4,7 @@ abduction (the thesis: within 6 %), the output files, the hand load and the comm
 Windows of the 7.2 s abduction, 2500 head elements."""
 
 import argparse
+import dataclasses
 import json
 
 import mujoco
@@ -16,16 +17,12 @@ from shoulder_mj.errors import InvalidParameterError
 from shoulder_mj.inverse_dynamics import ARM_BODIES, hand_point
 from shoulder_mj.joint_reaction import ArmStringForces
 from shoulder_mj.names import MUSCLE_GROUPS
-from shoulder_mj.simulate import (HHT_AXES, ScenarioOptions, scenario_model, simulate,
-                                  summarise, write_outputs)
+from shoulder_mj.simulate import (HHT_AXES, REPORT_DEG, ScenarioOptions, at_elevations,
+                                  scenario_model, simulate, summarise, write_outputs)
 from shoulder_mj.storage import read_storage
-from shoulder_mj.tracking import STABILITY_MARGIN
 
 COARSE = ContactParameters(damping=1e6, elements=2500)
-# 83°-105° elevation, the controller keeping the joint load in the stability cone as the
-# thesis's did: without it the head leaves the labrum there on the glenoid of issue 11
-# (6-DOF joint force 0-2369 N, head translation 5.3 mm; measured 2026-12-17)
-NEAR_90 = ScenarioOptions(window=(3.8, 4.4), contact=COARSE, stability_margin=STABILITY_MARGIN)
+NEAR_90 = ScenarioOptions(window=(3.8, 4.4), contact=COARSE)  # 83°-105° elevation, no cone
 
 
 @pytest.fixture(scope="module")
@@ -44,10 +41,9 @@ def test_contact_force_matches_the_ball_joint_near_90_degrees(near_90):
     difference = (three - six) / six
     assert np.abs(difference).max() < 0.06
     assert difference.min() > 0.0  # systematic, not noise
-    # measured 318.1-328.4 N since issue 11's muscle attachments and biceps elbow wrap (the
-    # unloaded SLS reaction fell by 120 N at 90°, docs/passive.md); minimum 328.7 N after its
-    # landmarks and rest posture, above 330 before
-    assert 300.0 < six.min() and six.max() < 420.0, (six.min(), six.max())
+    # measured 277.6-285.1 N without the cone (328.7 N and up with it, whose rotator-cuff
+    # compression adds load; issue 16 took the cone out of the default)
+    assert 260.0 < six.min() and six.max() < 320.0, (six.min(), six.max())
 
 
 def test_six_dof_joint_reaction_is_the_contact_force(near_90):
@@ -177,31 +173,73 @@ def test_unknown_choices_are_refused_by_the_parser(tmp_path, capsys):
     assert "deltoid_acromial" in MUSCLE_GROUPS
 
 
-@pytest.mark.xfail(strict=True, reason="issue 11 moved the glenoid (inclination 27.6° -> 3.4°, rest posture the Ludewig rhythm's): without the cone the head now rides to the socket rim (its centre of pressure leaves the full layer, beyond 0.9 of the socket radius) at 60-75°; the labrum and capsule need retuning to the new glenoid (issue 16 follow-up)")
-def test_head_stays_within_the_labrum_without_the_cone(generic_model):
-    """The controller has no stability cone (the default): the labrum and the capsule alone
-    keep the head in the socket through 2.9-3.6 s (60-75° elevation), where the muscles' shear
-    pushes it hardest superiorly; the patch spreads onto the labrum (beyond the bony fossa rim)
-    while its centre of pressure stays inside the fossa. Without the labrum the same window
-    loses the head."""
-    from shoulder_mj.contact import HumeralHeadContact
-    from shoulder_mj.errors import SolverError
+@pytest.fixture(scope="module")
+def abduction(generic_model):
+    """The whole 7.2 s scenario, six-DOF and 3-DOF, no stability cone (the default)."""
+    options = ScenarioOptions(contact=COARSE)
+    assert options.stability_margin is None and options.gh == "both"
+    return simulate(options, generic_model)
 
-    options = ScenarioOptions(gh="6dof", window=(2.9, 3.6), contact=COARSE, record_every=1)
-    assert options.stability_margin is None
-    run = simulate(options, generic_model)["6dof"]
-    contact = HumeralHeadContact(generic_model.glenoid, COARSE)
+
+def test_head_stays_within_the_labrum_without_the_cone(abduction, generic_model):
+    """The labrum and the capsule alone keep the head in the socket over the whole abduction:
+    the centre of pressure stays where the layer is full (inside 0.9 of the socket radii;
+    measured 0.76) and even inside the bony fossa (measured 0.97: at 20°-40° elevation the
+    acromial deltoid and subscapularis shear the head 2.1 mm posteriorly, a joint load tilted
+    22° from the glenoid normal, and it rests on the posterior labrum), the head centre within
+    2.3 mm of its reference (measured), the patch partly on the labrum (beyond the bony fossa
+    rim: 29-50 % of the pressure at 30-120°). The 3-DOF and six-DOF forces agree within the
+    thesis's 6 % at 30-150°."""
+    from shoulder_mj.contact import HumeralHeadContact
+
+    run = abduction["6dof"]
     r = run.result
-    assert r.time[-1] == pytest.approx(3.6)
+    assert r.time[-1] == pytest.approx(7.2) and np.degrees(run.elevation.max()) > 149.0
+    contact = HumeralHeadContact(generic_model.glenoid, COARSE)
     socket = np.linalg.norm(r.center_of_pressure[:, :2] / contact.socket_radii, axis=1)
     fossa = np.linalg.norm(r.center_of_pressure[:, :2] / contact.fossa_radii, axis=1)
-    assert np.all(socket < 1.0 - contact.parameters.rim_width)  # where the layer is full
+    assert socket.max() < 1.0 - contact.parameters.rim_width  # never off the full layer
     assert fossa.max() < 1.0
-    points, pressure = run.pressure_maps[60.0]  # beyond the bony rim: on the labrum
-    on_labrum = np.linalg.norm(points / contact.fossa_radii, axis=1) > 1.0
-    assert pressure[on_labrum].sum() > 0.2 * pressure.sum()  # measured 41 %
     assert np.all(r.contact_area > 0) and r.max_strain.max() < 0.5
-    assert np.linalg.norm(r.gh_translation, axis=1).max() < 4e-3
-    bony = ContactParameters(damping=1e6, elements=2500, socket_depth=None)
-    with pytest.raises(SolverError):
-        simulate(ScenarioOptions(gh="6dof", window=(2.9, 3.6), contact=bony), generic_model)
+    assert np.linalg.norm(r.gh_translation, axis=1).max() < 3e-3
+    for degrees in (30.0, 60.0, 90.0):
+        points, pressure = run.pressure_maps[degrees]
+        on_labrum = np.linalg.norm(points / contact.fossa_radii, axis=1) > 1.0
+        assert pressure[on_labrum].sum() > 0.2 * pressure.sum()
+    six, three = (np.linalg.norm(abduction[g].joint_force, axis=1) for g in ("6dof", "3dof"))
+    difference = (three - six) / six
+    for degrees, value in at_elevations(abduction["6dof"], difference, REPORT_DEG).items():
+        assert abs(value) < 0.06, degrees  # measured -3.7/+2.0/+0.5/+0.9/-0.1 % at 30-150°
+    # -6.1 % at most, at 10-15° elevation: the head sits 1-2 mm posterior there, on the
+    # posterior labrum, and the strings' moment arms about it differ from the ball joint's
+    assert np.abs(difference[six > 100.0]).max() < 0.07
+
+
+def test_the_capsule_damping_is_what_keeps_the_head(generic_model):
+    """The cause the capsule's damping answers (capsule.py): with elastic strings the head's
+    sliding on the posterior labrum against the anterior strings grows into a 40 Hz
+    oscillation of ±2.5 mm with the tension QP in phase, and the run is lost at 2.62 s; with
+    them the same abduction runs through (test above)."""
+    from shoulder_mj.capsule import CapsuleParameters
+    from shoulder_mj.errors import SolverError
+
+    elastic = dataclasses.replace(COARSE, capsule=CapsuleParameters(damping=0.0))
+    with pytest.raises(SolverError) as lost:
+        simulate(ScenarioOptions(gh="6dof", contact=elastic, window=(0.0, 3.0)), generic_model)
+    assert 2.3 < lost.value.partial.time[-1] < 3.0
+
+
+def test_scenario_runs_are_deterministic(abduction, generic_model):
+    """The six-DOF run again from scratch: every recorded number the same to 1e-9 (relative
+    above 1). Not always bit for bit: ProxSuite's AVX2 build rounds its first solve of a run
+    differently (1 ulp) depending on where its workspace lands in memory, which the warm-started
+    solves carry on (measured over the 7.2 s: 1.3e-8 N of contact force, 1.7e-13 m of head
+    translation; runs of one process are identical or differ by exactly that)."""
+    again = simulate(ScenarioOptions(gh="6dof", contact=COARSE), generic_model)["6dof"].result
+    first = abduction["6dof"].result
+    for name in ("time", "positions", "velocities", "gh_translation", "contact_force",
+                 "capsule_force", "tensions", "mechanical_energy", "dissipation"):
+        value, reference = getattr(again, name), getattr(first, name)
+        assert value.shape == reference.shape, name
+        assert np.all(np.abs(value - reference) <= 1e-9 * np.maximum(1.0, np.abs(reference))), \
+            name
