@@ -26,12 +26,13 @@ choices (sensitivity: benchmarks/README_passive.md). Damping c = 2 √(k m) = 36
 m = 0.83 kg, the effective mass the head moves with in the muscle-driven scenario
 (docs/contact.md): one taut string critically damps the head, the rule the cartilage damping
 follows (the arm's contact mode near-critically damped, docs/contact.md). No published viscous
-constant of the GH capsule at these rates was found, so the value is our choice; without it (or
-at 0.4 of it) the head's sliding mode on the posterior labrum against the anterior strings grows
-into a 40 Hz oscillation with the tracking controller on issue 11's glenoid
-(benchmarks/README_passive.md). The strings act on the head centre only:
-the capsule's tightening with rotation (winding at the range ends of axial rotation and
-elevation) is not modelled.
+constant of the GH capsule at these rates was found, so the value is our choice: without it the
+head's sliding on the posterior labrum against the anterior strings grows into a 40 Hz
+oscillation with the tracking controller on issue 11's glenoid and the abduction is lost at
+2.6 s; at half of it the oscillation persists (PA range 4.6 mm, contact force peaks 970 N);
+twice it changes the HHT ranges by < 5 % (benchmarks/README_passive.md). The strings act on
+the head centre only: the capsule's tightening with rotation (winding at the range ends of
+axial rotation and elevation) is not modelled.
 """
 
 from __future__ import annotations
