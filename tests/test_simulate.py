@@ -230,8 +230,8 @@ def test_the_capsule_damping_is_what_keeps_the_head(generic_model):
 
 
 def test_scenario_runs_are_deterministic(abduction, generic_model):
-    """The six-DOF run again from scratch: every recorded number the same to 1e-9 (relative
-    above 1). Not always bit for bit: ProxSuite's AVX2 build rounds its first solve of a run
+    """The six-DOF run again from scratch: every recorded series the same to 1e-9 of its
+    largest value (or absolute below 1). Not always bit for bit: ProxSuite's AVX2 build rounds its first solve of a run
     differently (1 ulp) depending on where its workspace lands in memory, which the warm-started
     solves carry on (measured over the 7.2 s: 1.3e-8 N of contact force, 1.7e-13 m of head
     translation; runs of one process are identical or differ by exactly that)."""
@@ -241,5 +241,4 @@ def test_scenario_runs_are_deterministic(abduction, generic_model):
                  "capsule_force", "tensions", "mechanical_energy", "dissipation"):
         value, reference = getattr(again, name), getattr(first, name)
         assert value.shape == reference.shape, name
-        assert np.all(np.abs(value - reference) <= 1e-9 * np.maximum(1.0, np.abs(reference))), \
-            name
+        assert np.abs(value - reference).max() <= 1e-9 * max(1.0, np.abs(reference).max()), name
