@@ -26,7 +26,7 @@ paths there), i.e. the ball joint's force, or with the slides the contact force 
 
 from __future__ import annotations
 
-from bisect import bisect_right
+import math
 from collections.abc import Callable, Sequence
 from contextlib import nullcontext
 from dataclasses import dataclass
@@ -35,6 +35,7 @@ from typing import TYPE_CHECKING, Protocol
 
 import mujoco
 import numpy as np
+from numba import njit
 from scipy.interpolate import CubicSpline
 
 from .contact import ContactResult, HumeralHeadContact
@@ -122,20 +123,21 @@ class ContactForce:
     def glenoid_state(self, data: mujoco.MjData) -> tuple[np.ndarray, ...]:
         """Head-centre translation [m], humerus axes, velocity [m/s] and angular velocity
         [rad/s] relative to the scapula, in the glenoid frame (after MuJoCo's kinematics)."""
-        axes = data.xmat[self.scapula].reshape(3, 3) @ self.glenoid_axes
+        return self._state(data, data.xmat[self.scapula].reshape(3, 3) @ self.glenoid_axes)
+
+    def _state(self, data: mujoco.MjData, axes: np.ndarray) -> tuple[np.ndarray, ...]:
         omega = data.xaxis[self.hinges].T @ data.qvel[self.hinge_dof]  # slides do not rotate
         rotation = axes.T @ data.xmat[self.humerus].reshape(3, 3)
-        return (data.qpos[self.slide_qpos].copy(), rotation, data.qvel[self.slide_dof].copy(),
-                axes.T @ omega)
+        return data.qpos[self.slide_qpos], rotation, data.qvel[self.slide_dof], axes.T @ omega
 
     def apply(self, data: mujoco.MjData) -> ContactResult:
         """Evaluate the contact and add its wrench to data.qfrc_passive (humerus +, scapula -)."""
-        translation, rotation, velocity, omega = self.glenoid_state(data)
-        if not np.all(np.isfinite(translation)) or not np.all(np.isfinite(velocity)):
+        axes = data.xmat[self.scapula].reshape(3, 3) @ self.glenoid_axes
+        translation, rotation, velocity, omega = self._state(data, axes)
+        if not (math.isfinite(translation.sum()) and math.isfinite(velocity.sum())):
             raise SolverError(f"contact at t = {data.time:.6g} s: non-finite GH translation "
                               f"{translation} m or velocity {velocity} m/s")
         result = self.contact.evaluate(translation, rotation, velocity, omega)
-        axes = data.xmat[self.scapula].reshape(3, 3) @ self.glenoid_axes
         force, moment = axes @ result.passive_force, axes @ result.moment
         center = data.xpos[self.humerus]
         mujoco.mj_applyFT(self.mj_model, data, force, moment, center, self.humerus,
@@ -219,22 +221,13 @@ class PrescribedMotion:
     @cached_property
     def _pieces(self) -> np.ndarray:
         """The C² cubic spline's coefficients (4, n_samples - 1, n_joints), highest power first
-        (scipy's PPoly layout), evaluated directly below: a step samples it 6 times, and
-        CubicSpline.__call__ costs ~10 µs a call."""
-        return CubicSpline(self.time, self.positions, axis=0).c
-
-    @cached_property
-    def _breaks(self) -> list[float]:
-        return self.time.tolist()
+        (scipy's PPoly layout), evaluated directly by `spline_sample`: a step samples it 6
+        times, and CubicSpline.__call__ costs ~10 µs a call."""
+        return np.ascontiguousarray(CubicSpline(self.time, self.positions, axis=0).c)
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """q_d, q̇_d, q̈_d at time t [s] (within the sampled span; the end pieces extend it)."""
-        breaks = self._breaks
-        piece = min(max(bisect_right(breaks, t) - 1, 0), len(breaks) - 2)
-        x = t - breaks[piece]
-        powers = np.array([[x**3, x * x, x, 1.0], [3.0 * x * x, 2.0 * x, 1.0, 0.0],
-                           [6.0 * x, 2.0, 0.0, 0.0]])
-        q, rate, acceleration = powers @ self._pieces[:, piece]
+        q, rate, acceleration = spline_sample(self._pieces, self.time, t)
         return q, rate, acceleration
 
     def feedback_acceleration(self, t: float, position: np.ndarray, velocity: np.ndarray,
@@ -243,10 +236,43 @@ class PrescribedMotion:
         Eq 3.12, critically damped). Semi-implicit Euler's velocity after a step is the mean
         over it, (q_k - q_k-1)/h = q̇(t_k - h/2) + O(h²), so q̇_d is taken half a `timestep`
         back: comparing with q̇_d(t_k) would make the feedback fight an O(h) offset."""
-        desired, _, acceleration = self.sample(t)
-        desired_velocity = self.sample(t - 0.5 * timestep)[1]
-        return acceleration + 2.0 * rate * (desired_velocity - velocity) \
-            + rate**2 * (desired - position)
+        return spline_feedback(self._pieces, self.time, t, position, velocity, rate, timestep)
+
+
+@njit(cache=True, error_model="numpy")
+def spline_sample(pieces: np.ndarray, breaks: np.ndarray, t: float
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Value, first and second derivative at t of the piecewise cubic with coefficients
+    `pieces` (4, n_breaks - 1, n), highest power first, on `breaks` (the end pieces extend
+    beyond them)."""
+    low, high = 0, breaks.size  # the piece: last break ≤ t, within [0, n_breaks - 2]
+    while low < high:
+        middle = (low + high) // 2
+        if t < breaks[middle]:
+            high = middle
+        else:
+            low = middle + 1
+    piece = min(max(low - 1, 0), breaks.size - 2)
+    x = t - breaks[piece]
+    n = pieces.shape[2]
+    q, rate, acceleration = np.empty(n), np.empty(n), np.empty(n)
+    for j in range(n):
+        c0, c1, c2, c3 = pieces[0, piece, j], pieces[1, piece, j], pieces[2, piece, j], \
+            pieces[3, piece, j]
+        q[j] = x * x * x * c0 + x * x * c1 + x * c2 + c3
+        rate[j] = 3.0 * x * x * c0 + 2.0 * x * c1 + c2
+        acceleration[j] = 6.0 * x * c0 + 2.0 * c1
+    return q, rate, acceleration
+
+
+@njit(cache=True, error_model="numpy")
+def spline_feedback(pieces: np.ndarray, breaks: np.ndarray, t: float, position: np.ndarray,
+                    velocity: np.ndarray, rate: float, timestep: float) -> np.ndarray:
+    """`PrescribedMotion.feedback_acceleration` on the spline `pieces` (`spline_sample`)."""
+    desired, _, acceleration = spline_sample(pieces, breaks, t)
+    desired_velocity = spline_sample(pieces, breaks, t - 0.5 * timestep)[1]
+    return acceleration + 2.0 * rate * (desired_velocity - velocity) \
+        + rate**2 * (desired - position)
 
 
 class Controller(Protocol):
@@ -341,6 +367,7 @@ class ForwardSimulation:
             raise InvalidParameterError("the MuJoCo model has no body 'humerus': not an export "
                                         "of the shoulder model")
         self._unit_rows = np.eye(mj_model.nv)[self.prescribed_dof]
+        self._inverse_rows = np.empty_like(self._unit_rows)
 
     def reset(self, translation: Sequence[float] = (0.0, 0.0, 0.0),
               translation_velocity: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
@@ -381,7 +408,8 @@ class ForwardSimulation:
         rows: list[tuple] = []
         report = max(1, steps // 50)
         try:
-            with self.contact_force or nullcontext():
+            # RK4 evaluates the contact at every stage, inside mj_forward: as a passive callback
+            with self.contact_force if self._rk4 and self.contact_force else nullcontext():
                 for step in range(steps + 1):
                     self._forward()
                     self._drive()
@@ -398,14 +426,17 @@ class ForwardSimulation:
 
     def _forward(self) -> None:
         """Everything mj_forward computes at the current state, with zero torque on the
-        prescribed joints; Euler and implicitfast stop before integrating (`mj_step1`), so
-        the contact callback runs once per step."""
+        prescribed joints; Euler and implicitfast stop before integrating (`mj_step1`, whose
+        last force stage is the passive one) and add the contact wrench to qfrc_passive there,
+        once per step, as the passive callback would."""
         m, d = self.mj_model, self.data
         d.qfrc_applied[self.prescribed_dof] = 0.0
         if self._rk4:
             mujoco.mj_forward(m, d)
             return
         mujoco.mj_step1(m, d)
+        if self.contact_force is not None:
+            self.contact_force.apply(d)
         self._accelerate()
 
     def _accelerate(self) -> None:
@@ -437,9 +468,8 @@ class ForwardSimulation:
         target = self.motion.feedback_acceleration(  # SPEC §6, Eq 3.12 form
             d.time, d.qpos[self.prescribed_qpos], d.qvel[self.prescribed_dof],
             self.tracking_rate, m.opt.timestep)
-        inverse_rows = np.empty_like(self._unit_rows)
-        mujoco.mj_solveM(m, d, inverse_rows, self._unit_rows)
-        mobility = inverse_rows[:, self.prescribed_dof]  # (M⁻¹)_pp
+        mujoco.mj_solveM(m, d, self._inverse_rows, self._unit_rows)
+        mobility = self._inverse_rows[:, self.prescribed_dof]  # (M⁻¹)_pp
         d.qfrc_applied[self.prescribed_dof] = np.linalg.solve(
             mobility, target - d.qacc[self.prescribed_dof])
         self._accelerate()

@@ -93,6 +93,8 @@ glenoid plane (module docstring). Measured on the 7.2 s abduction: the cone bind
 0.47 to 1.17 mm), 0.3 loses the head at 6.5 s; 0.15 keeps a margin on both sides."""
 
 _CONE_FACETS = 16
+_SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+_WARM_START = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
 
 
 @dataclass(frozen=True)
@@ -116,7 +118,9 @@ class MuscleTracking:
     tracking_rate λ [1/s] (Eq 3.12); prescribed_rate [1/s]: the girdle and forearm feedback
     (as `ForwardSimulation.tracking_rate`); stability_margin (module docstring; None: Eq 3.13
     without the cone); min_activation: f_min as a fraction of f_max; tolerance [N]: ProxSuite's
-    eps_abs on the orthonormalised equality rows (`_solve`) and the cone rows. Build the
+    eps_abs on the orthonormalised equality rows (`_solve`) and the cone rows; control_period
+    [s]: the QP is solved every control_period (a whole number of time steps; None: every step)
+    and its tensions held in between (`CONTROL_PERIOD`). Build the
     simulation with `simulation` and its initial state with `start`, so that the prescribed
     joints and the controller share one motion and rate. The controller sets the GH hinges'
     qfrc_applied (their armature torque, module docstring).
@@ -125,7 +129,8 @@ class MuscleTracking:
     def __init__(self, mj_model: mujoco.MjModel, model: ShoulderModel, motion: Motion,
                  muscles: Sequence[str] = GH_MUSCLES, tracking_rate: float = TRACKING_RATE,
                  prescribed_rate: float = 100.0, stability_margin: float | None = None,
-                 min_activation: float = 0.0, tolerance: float = 1e-6):
+                 min_activation: float = 0.0, tolerance: float = 1e-6,
+                 control_period: float | None = None):
         self.muscles = _checked_muscles(muscles, mj_model)
         for name, value in (("tracking_rate", tracking_rate), ("prescribed_rate",
                                                                 prescribed_rate),
@@ -135,12 +140,19 @@ class MuscleTracking:
         if not 0.0 <= min_activation < 1.0:
             raise InvalidParameterError(f"min_activation must be in [0, 1) (a fraction of "
                                         f"f_max), got {min_activation!r}")
+        step = mj_model.opt.timestep
+        control_period = step if control_period is None else control_period
+        if not (np.isfinite(control_period) and control_period >= step * (1 - 1e-9)
+                and abs(control_period / step - round(control_period / step)) < 1e-9):
+            raise InvalidParameterError(f"control_period must be a whole number of time steps "
+                                        f"({step} s), got {control_period!r}")
         if stability_margin is not None and not 0.0 < stability_margin <= 1.0:
             raise InvalidParameterError(f"stability_margin must be in (0, 1] (a fraction of "
                                         f"the fossa radii) or None, got {stability_margin!r}")
         self.mj_model, self.model = mj_model, model
         self.tracking_rate, self.prescribed_rate = tracking_rate, prescribed_rate
         self.stability_margin, self.tolerance = stability_margin, tolerance
+        self.control_period = control_period
         self.desired = PrescribedMotion.from_motion(motion, GH_ROTATIONS)
         self.prescribed = PrescribedMotion.from_motion(motion, PRESCRIBED)
 
@@ -158,6 +170,8 @@ class MuscleTracking:
         self._tendons = mj_model.actuator_trnid[self.actuators, 0]
         self._arm_block = np.ix_(self._tendons, self._rotation_dof)
         self._armature = mj_model.dof_armature[self._rotation_dof].copy()
+        self._armature_matrix = np.diag(self._armature)
+        self._identity, self._columns = np.eye(len(GH_ROTATIONS)), np.arange(len(GH_ROTATIONS))
         counts = {g: sum(_group(s) == g for s in self.string_names) for g in self.muscles}
         pcsa = np.array([model.muscles[_group(s)].pcsa_cm2 / counts[_group(s)]
                          for s in self.string_names])  # SPEC §2: group PCSA / strings
@@ -179,7 +193,9 @@ class MuscleTracking:
         self._mass = np.zeros((mj_model.nv, mj_model.nv))
         self._qp: proxsuite.proxqp.dense.QP | None = None
         self._stats = [0, 0, 0, 0, 0.0]
-        self.last_joint_load: np.ndarray | None = None
+        self._hold = control_period - 0.5 * step  # hold while t < last update + this
+        self._held: np.ndarray | None = None  # the actuator commands of the last update
+        self._updated = -np.inf
 
     @property
     def statistics(self) -> QPStatistics:
@@ -207,10 +223,12 @@ class MuscleTracking:
         for _ in range(2):  # the string paths move with the head: settle once more
             d.qpos[simulation.contact_force.slide_qpos] = translation
             mujoco.mj_forward(m, d)
-            self.tensions(t0, m, d)
-            translation = seat_head(simulation.contact_force.contact,
-                                    self.glenoid_in(d).T @ self.last_joint_load)
+            self._held = None  # solve afresh at this state
+            tensions = self.tensions(t0, m, d)[self.actuators]
+            translation = seat_head(simulation.contact_force.contact, self.glenoid_in(d).T
+                                    @ self.predicted_joint_load(t0, d, tensions))
         d.qpos[simulation.contact_force.slide_qpos] = translation
+        self._held = None  # the run's first step solves afresh
 
     def glenoid_in(self, data: mujoco.MjData) -> np.ndarray:
         """Glenoid frame axes (columns) in the world frame at the current state."""
@@ -218,35 +236,55 @@ class MuscleTracking:
 
     def tensions(self, time: float, mj_model: mujoco.MjModel, data: mujoco.MjData
                  ) -> np.ndarray:
-        """Actuator commands: the QP's string tensions [N] on `muscles`, zero elsewhere."""
-        equality, load, strings, v = self._problem(time, data)
-        tensions = self._solve(time, *equality, *self._cone_rows(data, load, strings))
-        self.last_joint_load = load - strings.T @ tensions  # the predicted joint reaction
+        """Actuator commands: the QP's string tensions [N] on `muscles`, zero elsewhere; solved
+        every `control_period` and held in between (zero-order hold, with the hinges' rotor
+        torques)."""
+        if self._held is not None and time < self._updated + self._hold:
+            return self._held
+        v, a_p = self._accelerations(time, data)
+        moment_arms, required = self._equality(data, v, a_p)
+        cone, cone_bound = (None, None) if self._cone is None else self._cone_rows(
+            data, self._arm_load(data, v, a_p), self.strings_on_arm(data))
+        tensions = self._solve(time, moment_arms, required, cone, cone_bound)
         data.qfrc_applied[self._rotation_dof] = self._armature * v  # the hinges' own rotors
         ctrl = np.zeros(mj_model.nu)
         ctrl[self.actuators] = tensions
+        self._held, self._updated = ctrl, time
         return ctrl
 
-    def _problem(self, time: float, data: mujoco.MjData):
-        """Rows of M11 v + L_r = W_g f, the arm's net force F_arm [N] and the strings' forces
-        on the arm per newton U (n_strings, 3), world frame (module docstring)."""
-        m, d = self.mj_model, data
-        h = m.opt.timestep
+    def predicted_joint_load(self, time: float, data: mujoco.MjData, tensions: np.ndarray
+                             ) -> np.ndarray:
+        """The joint reaction c = F_arm - Uᵀ f [N] (world) the QP predicts with string
+        tensions f [N] (`string_names` order) at the current state: the load the cartilage
+        must carry with the head held (module docstring)."""
+        v, a_p = self._accelerations(time, data)
+        return self._arm_load(data, v, a_p) - self.strings_on_arm(data).T @ tensions
+
+    def _accelerations(self, time: float, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """v of Eq 3.12 (GH rotations) and the prescribed joints' feedback accelerations."""
+        h = self.mj_model.opt.timestep
         v = self.desired.feedback_acceleration(  # SPEC §6, Eq 3.12
-            time, d.qpos[self._rotation_qpos], d.qvel[self._rotation_dof], self.tracking_rate, h)
+            time, data.qpos[self._rotation_qpos], data.qvel[self._rotation_dof],
+            self.tracking_rate, h)
         a_p = self.prescribed.feedback_acceleration(
-            time, d.qpos[self._prescribed_qpos], d.qvel[self._prescribed_dof],
+            time, data.qpos[self._prescribed_qpos], data.qvel[self._prescribed_dof],
             self.prescribed_rate, h)
+        return v, a_p
+
+    def _equality(self, data: mujoco.MjData, v: np.ndarray, a_p: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        """W_g and the right-hand side M11 v + M_rp a_p - F_r of M11 v + L_r = W_g f (module
+        docstring)."""
+        m, d, rotation = self.mj_model, data, self._rotation_dof
         mujoco.mj_fullM(m, d, self._mass)
         mujoco.mju_sparse2dense(self._jacobian, d.ten_J, m.ten_J_rownnz, m.ten_J_rowadr,
                                 m.ten_J_colind)
         # all but the muscles and the hinge rotors' own torque (set by `tensions`)
-        others = d.qfrc_smooth - d.qfrc_actuator + d.qfrc_constraint
-        others[self._rotation_dof] -= d.qfrc_applied[self._rotation_dof]
+        others = d.qfrc_smooth[rotation] - d.qfrc_actuator[rotation] \
+            + d.qfrc_constraint[rotation] - d.qfrc_applied[rotation]
         moment_arms = -self._jacobian[self._arm_block].T  # W_g = -∂L/∂q_r
-        rigid = self._mass[self._rotation_block] - np.diag(self._armature)
-        required = rigid @ v + self._mass[self._coupling_block] @ a_p - others[self._rotation_dof]
-        return (moment_arms, required), self._arm_load(d, v, a_p), self.strings_on_arm(d), v
+        rigid = self._mass[self._rotation_block] - self._armature_matrix
+        return moment_arms, rigid @ v + self._mass[self._coupling_block] @ a_p - others
 
     def strings_on_arm(self, data: mujoco.MjData) -> np.ndarray:
         """Net force [N] of each controlled string on the arm per newton of tension (n, 3),
@@ -288,9 +326,9 @@ class MuscleTracking:
         thousands of iterations for. Rank-deficient rows (fewer than 3 strings) stay as they
         are, for the feasibility diagnosis."""
         u, singular, _ = np.linalg.svd(moment_arms)
-        transform = np.eye(len(required))
+        transform = self._identity
         if len(singular) == len(required) and singular[-1] > 1e-14 * singular[0]:
-            u *= np.sign(u[np.abs(u).argmax(axis=0), range(len(u))])  # steady signs: warm start
+            u *= np.sign(u[np.abs(u).argmax(axis=0), self._columns])  # steady signs: warm start
             transform = (u / singular).T
         rows, rhs = transform @ moment_arms, transform @ required
         qp = self._qp
@@ -306,28 +344,29 @@ class MuscleTracking:
                     cone, cone_bound, upper, self.min_tension, self.max_tension)
             qp.solve()
             # only now: a warm start before any result crashes ProxSuite 0.8
-            qp.settings.initial_guess = \
-                proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            qp.settings.initial_guess = _WARM_START
             self._qp = qp
         else:
             qp.update(A=rows, b=rhs, C=cone, l=cone_bound)
             qp.solve()
-        status = qp.results.info.status
-        self._stats[0] += 1
-        self._stats[1] += qp.results.info.iter
-        self._stats[2] = max(self._stats[2], qp.results.info.iter)
-        if status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
-            self._stats[3] += 1
+        info = qp.results.info
+        status, iterations = info.status, info.iter
+        stats = self._stats
+        stats[0] += 1
+        stats[1] += iterations
+        stats[2] = max(stats[2], iterations)
+        if status != _SOLVED:
+            stats[3] += 1
             qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
             qp.solve()
-            qp.settings.initial_guess = \
-                proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            qp.settings.initial_guess = _WARM_START
             status = qp.results.info.status
-        if status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
+        if status != _SOLVED:
             raise SolverError(self._failure(time, status, required, rows, rhs, cone, cone_bound))
-        tensions = np.clip(qp.results.x, self.min_tension, self.max_tension)  # eps_abs slack
+        tensions = np.minimum(np.maximum(qp.results.x, self.min_tension),
+                              self.max_tension)  # eps_abs slack
         residual = float(np.abs(moment_arms @ tensions - required).max())
-        self._stats[4] = max(self._stats[4], residual)
+        stats[4] = max(stats[4], residual)
         return tensions
 
     def _failure(self, time: float, status, required: np.ndarray, rows: np.ndarray,

@@ -91,8 +91,10 @@ def test_tensions_minimise_the_stress_cost_second_solver(models, generic_model, 
     m, d = models["3dof"], simulation.data
     mujoco.mj_forward(m, d)
     ctrl = controller.tensions(d.time, m, d)
-    (rows, rhs), load, strings, _ = controller._problem(d.time, d)
-    cone, bound = controller._cone_rows(d, load, strings)
+    v, a_p = controller._accelerations(d.time, d)
+    rows, rhs = controller._equality(d, v, a_p)
+    cone, bound = controller._cone_rows(d, controller._arm_load(d, v, a_p),
+                                        controller.strings_on_arm(d))
     f = ctrl[controller.actuators]
     weight = controller._stress_weight
     reference = minimize(lambda x: 0.5 * weight @ x**2, np.full(len(f), 10.0),
