@@ -24,12 +24,15 @@ from shoulder_mj.model import load_model  # noqa: E402
 from shoulder_mj.simulate import ScenarioOptions, simulate  # noqa: E402
 
 PARTS = (  # (class, method, label): nested, so the rows overlap
-    (forward.ForwardSimulation, "_forward", "step start: mj_step1 with the contact callback"),
-    (forward.ContactForce, "apply", "  contact callback (glenoid state, mj_applyFT)"),
+    (forward.ForwardSimulation, "_forward", "step start: mj_step1, contact, accelerations"),
+    (forward.ContactForce, "apply", "  contact (glenoid state, evaluate, mj_applyFT)"),
     (contact.HumeralHeadContact, "evaluate", "    HumeralHeadContact.evaluate"),
     (forward.ForwardSimulation, "_drive", "drive: controller + prescribed computed torque"),
-    (tracking.MuscleTracking, "tensions", "  MuscleTracking.tensions"),
-    (tracking.MuscleTracking, "_problem", "    equations of motion, arm load, U"),
+    (tracking.MuscleTracking, "tensions", "  MuscleTracking.tensions (held ones included)"),
+    (tracking.MuscleTracking, "_accelerations", "    Eq 3.12 feedback accelerations"),
+    (tracking.MuscleTracking, "_equality", "    equations of motion: W_g, M11 v + L_r"),
+    (tracking.MuscleTracking, "_arm_load", "    arm load F_arm (cone only)"),
+    (tracking.MuscleTracking, "strings_on_arm", "    strings on the arm U (cone only)"),
     (joint_reaction.ArmStringForces, "__call__", "      ArmStringForces (3-DOF only)"),
     (tracking.MuscleTracking, "_solve", "    row transform + ProxSuite update/solve"),
     (forward.ForwardSimulation, "_step", "mj_step2 (integration)"),
@@ -39,16 +42,17 @@ PARTS = (  # (class, method, label): nested, so the rows overlap
 
 @contextmanager
 def timers(totals: dict):
-    """Wrap PARTS with wall-clock accumulators for the duration of the block."""
+    """Wrap PARTS with CPU-time accumulators (`time.process_time`) for the duration of the
+    block."""
     originals = [(cls, name, getattr(cls, name)) for cls, name, _ in PARTS]
 
     def wrap(method, label):
         def timed(*args, **kwargs):
-            started = clock.perf_counter()
+            started = clock.process_time()
             try:
                 return method(*args, **kwargs)
             finally:
-                totals[label] += clock.perf_counter() - started
+                totals[label] += clock.process_time() - started
         return timed
 
     for (cls, name, method), (_, _, label) in zip(originals, PARTS):

@@ -9,6 +9,7 @@ from .cli_common import add_model_options, model_from_args, number, strings_per_
 from .progress import progress_bar
 from .rhythm import PRESETS
 from .simulate import GH_CHOICES, SCENARIO_CONTACT
+from .tracking import CONTROL_PERIOD
 
 
 HHT_MAGNIFY = 10.0  # the drawn humeral head translation (a few mm) is magnified this much
@@ -29,7 +30,7 @@ def cmd_simulate(args: argparse.Namespace) -> None:
     simulation = simulate_motion(model_from_args(args), args.motion, duration=args.duration,
                                  gh=args.gh, strings=args.strings, load_kg=args.load_kg,
                                  elements=args.elements, stability_margin=args.stability_margin,
-                                 window=args.window, progress=_progress())
+                                 control_period=args.control_period, window=args.window, progress=_progress())
     files = simulation.save(args.out)
     files.update(_pages(simulation.runs, simulation.summary, files, simulation.model,
                         simulation.options, args))
@@ -81,6 +82,10 @@ def register(subparsers) -> None:
                    help="also keep the predicted joint load in the stability cone narrowed "
                    "to this fraction of the fossa radii (e.g. 0.15; default: none, the labrum "
                    "and capsule hold the head)")
+    p.add_argument("--control-period", type=number(low=0, open_low=True),
+                   default=CONTROL_PERIOD, help="solve the muscle tensions every this many "
+                   "seconds, held in between (a whole number of 1 ms steps; default "
+                   f"{CONTROL_PERIOD:g})")
     p.add_argument("--window", type=number(low=0), nargs=2, metavar=("START", "END"),
                    help="simulate only this part of the motion [s] (head seated at START)")
     add_model_options(p)

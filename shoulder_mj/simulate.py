@@ -37,7 +37,7 @@ from .rhythm import PRESETS, preset_motion
 from .scaling import Scaling, model_of
 from .skeleton import Skeleton
 from .storage import Storage, write_storage
-from .tracking import (GH_MUSCLES, GH_ROTATIONS, TRACKING_RATE,
+from .tracking import (CONTROL_PERIOD, GH_MUSCLES, GH_ROTATIONS, TRACKING_RATE,
                        MuscleTracking, QPStatistics, gh_orientation_error)
 
 GH_CHOICES = ("6dof", "3dof", "both")
@@ -64,8 +64,9 @@ class ScenarioOptions:
     """What to simulate: a motion preset (`rhythm.PRESETS`) over `duration` [s]; gh: "6dof",
     "3dof" or "both"; strings per muscle group (None: the data file's); load_kg [kg] held in
     the hand; the controlled muscle groups and the controller's constants (tracking.py;
-    stability_margin None: no cone, the labrum and capsule of `contact` hold the head);
-    record_every: steps between recorded samples (1 ms steps); window (start, end) [s]: simulate
+    stability_margin None: no cone, the labrum and capsule of `contact` hold the head;
+    control_period [s]: the tension QP solved every that many seconds, held in between,
+    `tracking.CONTROL_PERIOD`); record_every: steps between recorded samples (1 ms steps); window (start, end) [s]: simulate
     only that part of the motion (starting from the head seated there), e.g. for quick checks."""
 
     motion: str = "scapular-abduction"
@@ -76,6 +77,7 @@ class ScenarioOptions:
     muscles: tuple[str, ...] = GH_MUSCLES
     tracking_rate: float = TRACKING_RATE
     stability_margin: float | None = None
+    control_period: float = CONTROL_PERIOD
     contact: ContactParameters = field(default_factory=lambda: SCENARIO_CONTACT)
     record_every: int = 10
     window: tuple[float, float] | None = None
@@ -91,6 +93,9 @@ class ScenarioOptions:
             raise InvalidParameterError(f"duration must be positive [s], got {self.duration!r}")
         if not (np.isfinite(self.load_kg) and self.load_kg >= 0):
             raise InvalidParameterError(f"load_kg must be >= 0 [kg], got {self.load_kg!r}")
+        if not (np.isfinite(self.control_period) and self.control_period > 0):
+            raise InvalidParameterError(f"control_period must be positive [s], got "
+                                        f"{self.control_period!r}")
         if isinstance(self.record_every, bool) or not (isinstance(self.record_every, int)
                                                        and self.record_every >= 1):
             raise InvalidParameterError(f"record_every must be an integer >= 1 [steps], got "
@@ -169,7 +174,8 @@ def run_model(mj_model: mujoco.MjModel, model: ShoulderModel, motion: Motion,
               progress: Callable[[int, int], None] | None = None) -> GHRun:
     """Simulate `motion` with the tracking controller on one model (gh: "6dof" or "3dof")."""
     controller = MuscleTracking(mj_model, model, motion, options.muscles, options.tracking_rate,
-                                stability_margin=options.stability_margin)
+                                stability_margin=options.stability_margin,
+                                control_period=options.control_period)
     contact = HumeralHeadContact(model.glenoid, options.contact) if gh == "6dof" else None
     simulation = controller.simulation(contact)
     controller.start(simulation)
@@ -271,6 +277,7 @@ def simulate_motion(model: ShoulderModel | Scaling | None = None,
                     gh: str = "both", strings: int | None = None,
                     load_kg: float = 0.0, elements: int = SCENARIO_CONTACT.elements,
                     stability_margin: float | None = None,
+                    control_period: float = CONTROL_PERIOD,
                     window: tuple[float, float] | None = None,
                     progress: Callable[[str, int, int], None] | None = None) -> Simulation:
     """Muscle-driven forward dynamics of a motion preset with the six-DOF GH joint and
@@ -278,6 +285,7 @@ def simulate_motion(model: ShoulderModel | Scaling | None = None,
     or "both"; strings per muscle group (None: the data file's); load_kg [kg] in the hand;
     elements of the humeral head surface; stability_margin: keep the predicted joint load in
     the stability cone narrowed to this fraction of the fossa radii (None: no cone);
+    control_period [s]: how often the muscle tensions are solved (held in between);
     window (start, end) [s]: only that part of the motion; progress(gh, step, steps)."""
     if strings is not None and not 1 <= strings <= 20:
         raise InvalidParameterError(f"strings {strings}: strings per muscle group must be in "
@@ -288,6 +296,7 @@ def simulate_motion(model: ShoulderModel | Scaling | None = None,
                               load_kg=load_kg,
                               contact=replace(SCENARIO_CONTACT, elements=elements),
                               stability_margin=stability_margin,
+                              control_period=control_period,
                               window=None if window is None else tuple(window))
     model = load_model() if model is None else model_of(model)
     runs = simulate(options, model, progress)
@@ -314,7 +323,8 @@ def summarise(runs: dict[str, GHRun], options: ScenarioOptions, model: ShoulderM
         "motion": options.motion, "duration_s": options.duration, "models": list(runs),
         "muscles": list(options.muscles), "strings": options.strings, "load_kg": options.load_kg,
         "tracking_rate_per_s": options.tracking_rate,
-        "stability_margin": options.stability_margin, "contact": asdict(options.contact),
+        "stability_margin": options.stability_margin,
+        "control_period_s": options.control_period, "contact": asdict(options.contact),
         "body_weight_n": body_weight,
         "real_time_factor": first.real_time_factor,
         "tracking_error_max_rad": float(np.abs(first.tracking_error).max()),

@@ -52,6 +52,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 import proxsuite
+from numba import njit
 from scipy.optimize import linprog
 from scipy.spatial.transform import Rotation
 
@@ -91,6 +92,10 @@ STABILITY_MARGIN = 0.15
 glenoid plane (module docstring). Measured on the 7.2 s abduction: the cone binds at every step;
 0.1–0.25 run through, with head translation ranges growing with the margin (inferior–superior
 0.47 to 1.17 mm), 0.3 loses the head at 6.5 s; 0.15 keeps a margin on both sides."""
+
+CONTROL_PERIOD = 1e-3
+"""[s] between solves of the tension QP in the scenario (`MuscleTracking.control_period`):
+every 1 ms step."""
 
 _CONE_FACETS = 16
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
@@ -171,7 +176,6 @@ class MuscleTracking:
         self._arm_block = np.ix_(self._tendons, self._rotation_dof)
         self._armature = mj_model.dof_armature[self._rotation_dof].copy()
         self._armature_matrix = np.diag(self._armature)
-        self._identity, self._columns = np.eye(len(GH_ROTATIONS)), np.arange(len(GH_ROTATIONS))
         counts = {g: sum(_group(s) == g for s in self.string_names) for g in self.muscles}
         pcsa = np.array([model.muscles[_group(s)].pcsa_cm2 / counts[_group(s)]
                          for s in self.string_names])  # SPEC §2: group PCSA / strings
@@ -325,12 +329,7 @@ class MuscleTracking:
         the Z-Y-Z singularity two rows of W_g become nearly equal, which ProxSuite then needs
         thousands of iterations for. Rank-deficient rows (fewer than 3 strings) stay as they
         are, for the feasibility diagnosis."""
-        u, singular, _ = np.linalg.svd(moment_arms)
-        transform = self._identity
-        if len(singular) == len(required) and singular[-1] > 1e-14 * singular[0]:
-            u *= np.sign(u[np.abs(u).argmax(axis=0), self._columns])  # steady signs: warm start
-            transform = (u / singular).T
-        rows, rhs = transform @ moment_arms, transform @ required
+        rows, rhs = orthonormal_rows(np.ascontiguousarray(moment_arms), required)
         qp = self._qp
         if qp is None:
             qp = proxsuite.proxqp.dense.QP(len(self.actuators), len(required),
@@ -391,6 +390,24 @@ class MuscleTracking:
             reason = (f"not solved ({status.name} after {self._qp.results.info.iter} "
                       f"iterations) although feasible; GH torques [{torques}] N m")
         return f"muscle tracking at t = {time:.4f} s: the tension QP is {reason}"
+
+
+@njit(cache=True, error_model="numpy")
+def orthonormal_rows(rows: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The equality rows A f = b (A: k × n, k ≤ n) orthonormalised by the row transform
+    T = S⁻¹ Uᵀ of A = U S Vᵀ, each column of U signed so that its largest entry is positive
+    (steady signs from step to step keep ProxSuite's warm start): (T A, T b). Rank-deficient
+    rows (singular values below 1e-14 of the largest) are returned as they are."""
+    u, singular, _ = np.linalg.svd(rows)
+    k = rhs.size
+    if singular.size < k or not singular[k - 1] > 1e-14 * singular[0]:
+        return rows.copy(), rhs.copy()
+    transform = np.empty((k, k))
+    for column in range(k):
+        sign = np.sign(u[np.argmax(np.abs(u[:, column])), column])
+        for row in range(k):
+            transform[column, row] = u[row, column] * sign / singular[column]
+    return transform @ rows, transform @ rhs
 
 
 def seat_head(contact: HumeralHeadContact, joint_reaction: np.ndarray,

@@ -143,3 +143,27 @@ def test_runs_reproduce_the_reference_to_1e_9(stored, name):
 
 if __name__ == "__main__" and "--write" in sys.argv:
     _write()
+
+
+def test_a_control_period_of_one_step_is_the_reference(stored):
+    """The zero-order hold with control_period = the 1 ms physics step solves at every step:
+    the reference to 1e-9, as without the option."""
+    result, _ = run_case(stored, "6dof", None, 100, control_period=1e-3)
+    for field in ("positions", "tensions", "contact_force"):
+        reference = stored[f"six_dof_{field}"][:101]
+        scale = np.maximum(1.0, np.abs(reference))
+        assert np.abs(getattr(result, field) - reference).max() <= 1e-9 * scale.max(), field
+
+
+def test_held_tensions_change_once_per_control_period_and_runs_repeat(stored):
+    """control_period 5 ms: the tensions are solved at steps 0, 5, 10, ... and held in
+    between (2 more solves seat the head); two runs agree to round-off (ProxSuite is not
+    always bit for bit reproducible, tests/test_tracking.py::test_runs_are_deterministic)."""
+    first, statistics = run_case(stored, "6dof", None, 100, control_period=5e-3)
+    second, _ = run_case(stored, "6dof", None, 100, control_period=5e-3)
+    for field in FIELDS:
+        a, b = np.nan_to_num(getattr(first, field)), np.nan_to_num(getattr(second, field))
+        assert np.abs(a - b).max() <= 1e-9 * max(1.0, np.abs(a).max()), field
+    changed = np.flatnonzero(np.any(np.diff(first.tensions, axis=0) != 0.0, axis=1)) + 1
+    assert set(changed) <= set(range(5, 101, 5)) and len(changed) >= 15
+    assert statistics.solves == 2 + 21
