@@ -21,7 +21,8 @@ import numpy as np  # noqa: E402
 from shoulder_mj import contact, forward, joint_reaction, tracking  # noqa: E402
 from shoulder_mj.errors import SolverError  # noqa: E402
 from shoulder_mj.model import load_model  # noqa: E402
-from shoulder_mj.simulate import ScenarioOptions, simulate  # noqa: E402
+from shoulder_mj.simulate import (REPORT_DEG, ScenarioOptions, at_elevations,  # noqa: E402
+                                  simulate)
 
 PARTS = (  # (class, method, label): nested, so the rows overlap
     (forward.ForwardSimulation, "_forward", "step start: mj_step1, contact, accelerations"),
@@ -128,12 +129,47 @@ def sweep(model) -> None:
               f" {np.linalg.norm(run.joint_force, axis=1).max():.0f} |")
 
 
+def control_periods(model, periods=(1e-3, 2e-3, 5e-3, 10e-3)) -> None:
+    """The muscle controller solved every 1, 2, 5, 10 ms (zero-order hold in between): the
+    six-DOF scenario's results and CPU time, without the cone (the default) and with the cone
+    0.15."""
+    print("## Control period (six-DOF, 7.2 s abduction, tensions held between solves)\n")
+    print("| control period [ms] | margin | completed | HHT range IS / PA / ML [mm] | contact "
+          "force at 30/60/90/120/150° [N] | peak contact force [N] | max orientation error "
+          "[rad] | simulate() CPU time [s] |")
+    print("|---|---|---|---|---|---|---|---|")
+    for margin in (None, tracking.STABILITY_MARGIN):
+        for period in periods:
+            options = ScenarioOptions(gh="6dof", stability_margin=margin,
+                                      control_period=period)
+            started = clock.process_time()
+            label = f"| {1e3 * period:g} | {margin or 'none'} |"
+            try:
+                run = simulate(options, model)["6dof"]
+            except SolverError as exc:
+                reached = "" if exc.partial is None else f" at t = {exc.partial.time[-1]:.2f} s"
+                print(f"{label} no: QP failed{reached} | | | | | {clock.process_time() - started:.2f} |")
+                continue
+            cpu = clock.process_time() - started
+            hht = np.ptp(run.result.gh_translation, axis=0) * 1e3
+            force = np.linalg.norm(run.joint_force, axis=1)
+            at = at_elevations(run, force, REPORT_DEG)
+            forces = " / ".join("–" if f is None else f"{f:.0f}" for f in at.values())
+            print(f"{label} yes | {hht[0]:.2f} / {hht[1]:.2f} / {hht[2]:.2f} | {forces} | "
+                  f"{force.max():.0f} | {run.orientation_error.max():.1e} | {cpu:.2f} |")
+    print()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--sweep", action="store_true", help="also sweep λ and the margin")
+    parser.add_argument("--control-periods", action="store_true",
+                        help="also the results against the control period (about 2 min)")
     args = parser.parse_args()
     model = load_model()
     speed(model)
+    if args.control_periods:
+        control_periods(model)
     if args.sweep:
         sweep(model)
 

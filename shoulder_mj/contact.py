@@ -299,9 +299,15 @@ class HumeralHeadContact:
         translation = np.asarray(translation, dtype=float)
         capsule = NO_CAPSULE if self.capsule is None \
             else self.capsule.evaluate(translation, velocity)
-        values, status = self.sums(translation, rotation, velocity, angular_velocity)
+        return self.result(*self.sums(translation, rotation, velocity, angular_velocity),
+                           capsule)
+
+    def result(self, values: np.ndarray, status: int, capsule: CapsuleResult) -> ContactResult:
+        """The ContactResult of the kernel's sums and status (`sums`) and the capsule state."""
         if status < 2:  # no penetration, or only outside the socket
-            return self._no_contact(capsule)
+            return ContactResult(np.zeros(3), np.zeros(3), 0.0, 0.0, np.full(3, np.nan),
+                                 np.full(3, np.nan), 0.0, 0.0, 0.0, capsule.dissipation, 0,
+                                 capsule)
         return ContactResult(
             force=values[:3], moment=values[32:35], area=float(values[12]),
             max_pressure=float(values[13]), center_of_pressure=values[26:29],
@@ -318,27 +324,42 @@ class HumeralHeadContact:
         kernel `contact_kernel.contact_sums` (its docstring lists the values), and its status:
         0 no penetration, 1 penetration outside the socket only, 2 contact. search False: sum
         over every head element instead of the cap that can touch (for comparison)."""
-        p, surface = self.parameters, self.surface
-        identity, zero = _IDENTITY, _ZERO
         return contact_sums(
-            surface.ring_cos, surface.ring_sin, surface.ring_count, surface.ring_start,
-            surface.normals, surface.areas,
-            identity if rotation is None else np.ascontiguousarray(rotation, dtype=float),
+            self.kernel_surface,
+            _IDENTITY if rotation is None else np.ascontiguousarray(rotation, dtype=float),
             np.asarray(translation, dtype=float) - self.glenoid_center,
-            zero if velocity is None else np.ascontiguousarray(velocity, dtype=float),
-            zero if angular_velocity is None
+            _ZERO if velocity is None else np.ascontiguousarray(velocity, dtype=float),
+            _ZERO if angular_velocity is None
             else np.ascontiguousarray(angular_velocity, dtype=float),
-            self.head_radius, self.glenoid_radius, self._cos_fossa_cone, p.damping,
-            self.layer.law, GAUSS_NODES, GAUSS_WEIGHTS, self._scale, p.rim_width,
-            self.glenoid_center, search)
+            self.kernel_constants, search)
+
+    @cached_property
+    def kernel_surface(self) -> tuple:
+        """The head surface as `contact_kernel.contact_sums` takes it."""
+        s = self.surface
+        return s.ring_cos, s.ring_sin, s.ring_count, s.ring_start, s.normals, s.areas
+
+    @cached_property
+    def kernel_constants(self) -> tuple:
+        """The layer, window and geometry constants as `contact_kernel.contact_sums` takes
+        them."""
+        p = self.parameters
+        return (self.head_radius, self.glenoid_radius, self._cos_fossa_cone, p.damping,
+                self.layer.law, GAUSS_NODES, GAUSS_WEIGHTS, self._scale, p.rim_width,
+                self.glenoid_center)
+
+    @cached_property
+    def kernel_capsule(self) -> tuple:
+        """The capsule strings as `contact_kernel.capsule_sums` takes them (no strings without
+        a capsule)."""
+        if self.capsule is None:
+            return np.zeros((3, 0)), np.zeros(0), np.zeros(0), 0.0, 1.0, 0.0
+        c, p = self.capsule, self.capsule.parameters
+        return c.anchors, c.rest_length, c.stiffness, p.slack, p.toe, p.damping
 
     @cached_property
     def _cos_fossa_cone(self) -> float:
         return float(np.sqrt(1.0 - (self.socket_radii.max() / self.glenoid_radius) ** 2))
-
-    def _no_contact(self, capsule: CapsuleResult) -> ContactResult:
-        return ContactResult(np.zeros(3), np.zeros(3), 0.0, 0.0, np.full(3, np.nan),
-                             np.full(3, np.nan), 0.0, 0.0, 0.0, capsule.dissipation, 0, capsule)
 
 
 def axisymmetric_force(layer: CartilageLayer, depth: float, head_radius: float,

@@ -172,13 +172,8 @@ def capsule_sums(anchors: np.ndarray, rest_length: np.ndarray, stiffness: np.nda
 
 
 @njit(cache=True, error_model="numpy")
-def contact_sums(ring_cos: np.ndarray, ring_sin: np.ndarray, ring_count: np.ndarray,
-                 ring_start: np.ndarray, normals: np.ndarray, areas: np.ndarray,
-                 rotation: np.ndarray, center: np.ndarray, velocity: np.ndarray,
-                 omega: np.ndarray, head_radius: float, glenoid_radius: float,
-                 cos_socket_cone: float, damping: float, law: np.ndarray, nodes: np.ndarray,
-                 weights: np.ndarray, scale: np.ndarray, width: float,
-                 glenoid_center: np.ndarray, search: bool) -> tuple[np.ndarray, int]:
+def contact_sums(surface: tuple, rotation: np.ndarray, center: np.ndarray, velocity: np.ndarray,
+                 omega: np.ndarray, constants: tuple, search: bool) -> tuple[np.ndarray, int]:
     """Sums over the head elements that can touch the socket (`HumeralHeadContact.evaluate` for
     the formulas), head centre at `center` from the glenoid-sphere centre. The elements
     searched are the smaller of two caps (axis in the humerus frame, cos of the half-angle)
@@ -190,7 +185,16 @@ def contact_sums(ring_cos: np.ndarray, ring_sin: np.ndarray, ring_count: np.ndar
     (3), load-weighted direction sum (3), total load, deepest window·u, elastic energy,
     dissipation, element count, elements searched, and with contact the glenoid-surface points
     (`on_glenoid`) of the centre of pressure (3) and of the peak pressure (3), and the moment
-    about the head centre (3), the antisymmetric part of Σ a fᵀ."""
+    about the head centre (3), the antisymmetric part of Σ a fᵀ.
+
+    surface = (ring_cos, ring_sin, ring_count, ring_start, normals, areas) of the head
+    (`HeadSurface`); constants = (head_radius, glenoid_radius, cos_socket_cone, damping, law,
+    nodes, weights, scale, width, glenoid_center) (`HumeralHeadContact.kernel_constants`);
+    rotation, center, velocity, omega: the humerus axes, the head centre from the
+    glenoid-sphere centre [m], its velocity [m/s] and angular velocity [rad/s], glenoid frame."""
+    ring_cos, ring_sin, ring_count, ring_start, normals, areas = surface
+    head_radius, glenoid_radius, cos_socket_cone, damping, law, nodes, weights, scale, width, \
+        glenoid_center = constants
     out = np.zeros(35)
     distance = math.sqrt(center[0] * center[0] + center[1] * center[1] + center[2] * center[2])
     if distance + head_radius <= glenoid_radius:

@@ -38,7 +38,9 @@ import numpy as np
 from numba import njit
 from scipy.interpolate import CubicSpline
 
+from .capsule import CapsuleResult
 from .contact import ContactResult, HumeralHeadContact
+from .contact_kernel import capsule_sums, contact_sums
 from .errors import InputFileError, InvalidParameterError, SolverError
 from .names import COORDINATES
 from .storage import Storage
@@ -80,6 +82,67 @@ def welded_model(mjcf_path, free: Sequence[str] = GH_TRANSLATIONS) -> mujoco.MjM
     return package_dynamics(spec.compile())
 
 
+@njit(cache=True, error_model="numpy")
+def glenoid_frame_state(xmat: np.ndarray, xaxis: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
+                  index: tuple, glenoid_axes: np.ndarray) -> tuple[np.ndarray, ...]:
+    """From MuJoCo's kinematics (xmat, xaxis, qpos, qvel of MjData): the glenoid axes
+    (columns, world), and in the glenoid frame the head-centre translation [m], the humerus
+    axes, its velocity [m/s] and angular velocity [rad/s] relative to the scapula (the slides
+    do not rotate). index = ((scapula, humerus) bodies, the GH hinges, their dofs, the slides'
+    qpos and dof addresses) (`ContactForce`)."""
+    bodies, hinges, hinge_dof, slide_qpos, slide_dof = index
+    scapula, humerus = bodies[0], bodies[1]
+    axes, rotation = np.zeros((3, 3)), np.zeros((3, 3))
+    spin, omega = np.zeros(3), np.zeros(3)
+    for r in range(3):
+        for c in range(3):
+            for k in range(3):
+                axes[r, c] += xmat[scapula, 3 * r + k] * glenoid_axes[k, c]
+        for k in range(hinges.size):
+            spin[r] += qvel[hinge_dof[k]] * xaxis[hinges[k], r]
+    for r in range(3):
+        for c in range(3):
+            for k in range(3):
+                rotation[r, c] += axes[k, r] * xmat[humerus, 3 * k + c]
+            omega[r] += spin[c] * axes[c, r]
+    translation, velocity = np.empty(3), np.empty(3)
+    for r in range(3):
+        translation[r], velocity[r] = qpos[slide_qpos[r]], qvel[slide_dof[r]]
+    return axes, translation, rotation, velocity, omega
+
+
+@njit(cache=True, error_model="numpy")
+def contact_wrench(xmat: np.ndarray, xaxis: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
+                   index: tuple, glenoid_axes: np.ndarray, surface: tuple,
+                   constants: tuple, capsule: tuple) -> tuple:
+    """One evaluation of the GH contact from MuJoCo's kinematics (`glenoid_frame_state`): the
+    cartilage and labrum (`contact_kernel.contact_sums`, surface and constants as
+    `HumeralHeadContact.kernel_surface`, `kernel_constants`) and the capsule strings
+    (`contact_kernel.capsule_sums`, `HumeralHeadContact.kernel_capsule`). Returns the wrench on
+    the humerus at the head centre, world frame (force [N], moment [N m]), the sums and status
+    of contact_sums, the capsule's values, and whether the translation and velocity were
+    finite (nothing is evaluated otherwise)."""
+    axes, translation, rotation, velocity, omega = glenoid_frame_state(xmat, xaxis, qpos, qvel,
+                                                                 index, glenoid_axes)
+    wrench = np.zeros(6)
+    for r in range(3):
+        if not (math.isfinite(translation[r]) and math.isfinite(velocity[r])):
+            return wrench, np.zeros(35), 0, np.zeros(7), False
+    strings = capsule_sums(capsule[0], capsule[1], capsule[2], capsule[3], capsule[4],
+                           translation, velocity, capsule[5])
+    center = translation - constants[9]  # from the glenoid-sphere centre
+    values, status = contact_sums(surface, rotation, center, velocity, omega, constants, True)
+    passive, moment = strings[:3].copy(), np.zeros(3)  # the capsule acts at the head centre
+    if status == 2:
+        passive = values[:3] + strings[:3]
+        moment = values[32:35]
+    for r in range(3):
+        for k in range(3):
+            wrench[r] += axes[r, k] * passive[k]
+            wrench[3 + r] += axes[r, k] * moment[k]
+    return wrench, values, status, strings, True
+
+
 def _joint_id(mj_model: mujoco.MjModel, name: str, what: str) -> int:
     joint = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, name)
     if joint < 0:
@@ -117,35 +180,45 @@ class ContactForce:
         if not np.allclose(self.glenoid_axes.T @ self.glenoid_axes, np.eye(3), atol=1e-9):
             raise InvalidParameterError("contact: the axes of gh_tx, gh_ty, gh_tz are not "
                                         "orthonormal; they must be the glenoid axes")
-        self.last: ContactResult | None = None
         self._installed = False
+        self._index = (np.array([self.scapula, self.humerus]), self.hinges.astype(np.intp),
+                       self.hinge_dof.astype(np.intp), self.slide_qpos.astype(np.intp),
+                       self.slide_dof.astype(np.intp))
+        self._latest: tuple | None = None  # the kernel's values of the latest evaluation
+
+    @property
+    def last(self) -> ContactResult | None:
+        """The latest evaluation (None before the first)."""
+        if self._latest is None:
+            return None
+        values, status, capsule = self._latest
+        return self.contact.result(values, status, CapsuleResult(
+            capsule[:3], float(capsule[3]), float(capsule[4]), int(capsule[5]),
+            float(capsule[6])))
 
     def glenoid_state(self, data: mujoco.MjData) -> tuple[np.ndarray, ...]:
         """Head-centre translation [m], humerus axes, velocity [m/s] and angular velocity
         [rad/s] relative to the scapula, in the glenoid frame (after MuJoCo's kinematics)."""
-        return self._state(data, data.xmat[self.scapula].reshape(3, 3) @ self.glenoid_axes)
+        return glenoid_frame_state(data.xmat, data.xaxis, data.qpos, data.qvel, self._index,
+                             self.glenoid_axes)[1:]
 
-    def _state(self, data: mujoco.MjData, axes: np.ndarray) -> tuple[np.ndarray, ...]:
-        omega = data.xaxis[self.hinges].T @ data.qvel[self.hinge_dof]  # slides do not rotate
-        rotation = axes.T @ data.xmat[self.humerus].reshape(3, 3)
-        return data.qpos[self.slide_qpos], rotation, data.qvel[self.slide_dof], axes.T @ omega
-
-    def apply(self, data: mujoco.MjData) -> ContactResult:
-        """Evaluate the contact and add its wrench to data.qfrc_passive (humerus +, scapula -)."""
-        axes = data.xmat[self.scapula].reshape(3, 3) @ self.glenoid_axes
-        translation, rotation, velocity, omega = self._state(data, axes)
-        if not (math.isfinite(translation.sum()) and math.isfinite(velocity.sum())):
+    def apply(self, data: mujoco.MjData) -> None:
+        """Evaluate the contact (`contact_wrench`) and add its wrench to data.qfrc_passive
+        (humerus +, scapula -); `last` has the evaluation."""
+        c = self.contact
+        wrench, values, status, capsule, finite = contact_wrench(
+            data.xmat, data.xaxis, data.qpos, data.qvel, self._index, self.glenoid_axes,
+            c.kernel_surface, c.kernel_constants, c.kernel_capsule)
+        if not finite:
             raise SolverError(f"contact at t = {data.time:.6g} s: non-finite GH translation "
-                              f"{translation} m or velocity {velocity} m/s")
-        result = self.contact.evaluate(translation, rotation, velocity, omega)
-        force, moment = axes @ result.passive_force, axes @ result.moment
-        center = data.xpos[self.humerus]
+                              f"{data.qpos[self.slide_qpos]} m or velocity "
+                              f"{data.qvel[self.slide_dof]} m/s")
+        force, moment, center = wrench[:3], wrench[3:], data.xpos[self.humerus]
         mujoco.mj_applyFT(self.mj_model, data, force, moment, center, self.humerus,
                           data.qfrc_passive)
         mujoco.mj_applyFT(self.mj_model, data, -force, -moment, center, self.scapula,
                           data.qfrc_passive)
-        self.last = result
-        return result
+        self._latest = values, status, capsule
 
     def _passive(self, mj_model: mujoco.MjModel, data: mujoco.MjData) -> None:
         if mj_model is self.mj_model:
@@ -273,6 +346,22 @@ def spline_feedback(pieces: np.ndarray, breaks: np.ndarray, t: float, position: 
     desired_velocity = spline_sample(pieces, breaks, t - 0.5 * timestep)[1]
     return acceleration + 2.0 * rate * (desired_velocity - velocity) \
         + rate**2 * (desired - position)
+
+
+@njit(cache=True, error_model="numpy")
+def computed_torque(inverse_rows: np.ndarray, dofs: np.ndarray, target: np.ndarray,
+                    acceleration: np.ndarray) -> np.ndarray:
+    """The generalized force on `dofs` that changes their acceleration from `acceleration`
+    (all dofs) to `target`: ((M⁻¹)_pp)⁻¹ (target - q̈_p), with inverse_rows = the rows `dofs`
+    of M⁻¹."""
+    mobility = np.empty((dofs.size, dofs.size))
+    for i in range(dofs.size):
+        for j in range(dofs.size):
+            mobility[i, j] = inverse_rows[i, dofs[j]]
+    change = np.empty(dofs.size)
+    for i in range(dofs.size):
+        change[i] = target[i] - acceleration[dofs[i]]
+    return np.linalg.solve(mobility, change)
 
 
 class Controller(Protocol):
@@ -457,7 +546,7 @@ class ForwardSimulation:
         m, d = self.mj_model, self.data
         if self.controller is not None:
             tensions = np.asarray(self.controller.tensions(d.time, m, d), dtype=float)
-            if tensions.shape != (m.nu,) or not np.all(np.isfinite(tensions)):
+            if tensions.shape != (m.nu,) or not math.isfinite(tensions.sum()):
                 raise InvalidParameterError(
                     f"controller at t = {d.time:.6g} s: need {m.nu} finite tensions [N] (one "
                     f"per actuator), got shape {tensions.shape}")
@@ -469,9 +558,8 @@ class ForwardSimulation:
             d.time, d.qpos[self.prescribed_qpos], d.qvel[self.prescribed_dof],
             self.tracking_rate, m.opt.timestep)
         mujoco.mj_solveM(m, d, self._inverse_rows, self._unit_rows)
-        mobility = self._inverse_rows[:, self.prescribed_dof]  # (M⁻¹)_pp
-        d.qfrc_applied[self.prescribed_dof] = np.linalg.solve(
-            mobility, target - d.qacc[self.prescribed_dof])
+        d.qfrc_applied[self.prescribed_dof] = computed_torque(
+            self._inverse_rows, self.prescribed_dof, target, d.qacc)
         self._accelerate()
 
     def _record(self) -> tuple:
