@@ -217,6 +217,7 @@ class MuscleTracking:
         a contact model, the head seated where the cartilage carries the predicted joint load
         (`seat_head`) at rest relative to the glenoid."""
         simulation.reset()
+        self._held = None  # the first step solves afresh
         m, d = self.mj_model, simulation.data
         t0 = float(self.desired.time[0])
         d.qpos[self._rotation_qpos] = self.desired.sample(t0)[0]
@@ -232,7 +233,7 @@ class MuscleTracking:
             translation = seat_head(simulation.contact_force.contact, self.glenoid_in(d).T
                                     @ self.predicted_joint_load(t0, d, tensions))
         d.qpos[simulation.contact_force.slide_qpos] = translation
-        self._held = None  # the run's first step solves afresh
+        self._held = None
 
     def glenoid_in(self, data: mujoco.MjData) -> np.ndarray:
         """Glenoid frame axes (columns) in the world frame at the current state."""
