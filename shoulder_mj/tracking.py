@@ -167,15 +167,11 @@ class MuscleTracking:
 
         self._rotation_qpos, self._rotation_dof = dofs(GH_ROTATIONS)
         self._prescribed_qpos, self._prescribed_dof = dofs(PRESCRIBED)
-        self._rotation_block = np.ix_(self._rotation_dof, self._rotation_dof)
-        self._coupling_block = np.ix_(self._rotation_dof, self._prescribed_dof)
         self.actuators = np.array([i for i in range(mj_model.nu)
                                    if _group(mj_model.actuator(i).name) in self.muscles])
         self.string_names = tuple(mj_model.actuator(i).name for i in self.actuators)
         self._tendons = mj_model.actuator_trnid[self.actuators, 0]
-        self._arm_block = np.ix_(self._tendons, self._rotation_dof)
         self._armature = mj_model.dof_armature[self._rotation_dof].copy()
-        self._armature_matrix = np.diag(self._armature)
         counts = {g: sum(_group(s) == g for s in self.string_names) for g in self.muscles}
         pcsa = np.array([model.muscles[_group(s)].pcsa_cm2 / counts[_group(s)]
                          for s in self.string_names])  # SPEC §2: group PCSA / strings
@@ -280,16 +276,13 @@ class MuscleTracking:
                   ) -> tuple[np.ndarray, np.ndarray]:
         """W_g and the right-hand side M11 v + M_rp a_p - F_r of M11 v + L_r = W_g f (module
         docstring)."""
-        m, d, rotation = self.mj_model, data, self._rotation_dof
+        m, d = self.mj_model, data
         mujoco.mj_fullM(m, d, self._mass)
         mujoco.mju_sparse2dense(self._jacobian, d.ten_J, m.ten_J_rownnz, m.ten_J_rowadr,
                                 m.ten_J_colind)
-        # all but the muscles and the hinge rotors' own torque (set by `tensions`)
-        others = d.qfrc_smooth[rotation] - d.qfrc_actuator[rotation] \
-            + d.qfrc_constraint[rotation] - d.qfrc_applied[rotation]
-        moment_arms = -self._jacobian[self._arm_block].T  # W_g = -∂L/∂q_r
-        rigid = self._mass[self._rotation_block] - self._armature_matrix
-        return moment_arms, rigid @ v + self._mass[self._coupling_block] @ a_p - others
+        return equality_rows(self._mass, self._jacobian, d.qfrc_smooth, d.qfrc_actuator,
+                             d.qfrc_constraint, d.qfrc_applied, self._tendons,
+                             self._rotation_dof, self._prescribed_dof, self._armature, v, a_p)
 
     def strings_on_arm(self, data: mujoco.MjData) -> np.ndarray:
         """Net force [N] of each controlled string on the arm per newton of tension (n, 3),
@@ -330,7 +323,7 @@ class MuscleTracking:
         the Z-Y-Z singularity two rows of W_g become nearly equal, which ProxSuite then needs
         thousands of iterations for. Rank-deficient rows (fewer than 3 strings) stay as they
         are, for the feasibility diagnosis."""
-        rows, rhs = orthonormal_rows(np.ascontiguousarray(moment_arms), required)
+        rows, rhs = orthonormal_rows(moment_arms, required)
         qp = self._qp
         if qp is None:
             qp = proxsuite.proxqp.dense.QP(len(self.actuators), len(required),
@@ -363,9 +356,8 @@ class MuscleTracking:
             status = qp.results.info.status
         if status != _SOLVED:
             raise SolverError(self._failure(time, status, required, rows, rhs, cone, cone_bound))
-        tensions = np.minimum(np.maximum(qp.results.x, self.min_tension),
-                              self.max_tension)  # eps_abs slack
-        residual = float(np.abs(moment_arms @ tensions - required).max())
+        tensions, residual = within_bounds(qp.results.x, self.min_tension, self.max_tension,
+                                           moment_arms, required)  # eps_abs slack
         stats[4] = max(stats[4], residual)
         return tensions
 
@@ -391,6 +383,42 @@ class MuscleTracking:
             reason = (f"not solved ({status.name} after {self._qp.results.info.iter} "
                       f"iterations) although feasible; GH torques [{torques}] N m")
         return f"muscle tracking at t = {time:.4f} s: the tension QP is {reason}"
+
+
+@njit(cache=True, error_model="numpy")
+def equality_rows(mass: np.ndarray, jacobian: np.ndarray, smooth: np.ndarray,
+                  actuator: np.ndarray, constraint: np.ndarray, applied: np.ndarray,
+                  tendons: np.ndarray, rotation: np.ndarray, prescribed: np.ndarray,
+                  armature: np.ndarray, v: np.ndarray, a_p: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """W_g = -∂L/∂q_r of the `tendons` (rows of the dense tendon Jacobian) and the right-hand
+    side M11 v + M_rp a_p - F_r (module docstring): mass = M (mj_fullM), M11 = M_rr less the
+    hinge armature; F_r from MuJoCo's qfrc_smooth, qfrc_actuator, qfrc_constraint and
+    qfrc_applied: everything but the muscles and the hinge rotors' own torque."""
+    k, n = rotation.size, tendons.size
+    moment_arms, required = np.empty((k, n)), np.empty(k)
+    for r in range(k):
+        for j in range(n):
+            moment_arms[r, j] = -jacobian[tendons[j], rotation[r]]
+        total = 0.0
+        for c in range(k):
+            rigid = mass[rotation[r], rotation[c]] - (armature[r] if r == c else 0.0)
+            total += rigid * v[c]
+        coupling = 0.0
+        for c in range(prescribed.size):
+            coupling += mass[rotation[r], prescribed[c]] * a_p[c]
+        dof = rotation[r]
+        others = smooth[dof] - actuator[dof] + constraint[dof] - applied[dof]
+        required[r] = total + coupling - others
+    return moment_arms, required
+
+
+@njit(cache=True, error_model="numpy")
+def within_bounds(x: np.ndarray, lower: np.ndarray, upper: np.ndarray, rows: np.ndarray,
+                  rhs: np.ndarray) -> tuple[np.ndarray, float]:
+    """x clipped to [lower, upper] and the largest residual |rows x - rhs| it leaves."""
+    clipped = np.minimum(np.maximum(x, lower), upper)
+    return clipped, np.abs(rows @ clipped - rhs).max()
 
 
 @njit(cache=True, error_model="numpy")
