@@ -1,10 +1,12 @@
 """Speed and robustness of the muscle-driven six-DOF scenario (SPEC §6; shoulder_mj.simulate):
-the 7.2 s scapular abduction end to end, its real-time factor on one core and where a step's
-time goes; with --sweep, the controller's feedback rate λ and the stability margin against
+the 7.2 s scapular abduction end to end, its real-time factor on one core per control period
+and where a step's time goes; with --control-periods the results against the control period;
+with --sweep, the controller's feedback rate λ and the stability margin against
 completion, tracking, head translations and the peak contact force. Prints the tables of
 benchmarks/README_simulate.md.
 
-Run: python benchmarks/simulate_speed.py [--sweep]   (about 40 s; with --sweep 3 min more)
+Run: python benchmarks/simulate_speed.py [--control-periods] [--sweep]
+(about 2 min; --control-periods 2 min more, --sweep 3 min more)
 """
 
 import os
@@ -18,16 +20,16 @@ from contextlib import contextmanager  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from shoulder_mj import contact, forward, joint_reaction, tracking  # noqa: E402
+from shoulder_mj import forward, joint_reaction, tracking  # noqa: E402
 from shoulder_mj.errors import SolverError  # noqa: E402
 from shoulder_mj.model import load_model  # noqa: E402
 from shoulder_mj.simulate import (REPORT_DEG, ScenarioOptions, at_elevations,  # noqa: E402
                                   simulate)
 
-PARTS = (  # (class, method, label): nested, so the rows overlap
+PARTS = (  # (class or module, function, label): nested, so the rows overlap
     (forward.ForwardSimulation, "_forward", "step start: mj_step1, contact, accelerations"),
     (forward.ContactForce, "apply", "  contact (glenoid state, evaluate, mj_applyFT)"),
-    (contact.HumeralHeadContact, "evaluate", "    HumeralHeadContact.evaluate"),
+    (forward, "contact_wrench", "    contact_wrench (compiled: state, cap, elements, capsule)"),
     (forward.ForwardSimulation, "_drive", "drive: controller + prescribed computed torque"),
     (tracking.MuscleTracking, "tensions", "  MuscleTracking.tensions (held ones included)"),
     (tracking.MuscleTracking, "_accelerations", "    Eq 3.12 feedback accelerations"),
@@ -65,39 +67,51 @@ def timers(totals: dict):
             setattr(cls, name, method)
 
 
-def speed(model, repeats: int = 3) -> None:
-    """Best of `repeats` runs per model: the integration's wall time (GHRun.wall_time) and the
-    process CPU time of the whole `simulate` call (compile, seating, run, post-processing),
-    which other jobs on a shared machine inflate less than the wall time."""
-    options = ScenarioOptions()
-    steps = round(options.duration / 1e-3)
+SPEED_CASES = (  # (model, stability margin, window [s] or None: the whole 7.2 s)
+    ("6dof", None, (0.0, 2.2)),  # the default: no cone (the head leaves the socket at 2.4-2.6 s)
+    ("6dof", tracking.STABILITY_MARGIN, None),
+    ("3dof", None, None),
+)
+
+
+def speed(model, repeats: int = 2, periods=(1e-3, 5e-3, 10e-3)) -> None:
+    """Best of `repeats` runs per case: the integration's process CPU time (GHRun.cpu_time;
+    other jobs on a shared machine inflate it less than the wall time) and wall time, per
+    control period; then where a step goes at the default control period."""
     load = os.getloadavg()
     print("## End to end, 7.2 s scapular abduction, 1 ms steps, one core\n")
     print(f"Load average before: {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} (2 cores); best "
           f"of {repeats}.\n")
-    print("| model | integration wall time [s] | real-time factor (wall) | ms per step | "
-          "simulate() CPU time [s] | real-time factor (CPU, whole call) | QP iterations "
-          "mean / max |")
-    print("|---|---|---|---|---|---|---|")
-    for gh in ("6dof", "3dof"):
-        best, cpu = None, np.inf
-        for _ in range(repeats):
-            started = clock.process_time()
-            run = simulate(ScenarioOptions(gh=gh), model)[gh]
-            cpu = min(cpu, clock.process_time() - started)
-            best = run if best is None or run.wall_time < best.wall_time else best
-        stats = best.statistics
-        print(f"| {gh} | {best.wall_time:.2f} | {best.real_time_factor:.2f} | "
-              f"{1e3 * best.wall_time / steps:.3f} | {cpu:.2f} | {options.duration / cpu:.2f} | "
-              f"{stats.iterations / stats.solves:.1f} / {stats.max_iterations} |")
+    print("| model | margin | span [s] | control period [ms] | µs per step (CPU) | real-time "
+          "factor (CPU) | real-time factor (wall) | simulate() CPU time [s] | QP solves, "
+          "iterations mean / max |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for gh, margin, window in SPEED_CASES:
+        for period in periods:
+            best, whole = None, np.inf
+            for _ in range(repeats):
+                started = clock.process_time()
+                run = simulate(ScenarioOptions(gh=gh, stability_margin=margin, window=window,
+                                               control_period=period), model)[gh]
+                whole = min(whole, clock.process_time() - started)
+                best = run if best is None or run.cpu_time < best.cpu_time else best
+            stats, span = best.statistics, best.result.time[-1] - best.result.time[0]
+            print(f"| {gh} | {margin or 'none'} | {best.result.time[0]:g}–"
+                  f"{best.result.time[-1]:g} | {1e3 * period:g} | "
+                  f"{1e6 * best.cpu_time / round(span / 1e-3):.0f} | "
+                  f"{best.cpu_real_time_factor:.2f} | {best.real_time_factor:.2f} | {whole:.2f} "
+                  f"| {stats.solves}, {stats.iterations / stats.solves:.1f} / "
+                  f"{stats.max_iterations} |")
     load = os.getloadavg()
     print(f"\nLoad average after: {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f}\n")
-    for gh in ("6dof", "3dof"):
+    for gh, margin, window in SPEED_CASES:
         totals: dict = defaultdict(float)
+        options = ScenarioOptions(gh=gh, stability_margin=margin, window=window)
         with timers(totals):
-            simulate(ScenarioOptions(gh=gh), model)
-        steps = round(options.duration / 1e-3)
-        print(f"### Where a {gh} step goes (timed run, wrappers add ~1 µs a call)\n")
+            run = simulate(options, model)[gh]
+        steps = round((run.result.time[-1] - run.result.time[0]) / 1e-3)
+        print(f"### Where a {gh} step goes, margin {margin or 'none'}, control period "
+              f"{1e3 * options.control_period:g} ms (CPU time; wrappers add ~1 µs a call)\n")
         print("| part | µs per step |")
         print("|---|---|")
         for _, _, label in PARTS:

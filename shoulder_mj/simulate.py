@@ -117,7 +117,8 @@ class GHRun:
     joint_force (n, 3) [N]: force the scapula exerts on the humerus, thorax frame (the contact
     force with the six-DOF joint, the ball joint's force otherwise); glenoid_axes (n, 3, 3):
     glenoid frame axes (columns) in the thorax frame; tracking_error (n, 3): q_rd - q_r [rad];
-    orientation_error (n,) [rad]; wall_time [s]: of the integration alone."""
+    orientation_error (n,) [rad]; wall_time and cpu_time [s]: wall-clock and process CPU time
+    (`time.process_time`) of the integration alone."""
 
     gh: str
     result: ForwardResult
@@ -130,10 +131,16 @@ class GHRun:
     wall_time: float
     statistics: QPStatistics
     pressure_maps: dict[float, tuple[np.ndarray, np.ndarray]]
+    cpu_time: float
 
     @property
     def real_time_factor(self) -> float:
         return float((self.result.time[-1] - self.result.time[0]) / self.wall_time)
+
+    @property
+    def cpu_real_time_factor(self) -> float:
+        """Simulated time over the integration's CPU time (one core)."""
+        return float((self.result.time[-1] - self.result.time[0]) / self.cpu_time)
 
 
 def scenario_model(model: ShoulderModel, six_dof: bool, strings: int | None = None,
@@ -180,9 +187,9 @@ def run_model(mj_model: mujoco.MjModel, model: ShoulderModel, motion: Motion,
     simulation = controller.simulation(contact)
     controller.start(simulation)
     duration = float(motion.time[-1] - motion.time[0])
-    started = clock.perf_counter()
+    started, cpu_started = clock.perf_counter(), clock.process_time()
     result = simulation.run(duration, options.record_every, progress)
-    wall = clock.perf_counter() - started
+    wall, cpu = clock.perf_counter() - started, clock.process_time() - cpu_started
     desired = np.array([controller.desired.sample(t)[0] for t in result.time])
     actual = np.column_stack([result.joint(n) for n in GH_ROTATIONS])
     elevation, axes, rotations = _posture_series(mj_model, controller, result)
@@ -193,7 +200,7 @@ def run_model(mj_model: mujoco.MjModel, model: ShoulderModel, motion: Motion,
     return GHRun(gh, result, elevation,
                  tuple(mj_model.actuator(i).name for i in range(mj_model.nu)),
                  result.joint_reaction, axes, desired - actual,
-                 gh_orientation_error(desired, actual), wall, controller.statistics, maps)
+                 gh_orientation_error(desired, actual), wall, controller.statistics, maps, cpu)
 
 
 def _posture_series(mj_model: mujoco.MjModel, controller: MuscleTracking,
