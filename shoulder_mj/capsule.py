@@ -29,8 +29,9 @@ follows (the arm's contact mode near-critically damped, docs/contact.md). No pub
 constant of the GH capsule at these rates was found, so the value is our choice: without it the
 head's sliding on the posterior labrum against the anterior strings grows into a 40 Hz
 oscillation with the tracking controller on issue 11's glenoid and the abduction is lost at
-2.6 s; at half of it the oscillation persists (PA range 4.6 mm, contact force peaks 970 N);
-twice it changes the HHT ranges by < 5 % (benchmarks/README_passive.md). The strings act on
+2.6 s; at 0.1 of it the oscillation persists (PA range 5 mm, contact force peaks 1070 N; at
+0.5 it did before issue 11's muscle changes); 0.5 and 2 times it change the HHT ranges by < 4 %
+(benchmarks/README_passive.md). The strings act on
 the head centre only: the capsule's tightening with rotation (winding at the range ends of
 axial rotation and elevation) is not modelled.
 """

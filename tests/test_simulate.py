@@ -41,8 +41,9 @@ def test_contact_force_matches_the_ball_joint_near_90_degrees(near_90):
     difference = (three - six) / six
     assert np.abs(difference).max() < 0.06
     assert difference.min() > 0.0  # systematic, not noise
-    # measured 277.6-285.1 N without the cone (328.7 N and up with it, whose rotator-cuff
-    # compression adds load; issue 16 took the cone out of the default)
+    # measured 275.7-285.6 N without the cone since issue 11's muscle attachments (277.6-285.1
+    # before them; 318 N and up with the cone, whose rotator-cuff compression adds load; issue
+    # 16 took the cone out of the default)
     assert 260.0 < six.min() and six.max() < 320.0, (six.min(), six.max())
 
 
@@ -188,7 +189,7 @@ def test_head_stays_within_the_labrum_without_the_cone(abduction, generic_model)
     acromial deltoid and subscapularis shear the head 2.1 mm posteriorly, a joint load tilted
     22° from the glenoid normal, and it rests on the posterior labrum), the head centre within
     2.3 mm of its reference (measured), the patch partly on the labrum (beyond the bony fossa
-    rim: 29-50 % of the pressure at 30-120°). The 3-DOF and six-DOF forces agree within the
+    rim: 28-50 % of the pressure at 30-120°). The 3-DOF and six-DOF forces agree within the
     thesis's 6 % at 30-150°."""
     from shoulder_mj.contact import HumeralHeadContact
 
@@ -209,8 +210,8 @@ def test_head_stays_within_the_labrum_without_the_cone(abduction, generic_model)
     six, three = (np.linalg.norm(abduction[g].joint_force, axis=1) for g in ("6dof", "3dof"))
     difference = (three - six) / six
     for degrees, value in at_elevations(abduction["6dof"], difference, REPORT_DEG).items():
-        assert abs(value) < 0.06, degrees  # measured -3.7/+2.0/+0.5/+0.9/-0.1 % at 30-150°
-    # -6.1 % at most, at 10-15° elevation: the head sits 1-2 mm posterior there, on the
+        assert abs(value) < 0.06, degrees  # measured -3.2/+2.0/+0.5/+1.0/+0.6 % at 30-150°
+    # -6.5 % at most, at 11° elevation: the head sits 1-2 mm posterior there, on the
     # posterior labrum, and the strings' moment arms about it differ from the ball joint's
     assert np.abs(difference[six > 100.0]).max() < 0.07
 

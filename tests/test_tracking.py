@@ -131,15 +131,15 @@ def test_string_forces_on_the_arm_from_slides_match_the_path_points(models, gene
                          [("3dof", 1e-6, 1e-6), ("6dof", 2e-3, 1e-3)])
 def test_rotations_track_the_abduction(models, generic_model, abduction, gh, coordinate_bound,
                                        orientation_bound):
-    """0.4 s around 90° elevation, no stability cone. Measured: 3-DOF 1e-8 rad (the
-    feedforward is exact); six-DOF 1.7e-4 rad (orientation 2.2e-4 rad), the head-acceleration
+    """0.4 s around 90° elevation, no stability cone. Measured: 3-DOF 4e-9 rad (the
+    feedforward is exact); six-DOF 1.8e-4 rad (orientation 2.4e-4 rad), the head-acceleration
     coupling Eq 3.9 leaves to the feedback (λ = 4/s)."""
     controller, simulation = tracked(models, generic_model, window(abduction, 3.8, 4.2), gh)
     result = simulation.run(0.4, record_every=5)
     coordinate, orientation = rotation_errors(controller, result)
     assert coordinate < coordinate_bound and orientation < orientation_bound
     assert controller.statistics.max_iterations < 50
-    # near the peak load: measured 283 N without the cone (above 300 N with it)
+    # near the peak load: measured 281-283 N without the cone (above 300 N with it)
     assert np.linalg.norm(result.joint_reaction, axis=1).min() > 260.0
 
 
