@@ -11,9 +11,10 @@ from shoulder_mj.capsule import CapsuleParameters
 from shoulder_mj.contact import (ContactParameters, HumeralHeadContact, axisymmetric_force,
                                  fossa_energy)
 from shoulder_mj.errors import InvalidParameterError, SolverError
-from shoulder_mj.forward import (ContactForce, ForwardSimulation, PrescribedMotion,
-                                 welded_model)
+from shoulder_mj.forward import (GH_TRANSLATIONS, ContactForce, ForwardSimulation,
+                                 PrescribedMotion, welded_model)
 from shoulder_mj.names import COORDINATES
+from shoulder_mj.tracking import GH_ROTATIONS
 
 R_H, R_G = 0.030, 0.032
 ARM_WEIGHT = 35.7  # [N], thesis ch. 3
@@ -358,3 +359,31 @@ def test_labrum_and_capsule_damping_never_create_energy(exported, generic_model)
     assert -energy[-1] == pytest.approx(dissipated, rel=1e-2)  # E(0) - E(t) = ∫ dissipation
     # the strings' damping takes its share on top of the layer's
     assert -energy[-1] > -(layer_only.mechanical_energy[-1] - layer_only.mechanical_energy[0])
+
+
+def test_released_arm_with_inactive_muscles_loses_energy(exported, generic_model):
+    """The six-DOF GH joint free (girdle and elbow welded), every muscle off, the arm let go at
+    57° elevation with the default layer, labrum and capsule (joint limits off, as in the
+    scenario): it swings down, the capsule catches the head (60-70 N), and the mechanical energy
+    only falls, by what the layer's and the strings' damping report (no gain without input)."""
+    model = welded_model(exported["gh6"], (*GH_TRANSLATIONS, *GH_ROTATIONS))
+    model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    model.opt.timestep = 5e-4
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_LIMIT
+    simulation = ForwardSimulation(model, HumeralHeadContact(generic_model.glenoid))
+    simulation.reset()
+    simulation.data.qpos[model.joint("gh_elevation").qposadr[0]] = 1.0
+    result = simulation.run(0.5)
+    assert np.all(result.tensions == 0.0)
+    assert np.linalg.norm(result.capsule_force, axis=1).max() > 20.0  # the strings caught it
+    energy = result.mechanical_energy - result.mechanical_energy[0]
+    dissipated = np.concatenate([[0.0], np.cumsum(0.5 * (result.dissipation[1:]
+                                                         + result.dissipation[:-1])
+                                                  * np.diff(result.time))])
+    assert -energy[-1] > 0.01  # measured 30 mJ
+    assert -energy[-1] == pytest.approx(dissipated[-1], rel=1e-2)  # measured 0.07 %
+    # no step gains more than RK4's error at the strings' catch (measured 6e-6 J, 2e-4 of the
+    # loss), and E(t) + ∫ D stays at E(0) within the trapezoid rule's error on the sampled
+    # dissipation (measured 4.5e-5 J, 1.5e-3 of the loss)
+    assert np.diff(energy).max() < 5e-4 * -energy[-1]
+    assert (energy + dissipated).max() < 5e-3 * -energy[-1]
