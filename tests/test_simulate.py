@@ -231,15 +231,16 @@ def test_the_capsule_damping_is_what_keeps_the_head(generic_model):
 
 
 def test_scenario_runs_are_deterministic(abduction, generic_model):
-    """The six-DOF run again from scratch: every recorded series the same to 1e-9 of its
-    largest value (or absolute below 1). Not always bit for bit: ProxSuite's AVX2 build rounds its first solve of a run
-    differently (1 ulp) depending on where its workspace lands in memory, which the warm-started
-    solves carry on (measured over the 7.2 s: 1.3e-8 N of contact force, 1.7e-13 m of head
-    translation; runs of one process are identical or differ by exactly that)."""
+    """The six-DOF run again from scratch: every recorded series the same to 1e-6 of its
+    largest value (or absolute below 1). Not always bit for bit: ProxSuite's AVX2 build rounds
+    a run's first solve differently (1 ulp) depending on where its workspace lands in memory,
+    which the warm-started solves carry on. Measured over six 7.2 s runs in one process (each
+    either identical to the first or not): tensions 2.8e-7, head velocities 2.8e-8, contact
+    force 2.0e-9, positions 2.5e-10, head translation 2.7e-11 of their largest values."""
     again = simulate(ScenarioOptions(gh="6dof", contact=COARSE), generic_model)["6dof"].result
     first = abduction["6dof"].result
     for name in ("time", "positions", "velocities", "gh_translation", "contact_force",
                  "capsule_force", "tensions", "mechanical_energy", "dissipation"):
         value, reference = getattr(again, name), getattr(first, name)
         assert value.shape == reference.shape, name
-        assert np.abs(value - reference).max() <= 1e-9 * max(1.0, np.abs(reference).max()), name
+        assert np.abs(value - reference).max() <= 1e-6 * max(1.0, np.abs(reference).max()), name
