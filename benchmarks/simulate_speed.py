@@ -68,7 +68,7 @@ def timers(totals: dict):
 
 
 SPEED_CASES = (  # (model, stability margin, window [s] or None: the whole 7.2 s)
-    ("6dof", None, (0.0, 2.2)),  # the default: no cone (the head leaves the socket at 2.4-2.6 s)
+    ("6dof", None, None),  # the default: no cone
     ("6dof", tracking.STABILITY_MARGIN, None),
     ("3dof", None, None),
 )

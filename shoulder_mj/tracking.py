@@ -95,7 +95,10 @@ glenoid plane (module docstring). Measured on the 7.2 s abduction: the cone bind
 
 CONTROL_PERIOD = 1e-3
 """[s] between solves of the tension QP in the scenario (`MuscleTracking.control_period`):
-every 1 ms step."""
+every 1 ms step. Longer periods hold the tensions (zero-order) and run faster (six-DOF 1.8×
+at 5 ms) but let the rotations drift: largest orientation error over the 7.2 s abduction
+1.5e-3 rad at 1 ms, 2.2e-2 at 5 ms, 5.1e-2 at 10 ms, the contact force within 1 %
+(benchmarks/README_simulate.md)."""
 
 _CONE_FACETS = 16
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
