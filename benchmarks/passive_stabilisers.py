@@ -186,12 +186,60 @@ def sensitivity(model):
               f"{np.linalg.norm(r.capsule_force, axis=1).max():.0f} |")
 
 
+ORIENTATIONS = (  # (label, α_GI, α_GV) [deg] in this model's convention (docs/scaling.md)
+    ("generic (issue 11 landmarks)", None, None),
+    ("α_GI −4.5°: the published ~4–5° superior tilt", -4.5, None),
+    ("α_GI −7°: the thesis's 7° superior tilt", -7.0, None),
+    ("α_GV −1.5°: the previous glenoid's version", None, -1.52),
+    ("α_GV −10°", None, -10.0),
+)
+
+
+def orientation_table(model) -> None:
+    """The scenario on the model scaled to other glenoid angles (`scale_model`, Eq 2.16; the
+    GH coordinates, hence the arm, turn with the glenoid), with damped and elastic capsule
+    strings: HHT ranges, the largest posterior and superior tilt of the load on the cartilage
+    (above 100 N), or where the run is lost."""
+    from shoulder_mj.scaling import glenoid_angles, scale_model
+    from shoulder_mj.study import generic_subject
+
+    print("| glenoid | α_GI / α_GV [deg] | capsule strings | completed | HHT range IS / PA / ML "
+          "[mm] | load tilt posterior / superior, max [deg] |")
+    print("|---|---|---|---|---|---|")
+    for label, inclination, version in ORIENTATIONS:
+        subject = generic_subject(model)
+        if inclination is not None:
+            subject = dataclasses.replace(subject, glenoid_inclination=np.radians(inclination))
+        if version is not None:
+            subject = dataclasses.replace(subject, glenoid_version=np.radians(version))
+        scaled = scale_model(model, subject)
+        angles = np.degrees([glenoid_angles(scaled.landmarks).inclination,
+                             glenoid_angles(scaled.landmarks).version])
+        for strings, damping in (("damped", CapsuleParameters().damping), ("elastic", 0.0)):
+            contact = dataclasses.replace(SCENARIO_CONTACT, capsule=dataclasses.replace(
+                CapsuleParameters(), damping=damping))
+            row = f"| {label} | {angles[0]:.1f} / {angles[1]:.1f} | {strings} |"
+            try:
+                r = simulate(ScenarioOptions(gh="6dof", contact=contact), scaled)["6dof"].result
+            except SolverError as exc:
+                failed = getattr(exc, "partial", None)
+                when = "at the start" if failed is None else f"at t = {failed.time[-1]:.2f} s"
+                print(f"{row} no: {when} | | |")
+                continue
+            hht = np.ptp(r.gh_translation, axis=0) * 1e3
+            tilt = load_tilt(r.contact_force)[np.linalg.norm(r.contact_force, axis=1) > 100.0]
+            print(f"{row} yes | {hht[0]:.2f} / {hht[1]:.2f} / {hht[2]:.2f} | "
+                  f"{-tilt[:, 1].min():.1f} / {tilt[:, 0].max():.1f} |")
+    print()
+
+
 def main():
     model = load_model()
     load = os.getloadavg()
     print(f"Load average at start: {load[0]:.2f} / {load[1]:.2f} / {load[2]:.2f} (2 cores)\n")
     scenario_table(simulate(ScenarioOptions(), model), model)
     balance_stability_angles(model)
+    orientation_table(model)
     sensitivity(model)
 
 
