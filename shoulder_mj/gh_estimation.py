@@ -28,6 +28,9 @@ RAB_2002_OFFSET = 0.17
 """Rab, Petuskey & Bagley 2002 (Gait Posture 15:113–119): GH lies below the acromion marker
 by 17 % of the distance between the two acromia, along the trunk's vertical axis."""
 
+ON_AXIS = 1e-6
+"""[m] GH closer than this to the AC–AA line leaves ``scapula_frame``'s y undefined."""
+
 _GRID = 720  # samples of the scapula circle searched for local minima of the gap
 _GOLDEN_STEPS = 60
 
@@ -156,12 +159,30 @@ def estimate_gh(ac: np.ndarray, aa: np.ndarray, em: np.ndarray, el: np.ndarray,
 
 def scapula_frame(ac: np.ndarray, aa: np.ndarray, gh: np.ndarray) -> np.ndarray:
     """Rotation(s) (…, 3, 3) of the frame on AC, AA, GH: x along AC→AA, y toward GH in their
-    plane, z = x × y."""
+    plane, z = x × y. Frames (n, 3) whose GH lies on the AC–AA line (within ``ON_AXIS``: the
+    AC and AA spheres of ``estimate_gh`` did not meet, an artefact) leave the turn about that
+    line undefined; they take y from the nearest frame in time where it is defined."""
     x = aa - ac
     x = x / np.linalg.norm(x, axis=-1, keepdims=True)
     y = gh - ac
     y = y - np.sum(y * x, axis=-1, keepdims=True) * x
-    y = y / np.linalg.norm(y, axis=-1, keepdims=True)
+    length = np.linalg.norm(y, axis=-1)
+    defined = length > ON_AXIS
+    if not np.all(defined):
+        if y.ndim == 1 or not np.any(defined):
+            raise InvalidParameterError(
+                "GH lies on the AC-AA line in every frame: the scapula's turn about it, and "
+                "so TS and AI, are undefined")
+        known = np.flatnonzero(defined)
+        later = np.minimum(np.searchsorted(known, np.arange(y.shape[0])), known.size - 1)
+        earlier = np.maximum(later - 1, 0)
+        closer = np.where(np.abs(known[earlier] - np.arange(y.shape[0]))
+                          <= np.abs(known[later] - np.arange(y.shape[0])), earlier, later)
+        borrowed = y[known[closer]]
+        borrowed = borrowed - np.sum(borrowed * x, axis=-1, keepdims=True) * x
+        y = np.where(defined[:, None], y, borrowed)
+        length = np.linalg.norm(y, axis=-1)
+    y = y / length[..., None]
     return np.stack([x, y, np.cross(x, y)], axis=-1)
 
 

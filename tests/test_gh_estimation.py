@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 from shoulder_mj.errors import InvalidParameterError
 from shoulder_mj.gh_estimation import (SHIFT_BOUND, Circle, SubjectGeometry, estimate_gh,
                                        estimation_errors, predict_gh_rab, soft_tissue_artefact,
-                                       sphere_intersection)
+                                       scapula_frame, sphere_intersection)
 from shoulder_mj.kinematics import landmark_trajectories
 from shoulder_mj.rhythm import preset_motion
 from shoulder_mj.skeleton import Skeleton
@@ -151,6 +151,29 @@ def test_scenario1_at_a_fixed_seed(flexion, generic_model, geometry):
     assert 0.030 < ours_distance.mean() < 0.050
     assert 0.030 < rab_distance.mean() < 0.050
     assert np.median(ours_nrmse) < 0.0
+
+
+def test_frames_with_gh_on_the_ac_aa_line_borrow_the_nearest_turn(generic_model, geometry):
+    """AC and AA spheres that do not meet (AA pulled 5 cm out along AC→AA in frames 2 and 3)
+    put GH on the AC–AA line, where the scapula's turn about it is undefined: those frames
+    take it from the nearest frame that has one (finite TS, AI at their reference distances
+    from AC), and GH on the line in every frame is refused."""
+    lm = generic_model.landmarks
+    ac, aa, em, el = (np.repeat(lm[c][None], 6, axis=0) for c in ("AC", "AA", "EM", "EL"))
+    axis = (lm["AA"] - lm["AC"]) / np.linalg.norm(lm["AA"] - lm["AC"])
+    aa[2:4] += 0.05 * axis
+    estimate = estimate_gh(ac, aa, em, el, geometry)
+    assert np.isfinite(estimate.ts).all() and np.isfinite(estimate.ai).all()
+    on_line = estimate.gh[2:4] - ac[2:4]
+    assert np.linalg.norm(np.cross(on_line, axis), axis=1).max() < 1e-9
+    turned = scapula_frame(ac, aa, estimate.gh)
+    np.testing.assert_allclose(turned[2], turned[1], atol=1e-12)
+    np.testing.assert_allclose(turned[3], turned[4], atol=1e-12)
+    for landmark, estimated in (("TS", estimate.ts), ("AI", estimate.ai)):
+        np.testing.assert_allclose(np.linalg.norm(estimated - ac, axis=1),
+                                   np.linalg.norm(lm[landmark] - lm["AC"]), rtol=1e-9)
+    with pytest.raises(InvalidParameterError, match="AC-AA line in every frame"):
+        scapula_frame(ac[2:4], aa[2:4], estimate.gh[2:4])
 
 
 def test_missing_samples_are_rejected(geometry):
