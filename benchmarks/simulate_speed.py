@@ -120,6 +120,15 @@ def speed(model, repeats: int = 2, periods=(1e-3, 5e-3, 10e-3)) -> None:
         print()
 
 
+def six_dof_run(options: ScenarioOptions, model):
+    """The scenario's six-DOF run, or None and where its QP failed (for a table cell)."""
+    try:
+        return simulate(options, model)["6dof"], ""
+    except SolverError as exc:
+        reached = "" if exc.partial is None else f" at t = {exc.partial.time[-1]:.2f} s"
+        return None, f"no: QP failed{reached}"
+
+
 def sweep(model) -> None:
     print("## Feedback rate λ and stability margin (six-DOF, 7.2 s abduction)\n")
     print("| λ [1/s] | margin | completed | max coordinate error [rad] | max orientation "
@@ -129,11 +138,9 @@ def sweep(model) -> None:
     cases += [(tracking.TRACKING_RATE, margin) for margin in (0.1, 0.2, 0.25, 0.3)]
     for rate, margin in cases:
         options = ScenarioOptions(gh="6dof", tracking_rate=rate, stability_margin=margin)
-        try:
-            run = simulate(options, model)["6dof"]
-        except SolverError as exc:
-            reached = "" if exc.partial is None else f" at t = {exc.partial.time[-1]:.2f} s"
-            print(f"| {rate:g} | {margin:g} | no: QP failed{reached} | | | | |")
+        run, failure = six_dof_run(options, model)
+        if run is None:
+            print(f"| {rate:g} | {margin:g} | {failure} | | | | |")
             continue
         hht = np.ptp(run.result.gh_translation, axis=0) * 1e3
         growth = np.abs(np.diff(run.result.gh_translation, axis=0)).max() * 1e3
@@ -158,11 +165,9 @@ def control_periods(model, periods=(1e-3, 2e-3, 5e-3, 10e-3)) -> None:
                                       control_period=period)
             started = clock.process_time()
             label = f"| {1e3 * period:g} | {margin or 'none'} |"
-            try:
-                run = simulate(options, model)["6dof"]
-            except SolverError as exc:
-                reached = "" if exc.partial is None else f" at t = {exc.partial.time[-1]:.2f} s"
-                print(f"{label} no: QP failed{reached} | | | | | {clock.process_time() - started:.2f} |")
+            run, failure = six_dof_run(options, model)
+            if run is None:
+                print(f"{label} {failure} | | | | | {clock.process_time() - started:.2f} |")
                 continue
             cpu = clock.process_time() - started
             hht = np.ptp(run.result.gh_translation, axis=0) * 1e3
