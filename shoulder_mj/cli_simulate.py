@@ -30,7 +30,8 @@ def cmd_simulate(args: argparse.Namespace) -> None:
     simulation = simulate_motion(model_from_args(args), args.motion, duration=args.duration,
                                  gh=args.gh, strings=args.strings, load_kg=args.load_kg,
                                  elements=args.elements, stability_margin=args.stability_margin,
-                                 control_period=args.control_period, window=args.window, progress=_progress())
+                                 control_period=args.control_period, window=args.window,
+                                 progress=_progress())
     files = simulation.save(args.out)
     files.update(_pages(simulation.runs, simulation.summary, files, simulation.model,
                         simulation.options, args))

@@ -177,8 +177,8 @@ def contact_sums(surface: tuple, rotation: np.ndarray, center: np.ndarray, veloc
     """Sums over the head elements that can touch the socket (`HumeralHeadContact.evaluate` for
     the formulas), head centre at `center` from the glenoid-sphere centre. The elements
     searched are the smaller of two caps (axis in the humerus frame, cos of the half-angle)
-    holding every element in contact (search False: every element) — the penetration cap |c + r_h n| > r_g ⇔
-    n·ĉ > (r_g² - d² - r_h²) / (2 d r_h), and the socket cap: a point within the socket cone
+    holding every element in contact (search False: every element) — the penetration cap |c + r_h n|
+    > r_g ⇔ n·ĉ > (r_g² - d² - r_h²) / (2 d r_h), and the socket cap: a point within the socket cone
     (cos of its half-angle `cos_socket_cone`) at |x| ≥ r_g has n·e_LM ≥ (r_g cos β - c·e_LM) / r_h.
     Returns (values, status): status 0 no penetration, 1 penetration only outside the socket,
     2 contact; values = force (3), Σ a fᵀ (9, row-major), area, peak pressure, peak direction

@@ -57,8 +57,8 @@ NO_CONTACT = ContactResult(np.zeros(3), np.zeros(3), 0.0, 0.0, np.full(3, np.nan
 def package_dynamics(mj_model: mujoco.MjModel) -> mujoco.MjModel:
     """Switch off, in place, what the exported files carry for plain MuJoCo only (issue 13): the
     scapulothoracic tendon equalities, the girdle springs and dampers, the GH slides' capsule
-    spring and damper, the GH hinges' singularity damping. The package prescribes the girdle and models the cartilage contact
-    itself, so its results do not depend on them. Returns the model."""
+    spring and damper, the GH hinges' singularity damping. The package prescribes the girdle and
+    models the cartilage contact itself, so its results do not depend on them. Returns the model."""
     mj_model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EQUALITY
     mj_model.jnt_stiffness[:] = 0.0
     mj_model.dof_damping[:] = 0.0

@@ -281,8 +281,9 @@ def marker_scale_factors(model: ShoulderModel, markers: MarkerTrajectories,
 def chained_scalings(model: ShoulderModel, factors: Mapping[str, float | np.ndarray]
                      ) -> dict[str, BodyScaling]:
     """Factor s_b per body (one, or one per thorax axis) about its origin: p' = o_b' +
-    s_b ⊙ (p - o_b) (thorax about IJ = 0). The origin moves with the body its landmark is on (HU, EL: the humerus), or with the
-    parent when it is the body's own landmark (SC, AC, GH), so the frames stay on the landmarks."""
+    s_b ⊙ (p - o_b) (thorax about IJ = 0). The origin moves with the body its landmark is on (HU,
+    EL: the humerus), or with the parent when it is the body's own landmark (SC, AC, GH), so the
+    frames stay on the landmarks."""
     def per_axis(body: str) -> np.ndarray:
         return np.broadcast_to(np.asarray(factors[body], dtype=float), (3,)).copy()
 

@@ -66,8 +66,9 @@ class ScenarioOptions:
     the hand; the controlled muscle groups and the controller's constants (tracking.py;
     stability_margin None: no cone, the labrum and capsule of `contact` hold the head;
     control_period [s]: the tension QP solved every that many seconds, held in between,
-    `tracking.CONTROL_PERIOD`); record_every: steps between recorded samples (1 ms steps); window (start, end) [s]: simulate
-    only that part of the motion (starting from the head seated there), e.g. for quick checks."""
+    `tracking.CONTROL_PERIOD`); record_every: steps between recorded samples (1 ms steps); window
+    (start, end) [s]: simulate only that part of the motion (starting from the head seated there),
+    e.g. for quick checks."""
 
     motion: str = "scapular-abduction"
     duration: float = 7.2

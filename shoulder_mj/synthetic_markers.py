@@ -56,8 +56,9 @@ def synthetic_trial(model: ShoulderModel, factors: Mapping[str, float], labels: 
     """A trial of ``model`` scaled by ``factors`` (body -> factor, SEGMENT bodies), moving by
     ``preset`` between ``elevation_deg`` in ``duration`` [s] at ``rate`` [Hz]; markers
     ``labels`` (landmark codes or ``mapping`` combinations) in a lab frame turned and shifted
-    from the thorax (``lab_frame=False``: in the thorax frame, a thorax-fixed trial), plus Gaussian ``noise`` [m] per coordinate and the artefact (amplitude
-    range [m]) on ``artefact_markers``; ``numpy.random.default_rng(seed)``."""
+    from the thorax (``lab_frame=False``: in the thorax frame, a thorax-fixed trial), plus Gaussian
+    ``noise`` [m] per coordinate and the artefact (amplitude range [m]) on ``artefact_markers``;
+    ``numpy.random.default_rng(seed)``."""
     subject = scale_with_factors(model, factors, method="synthetic subject").model
     skeleton = Skeleton(subject)
     samples = int(round(duration * rate)) + 1

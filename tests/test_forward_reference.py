@@ -27,7 +27,7 @@ from shoulder_mj.capsule import CapsuleParameters
 from shoulder_mj.contact import ContactParameters, HumeralHeadContact
 from shoulder_mj.kinematics import Motion
 from shoulder_mj.model import Glenoid, load_model
-from shoulder_mj.simulate import ScenarioOptions, scenario_model, scenario_motion
+from shoulder_mj.simulate import ScenarioOptions, scenario_motion
 from shoulder_mj.skeleton import Skeleton
 from shoulder_mj.tracking import GH_MUSCLES, MuscleTracking
 
