@@ -82,18 +82,24 @@ def test_static_rim_load_matches_fine_quadrature(exported, contact):
     assert 0.15 < result.max_strain[-1] < 0.25
 
 
-def bounce(exported, glenoid, damping: float, **passive):
-    """Drop the head into the fossa under 2 g pointing into it and slightly inferior, with a
-    tangential velocity: the patch slides up to the rim and back. passive: ContactParameters
-    fields (by default the bony fossa alone, no labrum, no capsule)."""
-    passive = {"socket_depth": None, "capsule": None} | passive
-    contact = HumeralHeadContact(glenoid, ContactParameters(damping=damping, **passive))
+def drop(exported, contact: HumeralHeadContact, velocity: tuple[float, float, float]):
+    """Drop the head 0.2 mm into the glenoid under 2 g pointing into it and slightly inferior,
+    with ``velocity`` [m/s, glenoid axes]; 0.3 s."""
     simulation = ForwardSimulation(translations_only(exported), contact)
     simulation.reset()
     axes = glenoid_axes_in_world(simulation)
     simulation.mj_model.opt.gravity[:] = 2 * 9.81 * axes @ np.array([0.15, 0.05, 1.0])
-    simulation.reset(translation=(0.0, 0.0, -0.2e-3), translation_velocity=(0.01, 0.005, 0.05))
+    simulation.reset(translation=(0.0, 0.0, -0.2e-3), translation_velocity=velocity)
     return simulation.run(0.3)
+
+
+def bounce(exported, glenoid, damping: float, **passive):
+    """The drop with a slow tangential velocity: the patch slides up to the rim and back.
+    passive: ContactParameters fields (by default the bony fossa alone, no labrum, no
+    capsule)."""
+    passive = {"socket_depth": None, "capsule": None} | passive
+    contact = HumeralHeadContact(glenoid, ContactParameters(damping=damping, **passive))
+    return drop(exported, contact, (0.01, 0.005, 0.05))
 
 
 def test_energy_is_conserved_without_damping(exported, generic_model):
@@ -319,14 +325,9 @@ def test_prescribed_motion_from_a_preset_and_a_storage(generic_model):
 
 
 def sideways_bounce(exported, contact: HumeralHeadContact):
-    """The bounce with the labrum and the capsule, thrown harder sideways: the patch runs past
+    """The drop with the labrum and the capsule, thrown harder sideways: the patch runs past
     the bony fossa rim onto the labrum and the capsule strings tighten."""
-    simulation = ForwardSimulation(translations_only(exported), contact)
-    simulation.reset()
-    axes = glenoid_axes_in_world(simulation)
-    simulation.mj_model.opt.gravity[:] = 2 * 9.81 * axes @ np.array([0.15, 0.05, 1.0])
-    simulation.reset(translation=(0.0, 0.0, -0.2e-3), translation_velocity=(0.15, 0.08, 0.05))
-    return simulation.run(0.3)
+    return drop(exported, contact, (0.15, 0.08, 0.05))
 
 
 def test_labrum_and_capsule_conserve_energy(exported, generic_model):
