@@ -227,12 +227,10 @@ class MuscleTracking:
         for _ in range(2):  # the string paths move with the head: settle once more
             d.qpos[simulation.contact_force.slide_qpos] = translation
             mujoco.mj_forward(m, d)
-            self._held = None  # solve afresh at this state
-            tensions = self.tensions(t0, m, d)[self.actuators]
+            tensions = self._solved_commands(t0, m, d)[self.actuators]
             translation = seat_head(simulation.contact_force.contact, self.glenoid_in(d).T
                                     @ self.predicted_joint_load(t0, d, tensions))
         d.qpos[simulation.contact_force.slide_qpos] = translation
-        self._held = None
 
     def glenoid_in(self, data: mujoco.MjData) -> np.ndarray:
         """Glenoid frame axes (columns) in the world frame at the current state."""
@@ -243,8 +241,14 @@ class MuscleTracking:
         """Actuator commands: the QP's string tensions [N] on `muscles`, zero elsewhere; solved
         every `control_period` and held in between (zero-order hold, with the hinges' rotor
         torques)."""
-        if self._held is not None and time < self._updated + self._hold:
-            return self._held
+        if self._held is None or time >= self._updated + self._hold:
+            self._held, self._updated = self._solved_commands(time, mj_model, data), time
+        return self._held
+
+    def _solved_commands(self, time: float, mj_model: mujoco.MjModel, data: mujoco.MjData
+                         ) -> np.ndarray:
+        """The tension QP solved at the current state: actuator commands, and the hinges' rotor
+        torques set in data.qfrc_applied."""
         v, a_p = self._accelerations(time, data)
         moment_arms, required = self._equality(data, v, a_p)
         cone, cone_bound = (None, None) if self._cone is None else self._cone_rows(
@@ -253,7 +257,6 @@ class MuscleTracking:
         data.qfrc_applied[self._rotation_dof] = self._armature * v  # the hinges' own rotors
         ctrl = np.zeros(mj_model.nu)
         ctrl[self.actuators] = tensions
-        self._held, self._updated = ctrl, time
         return ctrl
 
     def predicted_joint_load(self, time: float, data: mujoco.MjData, tensions: np.ndarray
