@@ -201,6 +201,12 @@ class ContactResult:
     elements: int
     capsule: CapsuleResult = NO_CAPSULE
 
+    @classmethod
+    def untouched(cls, capsule: CapsuleResult = NO_CAPSULE) -> ContactResult:
+        """No cartilage or labrum contact (no pressure point: NaN), the capsule as given."""
+        return cls(np.zeros(3), np.zeros(3), 0.0, 0.0, np.full(3, np.nan), np.full(3, np.nan),
+                   0.0, 0.0, 0.0, capsule.dissipation, 0, capsule)
+
     @property
     def passive_force(self) -> np.ndarray:
         """Cartilage, labrum and capsule force on the humerus [N] (glenoid frame)."""
@@ -305,9 +311,7 @@ class HumeralHeadContact:
     def result(self, values: np.ndarray, status: int, capsule: CapsuleResult) -> ContactResult:
         """The ContactResult of the kernel's sums and status (`sums`) and the capsule state."""
         if status < 2:  # no penetration, or only outside the socket
-            return ContactResult(np.zeros(3), np.zeros(3), 0.0, 0.0, np.full(3, np.nan),
-                                 np.full(3, np.nan), 0.0, 0.0, 0.0, capsule.dissipation, 0,
-                                 capsule)
+            return ContactResult.untouched(capsule)
         return ContactResult(
             force=values[:3], moment=values[32:35], area=float(values[12]),
             max_pressure=float(values[13]), center_of_pressure=values[26:29],

@@ -49,8 +49,7 @@ if TYPE_CHECKING:
     from .kinematics import Motion
 
 GH_TRANSLATIONS: tuple[str, ...] = ("gh_tx", "gh_ty", "gh_tz")
-NO_CONTACT = ContactResult(np.zeros(3), np.zeros(3), 0.0, 0.0, np.full(3, np.nan),
-                           np.full(3, np.nan), 0.0, 0.0, 0.0, 0.0, 0)
+NO_CONTACT = ContactResult.untouched()
 """The contact state recorded by a simulation without a contact model (3-DOF ball joint)."""
 
 
@@ -84,7 +83,7 @@ def welded_model(mjcf_path, free: Sequence[str] = GH_TRANSLATIONS) -> mujoco.MjM
 
 @njit(cache=True, error_model="numpy")
 def glenoid_frame_state(xmat: np.ndarray, xaxis: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
-                  index: tuple, glenoid_axes: np.ndarray) -> tuple[np.ndarray, ...]:
+                        index: tuple, glenoid_axes: np.ndarray) -> tuple[np.ndarray, ...]:
     """From MuJoCo's kinematics (xmat, xaxis, qpos, qvel of MjData): the glenoid axes
     (columns, world), and in the glenoid frame the head-centre translation [m], the humerus
     axes, its velocity [m/s] and angular velocity [rad/s] relative to the scapula (the slides
@@ -123,7 +122,7 @@ def contact_wrench(xmat: np.ndarray, xaxis: np.ndarray, qpos: np.ndarray, qvel: 
     of contact_sums, the capsule's values, and whether the translation and velocity were
     finite (nothing is evaluated otherwise)."""
     axes, translation, rotation, velocity, omega = glenoid_frame_state(xmat, xaxis, qpos, qvel,
-                                                                 index, glenoid_axes)
+                                                                       index, glenoid_axes)
     wrench = np.zeros(6)
     for r in range(3):
         if not (math.isfinite(translation[r]) and math.isfinite(velocity[r])):
@@ -200,7 +199,7 @@ class ContactForce:
         """Head-centre translation [m], humerus axes, velocity [m/s] and angular velocity
         [rad/s] relative to the scapula, in the glenoid frame (after MuJoCo's kinematics)."""
         return glenoid_frame_state(data.xmat, data.xaxis, data.qpos, data.qvel, self._index,
-                             self.glenoid_axes)[1:]
+                                   self.glenoid_axes)[1:]
 
     def apply(self, data: mujoco.MjData) -> None:
         """Evaluate the contact (`contact_wrench`) and add its wrench to data.qfrc_passive
@@ -300,8 +299,7 @@ class PrescribedMotion:
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """q_d, q̇_d, q̈_d at time t [s] (within the sampled span; the end pieces extend it)."""
-        q, rate, acceleration = spline_sample(self._pieces, self.time, t)
-        return q, rate, acceleration
+        return spline_sample(self._pieces, self.time, t)
 
     def feedback_acceleration(self, t: float, position: np.ndarray, velocity: np.ndarray,
                               rate: float, timestep: float) -> np.ndarray:
