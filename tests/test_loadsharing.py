@@ -24,6 +24,7 @@ from shoulder_mj.loadsharing import (EPSILON_MARGIN, MULTIPLIER_WEIGHT, ActiveSe
 from shoulder_mj.muscle_paths import MusclePaths
 from shoulder_mj.names import COORDINATES, EMG_MUSCLES
 from shoulder_mj.storage import read_storage
+from tests.conftest import duality_gap
 
 ELEVATION = COORDINATES.index("gh_elevation")
 
@@ -162,28 +163,11 @@ def test_sls_optimum_has_a_zero_duality_gap(sls, sharing, mechanics):
     for i in (4, 8, 12):
         p = sharing.frame_qp(mechanics, i)
         x = solution(sls, i)
-        active = p.active_set(x)
-        rows = np.vstack([p.equality, p.cone[active.on_facet]])
-        free = ~active.on_bound
-        nu = np.linalg.lstsq(rows[:, free].T, -(p.hessian * x)[free], rcond=None)[0]
-        eq_dual = nu[:len(COORDINATES)]
-        cone_dual = np.zeros(len(p.cone_upper))
-        cone_dual[active.on_facet] = np.maximum(nu[len(COORDINATES):], 0.0)
-        bound_force = p.hessian * x + rows.T @ nu  # = lower_dual - upper_dual (stationarity)
-        lower_dual = np.where(active.on_lower, np.maximum(bound_force, 0.0), 0.0)
-        upper_dual = np.where(active.on_upper & ~active.on_lower,
-                              np.maximum(-bound_force, 0.0), 0.0)
-        residual = p.equality.T @ eq_dual + p.cone.T @ cone_dual - lower_dual + upper_dual
-        finite_lower = np.where(lower_dual > 0, p.lower, 0.0)
-        finite_upper = np.where(upper_dual > 0, p.upper, 0.0)
-        dual = (-0.5 * np.sum(residual**2 / p.hessian) - eq_dual @ p.torques
-                - cone_dual @ p.cone_upper + lower_dual @ finite_lower
-                - upper_dual @ finite_upper)
-        primal = 0.5 * np.sum(p.hessian * x**2)
+        primal, gap = duality_gap(p, x)
         assert p.equilibrium_residual(x) < 1e-9
         assert np.all(x >= p.lower - 1e-9) and np.all(x <= p.upper + 1e-9)
         assert np.all(p.cone @ x <= p.cone_upper + 1e-9)
-        assert primal - dual == pytest.approx(0.0, abs=1e-7 * primal)
+        assert gap == pytest.approx(0.0, abs=1e-7 * primal)
 
 
 def test_multiplier_sign_is_an_outward_push(generic_model, sharing):

@@ -5,17 +5,18 @@ determinism and errors. Short windows of the 7.2 s scapular abduction, 2500 head
 import mujoco
 import numpy as np
 import pytest
-from scipy.optimize import minimize
 
 from shoulder_mj.contact import ContactParameters, HumeralHeadContact
 from shoulder_mj.errors import InvalidParameterError, SolverError
 from shoulder_mj.joint_reaction import ArmStringForces
 from shoulder_mj.kinematics import Motion
+from shoulder_mj.loadsharing import FrameQP
 from shoulder_mj.names import COORDINATES
 from shoulder_mj.simulate import ScenarioOptions, scenario_model, scenario_motion
 from shoulder_mj.skeleton import Skeleton
 from shoulder_mj.tracking import (GH_MUSCLES, GH_ROTATIONS, STABILITY_MARGIN, MuscleTracking,
                                   gh_orientation_error, seat_head)
+from tests.conftest import duality_gap
 
 CONTACT = ContactParameters(damping=1e6, elements=2500)
 
@@ -82,10 +83,12 @@ def test_one_step_gives_the_commanded_rotation_acceleration(models, generic_mode
     assert rotation == pytest.approx(command, rel=1e-5, abs=5e-6)
 
 
-def test_tensions_minimise_the_stress_cost_second_solver(models, generic_model, abduction):
-    """The QP's tensions against scipy's SLSQP on the same problem (the equality rows, the cone
-    rows and the bounds): same cost to 1e-5 (measured 3e-6 at ProxSuite's eps_abs 1e-6), and zero
-    on the uncontrolled actuators."""
+def test_tensions_minimise_the_stress_cost(models, generic_model, abduction):
+    """The QP's tensions are the optimum of the same problem (the equality rows, the cone rows
+    and the bounds), certified by a zero duality gap to 1e-5 of the cost (measured 4e-6 of 55.4;
+    tensions 0.1 % off give 40; constraints taken as active within ProxSuite's eps_abs; no
+    second solver: scipy's SLSQP, used before, stopped without converging under another
+    OpenBLAS kernel), and zero on the uncontrolled actuators."""
     controller, simulation = tracked(models, generic_model, window(abduction, 2.0, 2.2), "3dof",
                                      stability_margin=STABILITY_MARGIN)
     m, d = models["3dof"], simulation.data
@@ -97,14 +100,10 @@ def test_tensions_minimise_the_stress_cost_second_solver(models, generic_model, 
                                         controller.strings_on_arm(d))
     f = ctrl[controller.actuators]
     weight = controller._stress_weight
-    reference = minimize(lambda x: 0.5 * weight @ x**2, np.full(len(f), 10.0),
-                         jac=lambda x: weight * x, method="SLSQP",
-                         bounds=list(zip(controller.min_tension, controller.max_tension)),
-                         constraints=[{"type": "eq", "fun": lambda x: rows @ x - rhs},
-                                      {"type": "ineq", "fun": lambda x: cone @ x - bound}],
-                         options={"ftol": 1e-14, "maxiter": 500})
-    assert reference.success
-    assert 0.5 * weight @ f**2 == pytest.approx(reference.fun, rel=1e-5)
+    problem = FrameQP(weight, rows, rhs, -cone, -bound, controller.min_tension,
+                      controller.max_tension, np.zeros((3, len(f))), np.zeros(3))
+    cost, gap = duality_gap(problem, f, tolerance=controller.tolerance)
+    assert gap == pytest.approx(0.0, abs=1e-5 * cost)
     assert np.abs(rows @ f - rhs).max() < 1e-6  # N m, after clipping the eps_abs box slack
     assert np.all(cone @ f - bound > -1e-6)
     others = np.setdiff1d(np.arange(m.nu), controller.actuators)
