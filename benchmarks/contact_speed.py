@@ -24,11 +24,11 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy.optimize import brentq  # noqa: E402
 
-from shoulder_mj.contact import (ContactParameters, HumeralHeadContact,  # noqa: E402
-                                 axisymmetric_force, fossa_energy)
+from shoulder_mj.forward.contact import (ContactParameters, HumeralHeadContact, axisymmetric_force,
+                                         fossa_energy)
 from shoulder_mj.export import MJCF_GH6_FILE, export_model  # noqa: E402
-from shoulder_mj.forward import ForwardSimulation, PrescribedMotion, welded_model  # noqa: E402
-from shoulder_mj.model import load_model  # noqa: E402
+from shoulder_mj.forward.forward_dynamics import ForwardSimulation, PrescribedMotion, welded_model  # noqa: E402
+from shoulder_mj.model.definition import load_model  # noqa: E402
 from shoulder_mj.names import COORDINATES  # noqa: E402
 
 FIGURE = Path(__file__).parent / "figures" / "contact_speed.png"

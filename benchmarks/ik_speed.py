@@ -19,11 +19,11 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from shoulder_mj.inverse_kinematics import IK_LANDMARKS, MultiSegmentIK  # noqa: E402
-from shoulder_mj.kinematics import landmark_trajectories  # noqa: E402
-from shoulder_mj.model import load_model  # noqa: E402
-from shoulder_mj.rhythm import preset_motion  # noqa: E402
-from shoulder_mj.skeleton import Skeleton  # noqa: E402
+from shoulder_mj.kinematics.multisegment_ik import IK_LANDMARKS, MultiSegmentIK  # noqa: E402
+from shoulder_mj.kinematics.motion import landmark_trajectories  # noqa: E402
+from shoulder_mj.model.definition import load_model  # noqa: E402
+from shoulder_mj.kinematics.rhythm import preset_motion  # noqa: E402
+from shoulder_mj.model.skeleton import Skeleton  # noqa: E402
 
 FRAMES = 1000
 

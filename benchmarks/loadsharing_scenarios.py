@@ -14,13 +14,13 @@ import warnings
 import numpy as np
 
 from shoulder_mj.export import MJCF_FILE, export_model
-from shoulder_mj.loadsharing import LoadSharing, emg_tendon_forces, string_lengths
-from shoulder_mj.model import load_model
-from shoulder_mj.muscle_paths import MusclePaths
+from shoulder_mj.dynamics.loadsharing import LoadSharing, emg_tendon_forces, string_lengths
+from shoulder_mj.model.definition import load_model
+from shoulder_mj.model.muscle_paths import MusclePaths
 from shoulder_mj.names import COORDINATES
-from shoulder_mj.rhythm import preset_motion
-from shoulder_mj.skeleton import Skeleton
-from shoulder_mj.synthetic_emg import synthetic_excitations
+from shoulder_mj.kinematics.rhythm import preset_motion
+from shoulder_mj.model.skeleton import Skeleton
+from shoulder_mj.workflows.synthetic_emg import synthetic_excitations
 
 ELBOW = COORDINATES.index("elbow_flexion")
 

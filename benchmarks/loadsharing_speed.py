@@ -28,12 +28,12 @@ os.environ.setdefault("MKL_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from shoulder_mj.export import MJCF_FILE, export_model  # noqa: E402
-from shoulder_mj.loadsharing import LoadSharing  # noqa: E402
-from shoulder_mj.model import load_model  # noqa: E402
-from shoulder_mj.muscle_paths import MusclePaths  # noqa: E402
+from shoulder_mj.dynamics.loadsharing import LoadSharing  # noqa: E402
+from shoulder_mj.model.definition import load_model  # noqa: E402
+from shoulder_mj.model.muscle_paths import MusclePaths  # noqa: E402
 from shoulder_mj.names import COORDINATES  # noqa: E402
-from shoulder_mj.rhythm import preset_motion  # noqa: E402
-from shoulder_mj.skeleton import Skeleton  # noqa: E402
+from shoulder_mj.kinematics.rhythm import preset_motion  # noqa: E402
+from shoulder_mj.model.skeleton import Skeleton  # noqa: E402
 
 ELEVATION = COORDINATES.index("gh_elevation")
 THESIS_FIG_2_5 = "276 N at 20°, rising to 585 N (69.8 % BW) at 122°, then decreasing"

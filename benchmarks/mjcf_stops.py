@@ -1,5 +1,5 @@
 """The passive joint stops in the shipped MJCFs (issue 11, docs/passive.md "The stops in MuJoCo"):
-MuJoCo's static limit moment beside shoulder_mj.passive's, and how many seeds of the plain-MuJoCo
+MuJoCo's static limit moment beside model.passive's, and how many seeds of the plain-MuJoCo
 random-control run (1 s of zero controls, then 10 s of new uniform random controls in
 [0, ctrlrange] every 1 ms step, as tests/test_model_files.py runs seed 0) end in MuJoCo's
 bad-QACC warning, with the files' GH singularity damping and with it zeroed in memory.
@@ -14,9 +14,9 @@ import argparse
 import mujoco
 import numpy as np
 
-from shoulder_mj import model_files
-from shoulder_mj.export.mjcf import GH_SINGULAR_HINGES
-from shoulder_mj.model import load_model
+from shoulder_mj.model.files import model_files
+from shoulder_mj.model.mjcf import GH_SINGULAR_HINGES
+from shoulder_mj.model.definition import load_model
 
 FILES = ("mjcf", "mjcf_gh6", "mjcf_muscles")
 PAST_DEG = (0.5, 1.0, 2.0, 3.0, 5.0, 10.0)
@@ -66,7 +66,7 @@ def main() -> None:
     seeds = parser.parse_args().seeds
     stops = {s.coordinate: s for s in load_model().joint_stops}
     paths = model_files()
-    print("Static moment past the stop [N m], passive.py | MuJoCo (limit K·d·r/R at rest)")
+    print("Static moment past the stop [N m], model/passive.py | MuJoCo (limit K·d·r/R at rest)")
     for key in FILES[:2]:
         m = mujoco.MjModel.from_xml_path(str(paths[key]))
         for name, stop in stops.items():

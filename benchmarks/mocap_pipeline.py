@@ -1,6 +1,6 @@
 """Motion capture in, end to end (issue 12): speed and accuracy of `ik` on one core.
 
-Synthetic trials (``shoulder_mj.synthetic_markers``): a subject scaled thorax 1.08, clavicle
+Synthetic trials (``kinematics.synthetic_markers``): a subject scaled thorax 1.08, clavicle
 1.05, scapula 0.92, humerus 1.10 from the generic model; the scapular-abduction preset, 20 ->
 120° in 9.99 s at 100 Hz (1000 frames); 2 mm Gaussian noise per coordinate; then 1-3 cm
 soft-tissue artefacts (Scenario 1's sinusoids) on chosen markers. Two marker sets: the
@@ -30,14 +30,13 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy.spatial.transform import Rotation  # noqa: E402
 
-from shoulder_mj.inverse_kinematics import prepare_markers, reconstruct  # noqa: E402
-from shoulder_mj.markers import MarkerMapping, marker_definitions, read_markers, \
-    write_trc  # noqa: E402
-from shoulder_mj.model import load_model  # noqa: E402
-from shoulder_mj.scaling import scale_to_markers  # noqa: E402
-from shoulder_mj.skeleton import Skeleton  # noqa: E402
-from shoulder_mj.synthetic_markers import (RESEARCH_MARKER_SET, RESEARCH_MARKERS,  # noqa: E402
-                                           synthetic_trial)
+from shoulder_mj.kinematics.reconstruction import prepare_markers, reconstruct  # noqa: E402
+from shoulder_mj.io.markers import MarkerMapping, marker_definitions, read_markers, write_trc  # noqa: E402
+from shoulder_mj.model.definition import load_model  # noqa: E402
+from shoulder_mj.kinematics.scaling import scale_to_markers  # noqa: E402
+from shoulder_mj.model.skeleton import Skeleton  # noqa: E402
+from shoulder_mj.kinematics.synthetic_markers import (RESEARCH_MARKER_SET, RESEARCH_MARKERS,  # noqa: E402
+                                                      synthetic_trial)
 
 FACTORS = {"thorax": 1.08, "clavicle": 1.05, "scapula": 0.92, "humerus": 1.1, "ulna": 1.0,
            "radius": 1.0}

@@ -5,7 +5,7 @@ humerothoracic axes (issue 11), and the postures for the side-by-side with the T
 
     python benchmarks/moment_arms_report.py [--postures out/moment_arm_postures.json]
 
-Anatomical moment arms: shoulder_mj.humerothoracic (r_u = M_GH · u = -dL/dθ).
+Anatomical moment arms: shoulder_mj.dynamics.humerothoracic (r_u = M_GH · u = -dL/dθ).
 """
 
 from __future__ import annotations
@@ -16,14 +16,14 @@ from pathlib import Path
 
 import numpy as np
 
-from shoulder_mj.anatomy_checks import check_paths
+from shoulder_mj.model.anatomy_checks import check_paths
 from shoulder_mj.export import MJCF_FILE, export_model
-from shoulder_mj.humerothoracic import HumerothoracicMomentArms, elevation_axis
-from shoulder_mj.model import load_model
-from shoulder_mj.muscle_paths import MusclePaths
+from shoulder_mj.dynamics.humerothoracic import HumerothoracicMomentArms, elevation_axis
+from shoulder_mj.model.definition import load_model
+from shoulder_mj.model.muscle_paths import MusclePaths
 from shoulder_mj.names import COORDINATES
-from shoulder_mj.rhythm import preset_motion, scapular_plane
-from shoulder_mj.skeleton import Skeleton
+from shoulder_mj.kinematics.rhythm import preset_motion, scapular_plane
+from shoulder_mj.model.skeleton import Skeleton
 
 # (muscle, coordinate, sign, label, band at 0-30°, band at 60-90°) from
 # ../shared/reference/moment_arms.md (mm; + = the named motion)
@@ -74,7 +74,7 @@ HT_MUSCLES = ("deltoid_clavicular", "deltoid_acromial", "deltoid_scapular", "sup
 
 
 class AnatomicalArms:
-    """Group-mean moment arms [mm] about the humerothoracic axes (shoulder_mj.humerothoracic)."""
+    """Group-mean moment arms [mm] about the humerothoracic axes (dynamics.humerothoracic)."""
 
     def __init__(self, paths: MusclePaths):
         self.paths = paths

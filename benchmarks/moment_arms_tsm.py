@@ -17,7 +17,7 @@ three GH coordinates its humerus frame (z GH - HU, x EpL - EpM; GH = marker gu).
 elbow is locked extended, its forearm at its default.
 A moment arm about a thorax axis u through GH is r = -dL/dθ for a rotation θ of the humerus
 frame about u (the GH coordinates re-solved at ±1 mrad, central difference), the definition the
-shoulder_mj report uses through virtual work (shoulder_mj.humerothoracic).
+shoulder_mj report uses through virtual work (shoulder_mj.dynamics.humerothoracic).
 """
 
 from __future__ import annotations

@@ -15,7 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from shoulder_mj.musculotendon import HillMuscle  # noqa: E402
+from shoulder_mj.dynamics.musculotendon import HillMuscle  # noqa: E402
 
 FIGURE = Path(__file__).parent / "figures" / "fig5_3_initialisation.png"
 SAMPLE = 1e-3  # [s], 1 kHz (EMG rate)

@@ -19,13 +19,13 @@ import numpy as np
 
 from shoulder_mj.export import MJCF_FILE, OSIM_FILE, export_model
 from shoulder_mj.export.osim import coupling_fit, polynomial_terms
-from shoulder_mj.loadsharing import LoadSharing
-from shoulder_mj.model import load_model
-from shoulder_mj.muscle_paths import MusclePaths
+from shoulder_mj.dynamics.loadsharing import LoadSharing
+from shoulder_mj.model.definition import load_model
+from shoulder_mj.model.muscle_paths import MusclePaths
 from shoulder_mj.names import COORDINATES
-from shoulder_mj.opensim_check import compare_with_opensim
-from shoulder_mj.rhythm import PRESETS, preset_motion
-from shoulder_mj.skeleton import Skeleton
+from shoulder_mj.export.opensim_check import compare_with_opensim
+from shoulder_mj.kinematics.rhythm import PRESETS, preset_motion
+from shoulder_mj.model.skeleton import Skeleton
 
 OUT = Path(__file__).with_name("opensim_crosscheck.txt")
 SAMPLES, DURATION = 31, 3.0

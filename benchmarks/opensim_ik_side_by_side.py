@@ -33,12 +33,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from mocap_pipeline import orientation_error  # noqa: E402
 
 from shoulder_mj.export import OSIM_FILE, export_model  # noqa: E402
-from shoulder_mj.inverse_kinematics import prepare_markers, reconstruct  # noqa: E402
-from shoulder_mj.kinematics import read_motion  # noqa: E402
-from shoulder_mj.markers import read_markers, write_trc  # noqa: E402
-from shoulder_mj.model import load_model  # noqa: E402
-from shoulder_mj.skeleton import Skeleton  # noqa: E402
-from shoulder_mj.synthetic_markers import synthetic_trial  # noqa: E402
+from shoulder_mj.kinematics.reconstruction import prepare_markers, reconstruct  # noqa: E402
+from shoulder_mj.kinematics.motion import read_motion  # noqa: E402
+from shoulder_mj.io.markers import read_markers, write_trc  # noqa: E402
+from shoulder_mj.model.definition import load_model  # noqa: E402
+from shoulder_mj.model.skeleton import Skeleton  # noqa: E402
+from shoulder_mj.kinematics.synthetic_markers import synthetic_trial  # noqa: E402
 
 ISB = ("IJ", "PX", "C7", "T8", "SC", "AC", "AA", "EM", "EL", "US", "RS")
 

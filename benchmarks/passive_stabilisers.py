@@ -1,5 +1,5 @@
 """The thesis's six-DOF scenario (SPEC §6, ch. 3) held by the passive stabilisers (labrum and
-capsule, shoulder_mj.contact / shoulder_mj.capsule) without the controller's stability cone:
+capsule, forward.contact / forward.capsule) without the controller's stability cone:
 head translations, contact force, pressure, strain and area at 30/60/90/120/150° beside the
 thesis, the 3-DOF comparison, the joint load's tilt from the glenoid normal against the
 socket's balance-stability angles, and the sensitivity to the labrum and capsule parameters.
@@ -16,13 +16,13 @@ import dataclasses  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from shoulder_mj.capsule import CapsuleParameters  # noqa: E402
-from shoulder_mj.contact import HumeralHeadContact  # noqa: E402
+from shoulder_mj.forward.capsule import CapsuleParameters  # noqa: E402
+from shoulder_mj.forward.contact import HumeralHeadContact  # noqa: E402
 from shoulder_mj.errors import SolverError  # noqa: E402
-from shoulder_mj.model import load_model  # noqa: E402
-from shoulder_mj.simulate import (REPORT_DEG, SCENARIO_CONTACT, ScenarioOptions,  # noqa: E402
-                                  at_elevations, simulate)
-from shoulder_mj.tracking import seat_head  # noqa: E402
+from shoulder_mj.model.definition import load_model  # noqa: E402
+from shoulder_mj.forward.simulate import (REPORT_DEG, SCENARIO_CONTACT, ScenarioOptions,
+                                          at_elevations, simulate)
+from shoulder_mj.forward.tracking import seat_head  # noqa: E402
 
 THESIS = {  # SPEC §6 (thesis ch. 3); None: not given
     "force": {"30": None, "60": None, "90": 660.0, "120": None, "150": None},
@@ -200,8 +200,8 @@ def orientation_table(model) -> None:
     GH coordinates, hence the arm, turn with the glenoid), with damped and elastic capsule
     strings: HHT ranges, the largest posterior and superior tilt of the load on the cartilage
     (above 100 N), or where the run is lost."""
-    from shoulder_mj.scaling import glenoid_angles, scale_model
-    from shoulder_mj.study import generic_subject
+    from shoulder_mj.kinematics.scaling import glenoid_angles, scale_model
+    from shoulder_mj.workflows.study import generic_subject
 
     print("| glenoid | α_GI / α_GV [deg] | capsule strings | completed | HHT range IS / PA / ML "
           "[mm] | load tilt posterior / superior, max [deg] |")

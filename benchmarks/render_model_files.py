@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from shoulder_mj import model_files  # noqa: E402
+from shoulder_mj.model.files import model_files  # noqa: E402
 
 
 def render(width: int = 960, height: int = 720) -> np.ndarray:

@@ -30,17 +30,17 @@ import warnings
 
 import numpy as np
 
-from shoulder_mj.gh_centre import MODEL_MARKERS, estimate_gh_trial, trial_circle_gh
-from shoulder_mj.gh_estimation import (SubjectGeometry, estimate_gh, estimation_errors,
-                                       predict_gh_rab, soft_tissue_artefact)
-from shoulder_mj.inverse_kinematics import MultiSegmentIK, thorax_pose
-from shoulder_mj.kinematics import (DEPENDENT, Motion, RangeWarning, landmark_trajectories,
-                                    solve_dependent)
-from shoulder_mj.markers import MarkerTrajectories
-from shoulder_mj.model import load_model
+from shoulder_mj.kinematics.gh_centre import MODEL_MARKERS, estimate_gh_trial, trial_circle_gh
+from shoulder_mj.kinematics.gh_estimation import (SubjectGeometry, estimate_gh, estimation_errors,
+                                                  predict_gh_rab, soft_tissue_artefact)
+from shoulder_mj.kinematics.multisegment_ik import MultiSegmentIK, thorax_pose
+from shoulder_mj.kinematics.motion import (DEPENDENT, Motion, RangeWarning, landmark_trajectories,
+                                           solve_dependent)
+from shoulder_mj.io.markers import MarkerTrajectories
+from shoulder_mj.model.definition import load_model
 from shoulder_mj.names import COORDINATES
-from shoulder_mj.rhythm import preset_motion
-from shoulder_mj.skeleton import Skeleton
+from shoulder_mj.kinematics.rhythm import preset_motion
+from shoulder_mj.model.skeleton import Skeleton
 
 MEASURED = ("IJ", "PX", "C7", "T8", "SC", "AC", "AA", "EM", "EL", "US", "RS")
 VARIANTS = ("as specified", "epicondyles only", "growing", "off-rhythm")

@@ -1,4 +1,4 @@
-"""Speed and robustness of the muscle-driven six-DOF scenario (SPEC §6; shoulder_mj.simulate):
+"""Speed and robustness of the muscle-driven six-DOF scenario (SPEC §6; forward.simulate):
 the 7.2 s scapular abduction end to end, its real-time factor on one core per control period
 and where a step's time goes; with --control-periods the results against the control period;
 with --sweep, the controller's feedback rate λ and the stability margin against
@@ -20,11 +20,11 @@ from contextlib import contextmanager  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from shoulder_mj import forward, joint_reaction, tracking  # noqa: E402
+from shoulder_mj.forward import forward_dynamics as forward, tracking
+from shoulder_mj.dynamics import joint_reaction  # noqa: E402
 from shoulder_mj.errors import SolverError  # noqa: E402
-from shoulder_mj.model import load_model  # noqa: E402
-from shoulder_mj.simulate import (REPORT_DEG, ScenarioOptions, at_elevations,  # noqa: E402
-                                  simulate)
+from shoulder_mj.model.definition import load_model  # noqa: E402
+from shoulder_mj.forward.simulate import REPORT_DEG, ScenarioOptions, at_elevations, simulate
 
 PARTS = (  # (class or module, function, label): nested, so the rows overlap
     (forward.ForwardSimulation, "_forward", "step start: mj_step1, contact, accelerations"),

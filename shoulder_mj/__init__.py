@@ -15,28 +15,30 @@ muscles its EMG lacks), long calls take an optional ``progress`` callback; error
 
 from importlib import import_module
 
-from .errors import (InputFileError, InvalidParameterError, ModelDataError, ShoulderModelError,
-                     SolverError)
-from .model_files import model_files  # these two share their module's name, so
-from .names import COORDINATES, EMG_MUSCLES, LANDMARKS, MUSCLE_GROUPS
-from .synthetic_emg import synthetic_emg  # they are bound now, not on first use
+from shoulder_mj.errors import (InputFileError, InvalidParameterError, ModelDataError,
+                                ShoulderModelError, SolverError)
+from shoulder_mj.names import COORDINATES, EMG_MUSCLES, LANDMARKS, MUSCLE_GROUPS
 
 # name -> module: imported on first use (PEP 562), so `import shoulder_mj` and the command line
 # start without loading Pinocchio, MuJoCo, SciPy and meshcat for names they do not use
 _LAZY = {
-    "Analysis": "analysis", "analyze": "analysis", "export_model": "export",
-    "estimation_errors": "gh_estimation", "soft_tissue_artefact": "gh_estimation",
-    "Motion": "kinematics", "RangeWarning": "kinematics", "generate_motion": "kinematics",
-    "landmark_trajectories": "kinematics", "read_motion": "kinematics",
-    "write_motion": "kinematics", "MarkerTrajectories": "markers", "read_markers": "markers",
-    "write_trc": "markers", "ShoulderModel": "model", "load_model": "model",
-    "PreparedMarkers": "inverse_kinematics", "MarkerIK": "motion_capture",
-    "complete_markers": "motion_capture", "motion_from_markers": "motion_capture",
-    "motion_from_spec": "motion_spec", "HillMuscle": "musculotendon", "PRESETS": "rhythm",
-    "preset_motion": "rhythm", "Scaling": "scaling", "scale": "scaling",
-    "Simulation": "simulate", "simulate_motion": "simulate", "StudyResult": "study",
-    "run_study": "study", "Subject": "subject", "read_subject": "subject",
-    "AnimatedView": "animation", "view_model": "viz",
+    "Analysis": "workflows.analysis", "analyze": "workflows.analysis", "export_model": "export",
+    "estimation_errors": "kinematics.gh_estimation",
+    "soft_tissue_artefact": "kinematics.gh_estimation", "Motion": "kinematics.motion",
+    "RangeWarning": "kinematics.motion", "generate_motion": "kinematics.motion",
+    "landmark_trajectories": "kinematics.motion", "read_motion": "kinematics.motion",
+    "write_motion": "kinematics.motion", "MarkerTrajectories": "io.markers",
+    "read_markers": "io.markers", "write_trc": "io.markers", "ShoulderModel": "model.definition",
+    "load_model": "model.definition", "PreparedMarkers": "kinematics.reconstruction",
+    "MarkerIK": "kinematics.motion_capture", "complete_markers": "kinematics.motion_capture",
+    "motion_from_markers": "kinematics.motion_capture",
+    "motion_from_spec": "kinematics.motion_spec", "HillMuscle": "dynamics.musculotendon",
+    "PRESETS": "kinematics.rhythm", "preset_motion": "kinematics.rhythm",
+    "Scaling": "kinematics.scaling", "scale": "kinematics.scaling",
+    "Simulation": "forward.simulate", "simulate_motion": "forward.simulate",
+    "StudyResult": "workflows.study", "run_study": "workflows.study", "Subject": "model.subject",
+    "read_subject": "model.subject", "AnimatedView": "view.animation", "view_model": "view.viz",
+    "model_files": "model.files", "synthetic_emg": "workflows.synthetic_emg",
 }
 
 

@@ -1,14 +1,10 @@
 """Names that outside tools and scripts rely on (DESIGN.md "Names"; SPEC §1, §2).
 
 Kept in one place so that readers, the model and the exporters validate against the same lists;
-``read_name_mapping`` reads the small TOML files that translate another lab's labels into them.
+``io.textfiles.read_name_mapping`` reads the small TOML files that translate another lab's labels
+into them. Imports nothing of the package: every stage may use it.
 """
 
-from collections.abc import Sequence
-from pathlib import Path
-
-from shoulder_mj.errors import InputFileError
-from shoulder_mj.textfiles import read_toml
 
 LANDMARKS: tuple[str, ...] = (
     "IJ", "PX", "C7", "T8", "SC", "AC", "AA", "TS", "AI", "GH", "EM", "EL", "HU", "US", "RS",
@@ -99,31 +95,3 @@ EMG_MUSCLES: tuple[str, ...] = (
 )
 """The 15 muscles with surface EMG in the thesis's EMG-assisted load sharing (SPEC §2)."""
 
-
-def read_name_mapping(
-    path: str | Path, table: str, known: Sequence[str], kind: str
-) -> dict[str, str]:
-    """Read the ``[table]`` of a TOML file mapping outside labels to names in ``known``.
-
-    Every value must be one of ``known`` (a ``kind``, e.g. "landmark code") and no two labels may
-    map to the same name; errors name the file (and the line, for TOML syntax errors).
-    """
-    path = Path(path)
-    document = read_toml(path, "mapping file")
-    mapping = document.get(table)
-    if not isinstance(mapping, dict):
-        raise InputFileError(f"{path}: no [{table}] table (found: "
-                             f"{', '.join(document) or 'nothing'})")
-    for label, name in mapping.items():
-        if not isinstance(name, str):
-            raise InputFileError(f"{path}: [{table}] {label!r} must map to a {kind} string, "
-                                 f"got {name!r}")
-        if name not in known:
-            raise InputFileError(f"{path}: [{table}] {label!r} maps to unknown {kind} {name!r}; "
-                                 f"known: {', '.join(known)}")
-    names = list(mapping.values())
-    for name in sorted({n for n in names if names.count(n) > 1}):
-        labels = ", ".join(repr(k) for k, v in mapping.items() if v == name)
-        raise InputFileError(f"{path}: [{table}] maps several labels ({labels}) to {kind} "
-                             f"{name!r}")
-    return dict(mapping)

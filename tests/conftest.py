@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from shoulder_mj.export import MJCF_FILE, MJCF_GH6_FILE, URDF_FILE, export_model
-from shoulder_mj.loadsharing import FrameQP
-from shoulder_mj.model import load_model
+from shoulder_mj.dynamics.loadsharing import FrameQP
+from shoulder_mj.model.definition import load_model
 
 
 @pytest.fixture(scope="session")

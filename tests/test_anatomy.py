@@ -7,10 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from shoulder_mj.anatomy_checks import check_paths
-from shoulder_mj.muscle_paths import MusclePaths
+from shoulder_mj.model.anatomy_checks import check_paths
+from shoulder_mj.model.muscle_paths import MusclePaths
 from shoulder_mj.names import COORDINATES
-from shoulder_mj.rhythm import preset_motion
+from shoulder_mj.kinematics.rhythm import preset_motion
 
 STANDARD = ("scapular-abduction", "frontal-abduction", "sagittal-flexion")
 

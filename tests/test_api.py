@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import shoulder_mj as smj
-from shoulder_mj.cli import main
-from shoulder_mj.run_files import RUN_MANIFEST
-from shoulder_mj.storage import read_storage
+from shoulder_mj.cli.main import main
+from shoulder_mj.io.run_files import RUN_MANIFEST
+from shoulder_mj.io.storage import read_storage
 
 SUBJECT = dict(gender="female", height_m=1.65, weight_kg=62.0, shoulder_width_m=0.31)
 RUN_DEPENDENT = ("seconds_per_frame",)  # wall time, differs between any two runs
@@ -24,9 +24,38 @@ def test_every_exported_name_exists_and_is_documented():
             assert value.__doc__, name
 
 
+def assert_same_values(a, b, where: str, rel: float = 1e-9) -> None:
+    """JSON values equal: numbers to ``rel``, everything else (strings, lists of frames, None,
+    nested tables) exactly, walking dicts and lists; pytest.approx takes flat numbers only
+    (pytest 9 refuses dicts holding lists or strings)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        assert a.keys() == b.keys(), where
+        for key in a:
+            assert_same_values(a[key], b[key], f"{where}[{key!r}]", rel)
+    elif isinstance(a, list) and isinstance(b, list):
+        assert len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b)):
+            assert_same_values(x, y, f"{where}[{i}]", rel)
+    elif isinstance(a, (int, float)) and not isinstance(a, bool) and isinstance(b, (int, float)):
+        assert a == pytest.approx(b, rel=rel, abs=1e-12), where
+    else:
+        assert a == b, where
+
+
+def test_assert_same_values_sees_a_changed_number_and_a_changed_string():
+    summary = {"peak_n": 512.0, "failed_frames": [], "method": "sls", "by": {"x": [1.0, None]}}
+    assert_same_values(summary, {**summary, "peak_n": 512.0 * (1 + 1e-12)}, "summary")
+    with pytest.raises(AssertionError):
+        assert_same_values(summary, {**summary, "peak_n": 512.1}, "summary")
+    with pytest.raises(AssertionError):
+        assert_same_values(summary, {**summary, "method": "eals"}, "summary")
+    with pytest.raises(AssertionError):
+        assert_same_values(summary, {**summary, "failed_frames": [3]}, "summary")
+
+
 def _same_files(cli, api):
     """Every file of the CLI's folder is in the API's, equal to round-off; but the run
-    manifest, the command's record of its command line and files (run_files.py)."""
+    manifest, the command's record of its command line and files (io/run_files.py)."""
     names = sorted(p.relative_to(cli) for p in cli.rglob("*")
                    if p.is_file() and p.name != RUN_MANIFEST)
     assert json.loads((cli / RUN_MANIFEST).read_text())["files"] == sorted(map(str, names))
@@ -40,7 +69,7 @@ def _same_files(cli, api):
             a, b = (json.loads((d / name).read_text()) for d in (cli, api))
             for key in RUN_DEPENDENT:
                 a.pop(key), b.pop(key)
-            assert a == pytest.approx(b, rel=1e-9), name
+            assert_same_values(a, b, str(name))
         else:
             assert (cli / name).read_bytes() == (api / name).read_bytes(), name
 

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shoulder_mj.cli import main
-from shoulder_mj.run_files import RUN_MANIFEST, Output, StagedRun
+from shoulder_mj.cli.main import main
+from shoulder_mj.io.run_files import RUN_MANIFEST, Output, StagedRun
 
 READ_ONLY = "/sys/shoulder_mj_no_write"  # /sys refuses new entries even to root
 
@@ -275,7 +275,7 @@ def _storage_text(columns: list[str], rows: np.ndarray) -> str:
 
 
 def _write_inputs(d: Path) -> None:
-    from shoulder_mj.kinematics import read_motion
+    from shoulder_mj.kinematics.motion import read_motion
     from shoulder_mj.names import COORDINATES
 
     (d / "a_file.txt").write_text("not a folder\n")
@@ -447,7 +447,7 @@ def test_bad_input_is_one_line_and_loses_nothing(case, workspace, capsys):
 ])
 def test_bad_input_in_a_real_console(argv, text, workspace):
     d, _ = workspace
-    done = subprocess.run([sys.executable, "-m", "shoulder_mj.cli",
+    done = subprocess.run([sys.executable, "-m", "shoulder_mj.cli.main",
                            *(a.format(d=d) for a in argv)], capture_output=True, text=True,
                           env={**os.environ, "PYTHONPATH": str(Path(__file__).parents[1])})
     assert done.returncode == 2
@@ -460,7 +460,7 @@ def test_ctrl_c_ends_with_one_line_and_keeps_the_earlier_result(workspace):
     folder = targets["analyze"]
     before = _snapshot(folder)
     process = subprocess.Popen(
-        [sys.executable, "-m", "shoulder_mj.cli", "analyze", "--motion", "frontal-abduction",
+        [sys.executable, "-m", "shoulder_mj.cli.main", "analyze", "--motion", "frontal-abduction",
          "--strings", "10", "--no-plots", "--out", str(folder / "result")],
         stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True,
         env={**os.environ, "PYTHONPATH": str(Path(__file__).parents[1])})

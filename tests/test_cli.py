@@ -7,7 +7,7 @@ import json
 import mujoco
 import pytest
 
-from shoulder_mj.cli import main
+from shoulder_mj.cli.main import main
 
 
 def test_export_writes_the_three_files(tmp_path, capsys):
@@ -62,7 +62,7 @@ def test_emg_process(tmp_path):
     """Amplitude-modulated noise in, normalised envelopes in [0, 1] out."""
     import numpy as np
 
-    from shoulder_mj.storage import read_storage
+    from shoulder_mj.io.storage import read_storage
 
     rng = np.random.default_rng(3)
     t = np.arange(0, 2.0, 1e-3)  # 1 kHz

@@ -9,16 +9,16 @@ import re
 import numpy as np
 import pytest
 
-from shoulder_mj.cli_kinematics import register
+from shoulder_mj.cli.kinematics import register
 from shoulder_mj.errors import InputFileError, InvalidParameterError, ShoulderModelError
-from shoulder_mj.kinematics import landmark_trajectories, read_motion
-from shoulder_mj.markers import MarkerTrajectories, read_trc, write_trc
+from shoulder_mj.kinematics.motion import landmark_trajectories, read_motion
+from shoulder_mj.io.markers import MarkerTrajectories, read_trc, write_trc
 from shoulder_mj.names import COORDINATES
-from shoulder_mj.skeleton import Skeleton
-from shoulder_mj.storage import read_storage
+from shoulder_mj.model.skeleton import Skeleton
+from shoulder_mj.io.storage import read_storage
 
 MEASURED = ("IJ", "PX", "C7", "T8", "SC", "AC", "AA", "EM", "EL", "US", "RS")
-pytestmark = pytest.mark.filterwarnings("ignore::shoulder_mj.kinematics.RangeWarning")
+pytestmark = pytest.mark.filterwarnings("ignore::shoulder_mj.kinematics.motion.RangeWarning")
 
 
 def run(*argv: str) -> None:

@@ -6,9 +6,9 @@ import pytest
 from scipy.integrate import quad
 from scipy.spatial.transform import Rotation
 
-from shoulder_mj.capsule import CapsuleParameters
-from shoulder_mj.contact import (ContactParameters, HeadSurface,
-                                 HumeralHeadContact, axisymmetric_force)
+from shoulder_mj.forward.capsule import CapsuleParameters
+from shoulder_mj.forward.contact import (ContactParameters, HeadSurface, HumeralHeadContact,
+                                         axisymmetric_force)
 from shoulder_mj.errors import InvalidParameterError
 
 R_H, R_G = 0.030, 0.032

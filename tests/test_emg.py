@@ -1,19 +1,13 @@
-"""Tests of shoulder_mj.emg: EMG readers and processing to excitations (SPEC §4)."""
+"""Tests of shoulder_mj.io.emg: EMG readers and processing to excitations (SPEC §4)."""
 
 import ezc3d
 import numpy as np
 import pytest
 
-from shoulder_mj.emg import (
-    EmgRecording,
-    envelope,
-    process_emg,
-    process_emg_files,
-    read_channel_mapping,
-    read_emg,
-)
+from shoulder_mj.io.emg import (EmgRecording, envelope, process_emg, process_emg_files,
+                                read_channel_mapping, read_emg)
 from shoulder_mj.errors import InputFileError, InvalidParameterError
-from shoulder_mj.storage import Storage, read_storage, write_storage
+from shoulder_mj.io.storage import Storage, read_storage, write_storage
 
 RATE = 1500.0  # [Hz], as in the thesis (6.2.2)
 MAPPING = {"EMG 1": "deltoid_acromial", "EMG 2": "deltoid_clavicular"}

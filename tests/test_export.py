@@ -21,9 +21,9 @@ import shoulder_mj
 
 from shoulder_mj.export import (MJCF_FILE, MJCF_GH6_FILE, MJCF_MUSCLES_FILE, SCENE_FILE, URDF_FILE,
                                 export_model)
-from shoulder_mj.export.mjcf import ROUND_OFF, SIGNIFICANT_DIGITS
-from shoulder_mj.forward import package_dynamics
-from shoulder_mj.model import GENERIC_MODEL_FILE, load_model
+from shoulder_mj.model.mjcf import ROUND_OFF, SIGNIFICANT_DIGITS
+from shoulder_mj.forward.forward_dynamics import package_dynamics
+from shoulder_mj.model.definition import GENERIC_MODEL_FILE, load_model
 from shoulder_mj.names import COORDINATES, MUSCLE_GROUPS
 from tests.conftest import rest_constraint_levels
 
@@ -97,7 +97,7 @@ def test_exports_are_identical_under_other_blas_kernels(kernel, tmp_path):
     here = export_model(load_model(), tmp_path / "here")
     package_root = str(Path(shoulder_mj.__file__).resolve().parents[1])
     env = dict(os.environ, OPENBLAS_CORETYPE=kernel, PYTHONPATH=package_root)
-    subprocess.run([sys.executable, "-m", "shoulder_mj.cli", "export", "--out",
+    subprocess.run([sys.executable, "-m", "shoulder_mj.cli.main", "export", "--out",
                     str(tmp_path / kernel)], check=True, env=env, capture_output=True)
     for name, path in here.items():
         assert (tmp_path / kernel / name).read_text() == path.read_text(), (kernel, name)

@@ -1,11 +1,11 @@
-"""Tests of shoulder_mj.filtering: zero-phase Butterworth filters and residual analysis."""
+"""Tests of shoulder_mj.io.filtering: zero-phase Butterworth filters and residual analysis."""
 
 import numpy as np
 import pytest
 from scipy.signal import butter, sosfilt
 
 from shoulder_mj.errors import InvalidParameterError
-from shoulder_mj.filtering import highpass, lowpass, residual_analysis, residual_cutoff
+from shoulder_mj.io.filtering import highpass, lowpass, residual_analysis, residual_cutoff
 
 RATE = 100.0  # [Hz]
 

@@ -7,14 +7,14 @@ import pytest
 from scipy.optimize import brentq
 from scipy.spatial.transform import Rotation
 
-from shoulder_mj.capsule import CapsuleParameters
-from shoulder_mj.contact import (ContactParameters, HumeralHeadContact, axisymmetric_force,
-                                 fossa_energy)
+from shoulder_mj.forward.capsule import CapsuleParameters
+from shoulder_mj.forward.contact import (ContactParameters, HumeralHeadContact, axisymmetric_force,
+                                         fossa_energy)
 from shoulder_mj.errors import InvalidParameterError, SolverError
-from shoulder_mj.forward import (GH_TRANSLATIONS, ContactForce, ForwardSimulation,
-                                 PrescribedMotion, welded_model)
+from shoulder_mj.forward.forward_dynamics import (GH_TRANSLATIONS, ContactForce, ForwardSimulation,
+                                                  PrescribedMotion, welded_model)
 from shoulder_mj.names import COORDINATES
-from shoulder_mj.tracking import GH_ROTATIONS
+from shoulder_mj.forward.tracking import GH_ROTATIONS
 
 R_H, R_G = 0.030, 0.032
 ARM_WEIGHT = 35.7  # [N], thesis ch. 3
@@ -304,9 +304,9 @@ def test_errors_name_what_is_wrong(exported, contact):
 
 
 def test_prescribed_motion_from_a_preset_and_a_storage(generic_model):
-    from shoulder_mj.rhythm import preset_motion
-    from shoulder_mj.skeleton import Skeleton
-    from shoulder_mj.storage import Storage
+    from shoulder_mj.kinematics.rhythm import preset_motion
+    from shoulder_mj.model.skeleton import Skeleton
+    from shoulder_mj.io.storage import Storage
 
     preset = preset_motion("scapular-abduction", duration=3.0, samples=61,
                            skeleton=Skeleton(generic_model))

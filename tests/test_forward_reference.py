@@ -23,13 +23,13 @@ import mujoco
 import numpy as np
 import pytest
 
-from shoulder_mj.capsule import CapsuleParameters
-from shoulder_mj.contact import ContactParameters, HumeralHeadContact
-from shoulder_mj.kinematics import Motion
-from shoulder_mj.model import Glenoid, load_model
-from shoulder_mj.simulate import ScenarioOptions, scenario_motion
-from shoulder_mj.skeleton import Skeleton
-from shoulder_mj.tracking import GH_MUSCLES, MuscleTracking
+from shoulder_mj.forward.capsule import CapsuleParameters
+from shoulder_mj.forward.contact import ContactParameters, HumeralHeadContact
+from shoulder_mj.kinematics.motion import Motion
+from shoulder_mj.model.definition import Glenoid, load_model
+from shoulder_mj.forward.simulate import ScenarioOptions, scenario_motion
+from shoulder_mj.model.skeleton import Skeleton
+from shoulder_mj.forward.tracking import GH_MUSCLES, MuscleTracking
 
 REFERENCE = Path(__file__).parent / "data" / "forward_reference.npz"
 CASES = {  # name: (gh, stability margin, steps)
@@ -72,7 +72,7 @@ def inputs_of_today() -> dict[str, np.ndarray]:
 
 
 def _scenario_xml(model, six_dof: bool) -> str:
-    from shoulder_mj.export.mjcf import mjcf_string
+    from shoulder_mj.model.mjcf import mjcf_string
 
     return mjcf_string(model, model.string_counts(None), gh_translations=six_dof)
 

@@ -9,16 +9,18 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from shoulder_mj.errors import InputFileError, InvalidParameterError
-from shoulder_mj.gh_centre import (estimate_gh_trial, estimate_missing_gh, robust_spline_fit,
-                                   smooth_pose)
-from shoulder_mj.gh_estimation import estimation_errors, predict_gh_rab, soft_tissue_artefact
-from shoulder_mj.inverse_kinematics import ThoraxPose, prepare_markers
-from shoulder_mj.kinematics import landmark_trajectories
-from shoulder_mj.markers import MarkerTrajectories
-from shoulder_mj.rhythm import preset_motion
-from shoulder_mj.skeleton import Skeleton
+from shoulder_mj.kinematics.gh_centre import (estimate_gh_trial, estimate_missing_gh,
+                                              robust_spline_fit, smooth_pose)
+from shoulder_mj.kinematics.gh_estimation import (estimation_errors, predict_gh_rab,
+                                                  soft_tissue_artefact)
+from shoulder_mj.kinematics.multisegment_ik import ThoraxPose
+from shoulder_mj.kinematics.reconstruction import prepare_markers
+from shoulder_mj.kinematics.motion import landmark_trajectories
+from shoulder_mj.io.markers import MarkerTrajectories
+from shoulder_mj.kinematics.rhythm import preset_motion
+from shoulder_mj.model.skeleton import Skeleton
 
-pytestmark = pytest.mark.filterwarnings("ignore::shoulder_mj.kinematics.RangeWarning")
+pytestmark = pytest.mark.filterwarnings("ignore::shoulder_mj.kinematics.motion.RangeWarning")
 MEASURED = ("IJ", "PX", "C7", "T8", "SC", "AC", "AA", "EM", "EL", "US", "RS")
 
 

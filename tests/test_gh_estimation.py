@@ -9,14 +9,15 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from shoulder_mj.errors import InvalidParameterError
-from shoulder_mj.gh_estimation import (SHIFT_BOUND, Circle, SubjectGeometry, estimate_gh,
-                                       estimation_errors, predict_gh_rab, soft_tissue_artefact,
-                                       scapula_frame, sphere_intersection)
-from shoulder_mj.kinematics import landmark_trajectories
-from shoulder_mj.rhythm import preset_motion
-from shoulder_mj.skeleton import Skeleton
+from shoulder_mj.kinematics.gh_estimation import (SHIFT_BOUND, Circle, SubjectGeometry, estimate_gh,
+                                                  estimation_errors, predict_gh_rab,
+                                                  soft_tissue_artefact, scapula_frame,
+                                                  sphere_intersection)
+from shoulder_mj.kinematics.motion import landmark_trajectories
+from shoulder_mj.kinematics.rhythm import preset_motion
+from shoulder_mj.model.skeleton import Skeleton
 
-pytestmark = pytest.mark.filterwarnings("ignore::shoulder_mj.kinematics.RangeWarning")
+pytestmark = pytest.mark.filterwarnings("ignore::shoulder_mj.kinematics.motion.RangeWarning")
 CODES = ("IJ", "PX", "C7", "T8", "SC", "AC", "AA", "EM", "EL", "US", "RS", "GH", "TS", "AI")
 
 

@@ -1,4 +1,4 @@
-"""Moment arms about the humerothoracic axes (shoulder_mj.humerothoracic): equal to the tendon
+"""Moment arms about the humerothoracic axes (dynamics.humerothoracic): equal to the tendon
 Jacobian's GH moment arms mapped through the hinge axes, external rotation = the axial
 coordinate's (issue 11)."""
 
@@ -7,11 +7,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from shoulder_mj.humerothoracic import HumerothoracicMomentArms, elevation_axis
-from shoulder_mj.muscle_paths import MusclePaths
+from shoulder_mj.dynamics.humerothoracic import HumerothoracicMomentArms, elevation_axis
+from shoulder_mj.model.muscle_paths import MusclePaths
 from shoulder_mj.names import COORDINATES
-from shoulder_mj.rhythm import preset_motion, scapular_plane
-from shoulder_mj.skeleton import Skeleton
+from shoulder_mj.kinematics.rhythm import preset_motion, scapular_plane
+from shoulder_mj.model.skeleton import Skeleton
 from tests.test_anatomy import frame_at
 
 GH_HINGES = ("gh_plane_of_elevation", "gh_elevation", "gh_axial_rotation")

@@ -9,11 +9,11 @@ import pinocchio as pin
 import pytest
 
 from shoulder_mj.errors import InvalidParameterError
-from shoulder_mj.forward import package_dynamics
-from shoulder_mj.inverse_dynamics import (GRAVITY, InverseDynamics, PointLoad, check_motion,
-                                          hand_point)
+from shoulder_mj.forward.forward_dynamics import package_dynamics
+from shoulder_mj.dynamics.inverse_dynamics import (GRAVITY, InverseDynamics, PointLoad,
+                                                   check_motion, hand_point)
 from shoulder_mj.names import COORDINATES
-from shoulder_mj.skeleton import Skeleton
+from shoulder_mj.model.skeleton import Skeleton
 
 
 @pytest.fixture(scope="module")

@@ -9,12 +9,13 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from shoulder_mj.errors import InputFileError, InvalidParameterError
-from shoulder_mj.inverse_kinematics import (IK_LANDMARKS, MultiSegmentIK, gh_branch,
-                                            prepare_markers, reconstruct, thorax_pose)
-from shoulder_mj.kinematics import generate_motion, landmark_trajectories
-from shoulder_mj.markers import MarkerTrajectories
-from shoulder_mj.rhythm import preset_motion
-from shoulder_mj.skeleton import Skeleton
+from shoulder_mj.kinematics.multisegment_ik import (IK_LANDMARKS, MultiSegmentIK, gh_branch,
+                                                    thorax_pose)
+from shoulder_mj.kinematics.reconstruction import prepare_markers, reconstruct
+from shoulder_mj.kinematics.motion import generate_motion, landmark_trajectories
+from shoulder_mj.io.markers import MarkerTrajectories
+from shoulder_mj.kinematics.rhythm import preset_motion
+from shoulder_mj.model.skeleton import Skeleton
 
 MEASURED = ("IJ", "PX", "C7", "T8", "SC", "AC", "AA", "EM", "EL", "US", "RS")
 SHOULDER, FOREARM = slice(0, 9), slice(9, 11)

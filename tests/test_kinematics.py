@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 
 from shoulder_mj.errors import InputFileError, InvalidParameterError, SolverError
-from shoulder_mj.kinematics import (DEPENDENT, INDEPENDENT, Motion, constraint_bias,
-                                    generate_motion, project_derivatives, quintic, read_motion,
-                                    solve_dependent, write_motion)
+from shoulder_mj.kinematics.motion import (DEPENDENT, INDEPENDENT, Motion, constraint_bias,
+                                           generate_motion, project_derivatives, quintic,
+                                           read_motion, solve_dependent, write_motion)
 from shoulder_mj.names import COORDINATES
-from shoulder_mj.skeleton import Skeleton
-from shoulder_mj.storage import Storage, read_storage, write_storage
+from shoulder_mj.model.skeleton import Skeleton
+from shoulder_mj.io.storage import Storage, read_storage, write_storage
 
 DEP = [COORDINATES.index(c) for c in DEPENDENT]
 IND = [COORDINATES.index(c) for c in INDEPENDENT]

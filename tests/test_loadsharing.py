@@ -15,15 +15,15 @@ import pytest
 from scipy.optimize import linprog
 
 from shoulder_mj.errors import InputFileError, InvalidParameterError, ModelDataError, SolverError
-from shoulder_mj.forward import package_dynamics
-from shoulder_mj.joint_reaction import (ArmStringForces, StabilityCone, glenoid_axes,
-                                        glenoid_intersection)
-from shoulder_mj.loadsharing import (EPSILON_MARGIN, MULTIPLIER_WEIGHT, ActiveSet, FrameQP,
-                                     LoadSharing, QPSolver, TendonForces, emg_tendon_forces,
-                                     group_of, string_lengths)
-from shoulder_mj.muscle_paths import MusclePaths
+from shoulder_mj.forward.forward_dynamics import package_dynamics
+from shoulder_mj.dynamics.joint_reaction import (ArmStringForces, StabilityCone, glenoid_axes,
+                                                 glenoid_intersection)
+from shoulder_mj.dynamics.loadsharing import (EPSILON_MARGIN, MULTIPLIER_WEIGHT, ActiveSet, FrameQP,
+                                              LoadSharing, QPSolver, TendonForces,
+                                              emg_tendon_forces, group_of, string_lengths)
+from shoulder_mj.model.muscle_paths import MusclePaths
 from shoulder_mj.names import COORDINATES, EMG_MUSCLES
-from shoulder_mj.storage import read_storage
+from shoulder_mj.io.storage import read_storage
 from tests.conftest import duality_gap
 
 ELEVATION = COORDINATES.index("gh_elevation")
@@ -388,7 +388,7 @@ def test_sensitivity_matches_finite_differences(eals, sharing, motion, synthetic
 
 def test_emg_tendon_forces_from_the_hill_model(generic_model, paths):
     """One Hill muscle per string with its group's parameters and a 1/n share of F_O."""
-    from shoulder_mj.musculotendon import HillMuscle
+    from shoulder_mj.dynamics.musculotendon import HillMuscle
 
     time, q = elevation_motion(n=11, duration=1.0)[:2]
     lengths = string_lengths(paths, q)
@@ -471,13 +471,13 @@ def test_bad_input_is_named(generic_model, paths, sharing, motion, synthetic_emg
 
 
 def test_analyze_command(generic_model, tmp_path, capsys):
-    """`analyze` (shoulder_mj.cli_loadsharing.register) on a motion file, SLS and EALS with
+    """`analyze` (shoulder_mj.cli.loadsharing.register) on a motion file, SLS and EALS with
     ±1σ excitations; a bad excitation file is named."""
     import argparse
 
-    from shoulder_mj.cli_loadsharing import register
-    from shoulder_mj.kinematics import Motion, write_motion
-    from shoulder_mj.storage import Storage, write_storage
+    from shoulder_mj.cli.loadsharing import register
+    from shoulder_mj.kinematics.motion import Motion, write_motion
+    from shoulder_mj.io.storage import Storage, write_storage
 
     motion = elevation_motion(n=6, stop_deg=90.0, duration=1.0)
     parser = argparse.ArgumentParser()

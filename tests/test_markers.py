@@ -1,21 +1,13 @@
-"""Tests of shoulder_mj.markers: TRC/C3D reading, TRC writing, gaps, mapping, filtering."""
+"""Tests of shoulder_mj.io.markers: TRC/C3D reading, TRC writing, gaps, mapping, filtering."""
 
 import ezc3d
 import numpy as np
 import pytest
 
 from shoulder_mj.errors import InputFileError, InvalidParameterError
-from shoulder_mj.markers import (
-    Gap,
-    MarkerTrajectories,
-    lowpass_markers,
-    read_c3d,
-    marker_definitions,
-    read_marker_mapping,
-    read_markers,
-    read_trc,
-    write_trc,
-)
+from shoulder_mj.io.markers import (Gap, MarkerTrajectories, lowpass_markers, read_c3d,
+                                    marker_definitions, read_marker_mapping, read_markers, read_trc,
+                                    write_trc)
 
 RATE = 100.0  # [Hz]
 NAMES = ("IJ", "AC", "EM")

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from shoulder_mj.errors import ModelDataError
-from shoulder_mj.model import dilation_through, load_model, model_from_dict
+from shoulder_mj.model.definition import dilation_through, load_model, model_from_dict
 from shoulder_mj.names import COORDINATES, MUSCLE_GROUPS
 
 

@@ -1,7 +1,7 @@
 """The shipped model files on their own (issue 13): every file loads in each tool that installs
 from PyPI (MuJoCo, Pinocchio, yourdfpy, pybullet, check_urdf from cmeel-urdfdom); the MJCFs
 simulate in plain MuJoCo (zero controls, then 10 s of random controls); the passive joint stops
-are soft joint limits that hold the moment of shoulder_mj.passive (issue 11); the MuJoCo muscles
+are soft joint limits that hold the moment of model.passive (issue 11); the MuJoCo muscles
 give F_max at optimal length; the package's own uses are unaffected; an offscreen picture."""
 
 from __future__ import annotations
@@ -19,9 +19,9 @@ import pinocchio as pin
 import pytest
 import yourdfpy
 
-from shoulder_mj import model_files
-from shoulder_mj.forward import package_dynamics
-from shoulder_mj.muscle_paths import MusclePaths
+from shoulder_mj.model.files import model_files
+from shoulder_mj.forward.forward_dynamics import package_dynamics
+from shoulder_mj.model.muscle_paths import MusclePaths
 from shoulder_mj.names import COORDINATES
 
 FILES = model_files()
@@ -118,7 +118,7 @@ STOP_REST_CASES = [("elbow_flexion", "lower", 1.0), ("elbow_flexion", "lower", 3
 def test_stops_rest_where_passive_predicts(key, generic_model):
     """Plain MuJoCo, zero tensions, gravity off, every joint's damping raised in memory only so
     that the arm comes to rest (statics do not depend on it): a torque on the elbow (forearm)
-    that shoulder_mj.passive's stop balances 1, 3 or 5 deg past a limit leaves the joint at rest
+    that model.passive's stop balances 1, 3 or 5 deg past a limit leaves the joint at rest
     where the stop's moment equals it to 1 % of K w (MuJoCo's impedance sigmoid against the
     quintic step, within the transition w; measured 0.65 %), at the predicted angle to 0.01 deg
     beyond the transition (measured < 1e-4 deg), the limit carrying the whole torque."""
@@ -314,7 +314,7 @@ def test_equality_tendons_are_the_fitted_spheres(generic_model):
     """Each equality tendon's rest length is its sphere's radius (through the rest landmark),
     and the sphere stays within 3 mm of the dilated ellipsoid over the fitted patch (2.2 mm at
     its edge, TS; 1.84 mm along the standard motions)."""
-    from shoulder_mj.export.mjcf import SCAPULOTHORACIC_PATCH, scapulothoracic_sphere
+    from shoulder_mj.model.mjcf import SCAPULOTHORACIC_PATCH, scapulothoracic_sphere
 
     m = mujoco.MjModel.from_xml_path(str(FILES["mjcf"]))
     d = mujoco.MjData(m)

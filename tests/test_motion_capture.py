@@ -11,18 +11,18 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from shoulder_mj.cli_kinematics import register
-from shoulder_mj.inverse_kinematics import (prepare_markers, reconstruct,
-                                            reconstruction_warnings)
-from shoulder_mj.kinematics import read_motion
-from shoulder_mj.loadsharing import LoadSharing
-from shoulder_mj.markers import marker_definitions, write_trc
-from shoulder_mj.muscle_paths import MusclePaths
-from shoulder_mj.scaling import scale_to_markers
-from shoulder_mj.skeleton import Skeleton
-from shoulder_mj.storage import read_storage
-from shoulder_mj.synthetic_markers import (RESEARCH_MARKER_SET, RESEARCH_MARKERS,
-                                           synthetic_trial)
+from shoulder_mj.cli.kinematics import register
+from shoulder_mj.kinematics.reconstruction import (prepare_markers, reconstruct,
+                                                   reconstruction_warnings)
+from shoulder_mj.kinematics.motion import read_motion
+from shoulder_mj.dynamics.loadsharing import LoadSharing
+from shoulder_mj.io.markers import marker_definitions, write_trc
+from shoulder_mj.model.muscle_paths import MusclePaths
+from shoulder_mj.kinematics.scaling import scale_to_markers
+from shoulder_mj.model.skeleton import Skeleton
+from shoulder_mj.io.storage import read_storage
+from shoulder_mj.kinematics.synthetic_markers import (RESEARCH_MARKER_SET, RESEARCH_MARKERS,
+                                                      synthetic_trial)
 
 FACTORS = {"thorax": 1.08, "clavicle": 1.05, "scapula": 0.92, "humerus": 1.1, "ulna": 1.0,
            "radius": 1.0}
@@ -180,7 +180,7 @@ def test_example_marker_sets_read_and_plug_in_gait_reconstructs(generic_model):
     from dataclasses import replace
     from pathlib import Path
 
-    from shoulder_mj.markers import read_marker_mapping
+    from shoulder_mj.io.markers import read_marker_mapping
 
     folder = Path(__file__).resolve().parents[1] / "examples" / "marker_sets"
     mappings = {p.stem: read_marker_mapping(p) for p in sorted(folder.glob("*.toml"))}
@@ -204,8 +204,8 @@ def test_scale_command_from_markers(generic_model, tmp_path):
     import argparse
     import json
 
-    from shoulder_mj.cli_scaling import register as register_scale
-    from shoulder_mj.scaling import SUMMARY_FILE
+    from shoulder_mj.cli.scaling import register as register_scale
+    from shoulder_mj.kinematics.scaling import SUMMARY_FILE
 
     trial = synthetic_trial(generic_model, FACTORS, RESEARCH_MARKERS, RESEARCH_MARKER_SET,
                             duration=0.1, noise=0.0)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from shoulder_mj.errors import InvalidParameterError
-from shoulder_mj.muscle_paths import MusclePaths, sweep
+from shoulder_mj.model.muscle_paths import MusclePaths, sweep
 from shoulder_mj.names import COORDINATES
 
 

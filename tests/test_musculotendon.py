@@ -1,12 +1,12 @@
-"""Tests of shoulder_mj.musculotendon against published values, finite differences, analytic
+"""Tests of dynamics.musculotendon against published values, finite differences, analytic
 solutions of Eq 5.1, the equations themselves (Eq 5.4, 5.6, 5.8) and the Fig 5.3 benchmark."""
 
 import numpy as np
 import pytest
 
-from shoulder_mj import musculotendon as mt
+from shoulder_mj.dynamics import musculotendon as mt
 from shoulder_mj.errors import InvalidParameterError
-from shoulder_mj.musculotendon import HillMuscle
+from shoulder_mj.dynamics.musculotendon import HillMuscle
 
 # Fig 5.3 benchmark (SPEC §5): F_O = 1 N, l_MO = 2 cm, v_MO = 11 cm/s, alpha_O = 30°, l_TS = 10 cm.
 BENCH = dict(max_isometric_force=1.0, optimal_fiber_length=0.02, max_contraction_velocity=0.11,

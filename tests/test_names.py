@@ -3,14 +3,8 @@
 import pytest
 
 from shoulder_mj.errors import InputFileError
-from shoulder_mj.names import (
-    COORDINATES,
-    EMG_MUSCLES,
-    GLENOID_LANDMARKS,
-    LANDMARKS,
-    MUSCLE_GROUPS,
-    read_name_mapping,
-)
+from shoulder_mj.names import COORDINATES, EMG_MUSCLES, GLENOID_LANDMARKS, LANDMARKS, MUSCLE_GROUPS
+from shoulder_mj.io.textfiles import read_name_mapping
 
 
 def test_lists_have_the_sizes_the_spec_states():

@@ -11,9 +11,9 @@ import pytest
 
 from shoulder_mj.export import MJCF_FILE, OSIM_FILE, export_model
 from shoulder_mj.export.osim import coupling_fit, osim_string, polynomial_terms
-from shoulder_mj.kinematics import DEPENDENT
+from shoulder_mj.kinematics.motion import DEPENDENT
 from shoulder_mj.names import COORDINATES
-from shoulder_mj.rhythm import PRESETS, preset_motion
+from shoulder_mj.kinematics.rhythm import PRESETS, preset_motion
 
 # Strings whose OpenSim path differs from MuJoCo's beyond 0.5 mm (length) or 1 mm (moment arm) at
 # 7 samples of each standard motion: (length, moment-arm) bounds [m], measured + ~10 %. Why
@@ -96,7 +96,7 @@ def test_osim_file_carries_the_model(generic_model, osim_files):
 
 
 def test_opensim_limit_forces_are_our_joint_stops(generic_model, osim_files):
-    """OpenSim's CoordinateLimitForce from the export = shoulder_mj.passive's moment."""
+    """OpenSim's CoordinateLimitForce from the export = shoulder_mj.model.passive's moment."""
     osim = pytest.importorskip("opensim")
     model = osim.Model(str(osim_files[OSIM_FILE]))
     state = model.initSystem()
@@ -115,7 +115,7 @@ def test_opensim_limit_forces_are_our_joint_stops(generic_model, osim_files):
 def test_opensim_reproduces_our_kinematics_paths_and_gravity(generic_model, osim_files,
                                                               skeleton_of):
     pytest.importorskip("opensim")
-    from shoulder_mj.opensim_check import compare_with_opensim
+    from shoulder_mj.export.opensim_check import compare_with_opensim
 
     postures = np.vstack([preset_motion(name, samples=7, skeleton=skeleton_of).q
                           for name in PRESETS])
@@ -131,13 +131,13 @@ def test_opensim_reproduces_our_kinematics_paths_and_gravity(generic_model, osim
 
 @pytest.fixture(scope="module")
 def skeleton_of(generic_model):
-    from shoulder_mj.skeleton import Skeleton
+    from shoulder_mj.model.skeleton import Skeleton
 
     return Skeleton(generic_model)
 
 
 def test_export_format_option(tmp_path, capsys):
-    from shoulder_mj.cli import main
+    from shoulder_mj.cli.main import main
 
     assert main(["export", "--out", str(tmp_path / "u"), "--format", "urdf"]) == 0
     # the URDF's <visual> bone meshes come with it (issue 13), and the run's manifest

@@ -1,4 +1,4 @@
-"""Passive joint stops (shoulder_mj.passive): the moment's sign, smoothness and slope, the data
+"""Passive joint stops (model.passive): the moment's sign, smoothness and slope, the data
 file's stops and their errors, inverse dynamics net of them, the extended elbow carried by its
 stop in load sharing, and the same stops simulated by MuJoCo."""
 
@@ -12,15 +12,15 @@ import numpy as np
 import pytest
 
 from shoulder_mj.errors import ModelDataError
-from shoulder_mj.inverse_dynamics import InverseDynamics
-from shoulder_mj.loadsharing import LoadSharing
-from shoulder_mj.model import model_from_dict
-from shoulder_mj.muscle_paths import MusclePaths
+from shoulder_mj.dynamics.inverse_dynamics import InverseDynamics
+from shoulder_mj.dynamics.loadsharing import LoadSharing
+from shoulder_mj.model.definition import model_from_dict
+from shoulder_mj.model.muscle_paths import MusclePaths
 from shoulder_mj.names import COORDINATES
-from shoulder_mj.passive import (STOP_CONTACT, JointStop, passive_moments, resting_stops,
-                                 smooth_step, stop_directions)
-from shoulder_mj.rhythm import preset_motion
-from shoulder_mj.skeleton import Skeleton
+from shoulder_mj.model.passive import (STOP_CONTACT, JointStop, passive_moments, resting_stops,
+                                       smooth_step, stop_directions)
+from shoulder_mj.kinematics.rhythm import preset_motion
+from shoulder_mj.model.skeleton import Skeleton
 
 ELBOW = COORDINATES.index("elbow_flexion")
 STOP = JointStop("elbow_flexion", 0.0, 2.5, 300.0, 0.04, 2.0, "test")

@@ -12,15 +12,15 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from shoulder_mj.errors import InvalidParameterError
-from shoulder_mj.kinematics import INDEPENDENT, RangeWarning, solve_dependent
+from shoulder_mj.kinematics.motion import INDEPENDENT, RangeWarning, solve_dependent
 from shoulder_mj.names import COORDINATES
-from shoulder_mj.rhythm import (LUDEWIG_2009_DEG, LUDEWIG_2009_ELEVATION_DEG, PRESETS,
-                                LudewigRhythm, RhythmMapping, clavicle_axial_rotation,
-                                elevation_path, gh_angles, isb_frames, landmark_isb_angles,
-                                preset_motion, scapular_plane)
-from shoulder_mj.skeleton import Skeleton
+from shoulder_mj.kinematics.rhythm import (LUDEWIG_2009_DEG, LUDEWIG_2009_ELEVATION_DEG, PRESETS,
+                                           LudewigRhythm, RhythmMapping, clavicle_axial_rotation,
+                                           elevation_path, gh_angles, isb_frames,
+                                           landmark_isb_angles, preset_motion, scapular_plane)
+from shoulder_mj.model.skeleton import Skeleton
 
-pytestmark = pytest.mark.filterwarnings("ignore::shoulder_mj.kinematics.RangeWarning")
+pytestmark = pytest.mark.filterwarnings("ignore::shoulder_mj.kinematics.motion.RangeWarning")
 
 
 @pytest.fixture(scope="module")

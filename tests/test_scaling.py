@@ -15,28 +15,21 @@ import pinocchio as pin
 import pytest
 from scipy.spatial.transform import Rotation
 
-from shoulder_mj.cli_scaling import register
+from shoulder_mj.cli.scaling import register
 from shoulder_mj.errors import InputFileError, ShoulderModelError
 from shoulder_mj.export import MJCF_FILE, URDF_FILE, export_model
-from shoulder_mj.export.mjcf import mjcf_string
-from shoulder_mj.export.urdf import urdf_string
-from shoulder_mj.forward import package_dynamics
-from shoulder_mj.markers import MarkerTrajectories, write_trc
-from shoulder_mj.model import load_model
+from shoulder_mj.model.mjcf import mjcf_string
+from shoulder_mj.model.urdf import urdf_string
+from shoulder_mj.forward.forward_dynamics import package_dynamics
+from shoulder_mj.io.markers import MarkerTrajectories, write_trc
+from shoulder_mj.model.definition import load_model
 from shoulder_mj.names import COORDINATES
-from shoulder_mj.scaling import (
-    GLENOID_POINTS,
-    SUMMARY_FILE,
-    BodyScaling,
-    glenoid_angles,
-    muscle_percentage,
-    scale,
-    scale_model,
-    scapula_frame,
-)
-from shoulder_mj.skeleton import Skeleton
+from shoulder_mj.kinematics.scaling import (GLENOID_POINTS, SUMMARY_FILE, BodyScaling,
+                                            glenoid_angles, muscle_percentage, scale, scale_model,
+                                            scapula_frame)
+from shoulder_mj.model.skeleton import Skeleton
 from tests.conftest import rest_constraint_levels
-from shoulder_mj.subject import Subject, generic_subject, read_subject
+from shoulder_mj.model.subject import Subject, generic_subject, read_subject
 
 GENERIC_WIDTH = load_model().subject["shoulder_width_m"]  # the data file's, 2 |AA_x|
 
@@ -486,7 +479,7 @@ def test_bad_subject_files_name_the_field_and_the_file(generic_model, tmp_path, 
 
 
 def _summary(model, subject) -> dict:
-    from shoulder_mj.scaling import scaling_summary
+    from shoulder_mj.kinematics.scaling import scaling_summary
 
     return json.loads(json.dumps(scaling_summary(scale(model, subject))))
 

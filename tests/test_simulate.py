@@ -11,15 +11,15 @@ import mujoco
 import numpy as np
 import pytest
 
-from shoulder_mj import cli_simulate
-from shoulder_mj.contact import ContactParameters
+from shoulder_mj.cli import simulate as cli_simulate
+from shoulder_mj.forward.contact import ContactParameters
 from shoulder_mj.errors import InvalidParameterError
-from shoulder_mj.inverse_dynamics import ARM_BODIES, hand_point
-from shoulder_mj.joint_reaction import ArmStringForces
+from shoulder_mj.dynamics.inverse_dynamics import ARM_BODIES, hand_point
+from shoulder_mj.dynamics.joint_reaction import ArmStringForces
 from shoulder_mj.names import MUSCLE_GROUPS
-from shoulder_mj.simulate import (HHT_AXES, REPORT_DEG, ScenarioOptions, at_elevations,
-                                  scenario_model, simulate, summarise, write_outputs)
-from shoulder_mj.storage import read_storage
+from shoulder_mj.forward.simulate import (HHT_AXES, REPORT_DEG, ScenarioOptions, at_elevations,
+                                          scenario_model, simulate, summarise, write_outputs)
+from shoulder_mj.io.storage import read_storage
 
 COARSE = ContactParameters(damping=1e6, elements=2500)
 NEAR_90 = ScenarioOptions(window=(3.8, 4.4), contact=COARSE)  # 83°-105° elevation, no cone
@@ -191,7 +191,7 @@ def test_head_stays_within_the_labrum_without_the_cone(abduction, generic_model)
     2.3 mm of its reference (measured), the patch partly on the labrum (beyond the bony fossa
     rim: 28-50 % of the pressure at 30-120°). The 3-DOF and six-DOF forces agree within the
     thesis's 6 % at 30-150°."""
-    from shoulder_mj.contact import HumeralHeadContact
+    from shoulder_mj.forward.contact import HumeralHeadContact
 
     run = abduction["6dof"]
     r = run.result
@@ -217,11 +217,11 @@ def test_head_stays_within_the_labrum_without_the_cone(abduction, generic_model)
 
 
 def test_the_capsule_damping_is_what_keeps_the_head(generic_model):
-    """The cause the capsule's damping answers (capsule.py): with elastic strings the head's
+    """The cause the capsule's damping answers (forward/capsule.py): with elastic strings the head's
     sliding on the posterior labrum against the anterior strings grows into a 40 Hz
     oscillation of ±2.5 mm with the tension QP in phase, and the run is lost at 2.62 s; with
     them the same abduction runs through (test above)."""
-    from shoulder_mj.capsule import CapsuleParameters
+    from shoulder_mj.forward.capsule import CapsuleParameters
     from shoulder_mj.errors import SolverError
 
     elastic = dataclasses.replace(COARSE, capsule=CapsuleParameters(damping=0.0))

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from shoulder_mj.names import COORDINATES
-from shoulder_mj.skeleton import Skeleton
+from shoulder_mj.model.skeleton import Skeleton
 
 
 @pytest.fixture(scope="module")

@@ -1,10 +1,10 @@
-"""Tests of shoulder_mj.storage: OpenSim .mot/.sto reading and writing."""
+"""Tests of shoulder_mj.io.storage: OpenSim .mot/.sto reading and writing."""
 
 import numpy as np
 import pytest
 
 from shoulder_mj.errors import InputFileError, InvalidParameterError
-from shoulder_mj.storage import Storage, in_radians, read_storage, write_storage
+from shoulder_mj.io.storage import Storage, in_radians, read_storage, write_storage
 
 
 def _storage(rng: np.random.Generator) -> Storage:

@@ -12,15 +12,16 @@ import math
 import numpy as np
 import pytest
 
-from shoulder_mj.cli_study import register
+from shoulder_mj.cli.study import register
 from shoulder_mj.errors import InvalidParameterError, ShoulderModelError
 from shoulder_mj.export import MJCF_FILE, export_model
-from shoulder_mj.loadsharing import LoadSharing
-from shoulder_mj.muscle_paths import MusclePaths
-from shoulder_mj.rhythm import preset_motion
-from shoulder_mj.scaling import glenoid_angles, scale_model
-from shoulder_mj.skeleton import Skeleton
-from shoulder_mj.study import PARAMETERS, REPORT_ELEVATIONS_DEG, run_study, variant_subject
+from shoulder_mj.dynamics.loadsharing import LoadSharing
+from shoulder_mj.model.muscle_paths import MusclePaths
+from shoulder_mj.kinematics.rhythm import preset_motion
+from shoulder_mj.kinematics.scaling import glenoid_angles, scale_model
+from shoulder_mj.model.skeleton import Skeleton
+from shoulder_mj.workflows.study import (PARAMETERS, REPORT_ELEVATIONS_DEG, run_study,
+                                         variant_subject)
 
 FRAMES = 31
 DURATION = 5.0

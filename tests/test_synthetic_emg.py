@@ -10,12 +10,14 @@ import pytest
 
 from shoulder_mj.errors import InvalidParameterError
 from shoulder_mj.export import MJCF_FILE, export_model
-from shoulder_mj.loadsharing import LoadSharing, emg_tendon_forces, group_of, string_lengths
-from shoulder_mj.muscle_paths import MusclePaths
+from shoulder_mj.dynamics.loadsharing import (LoadSharing, emg_tendon_forces, group_of,
+                                              string_lengths)
+from shoulder_mj.model.muscle_paths import MusclePaths
 from shoulder_mj.names import EMG_MUSCLES
-from shoulder_mj.rhythm import preset_motion
-from shoulder_mj.skeleton import Skeleton
-from shoulder_mj.synthetic_emg import SYNTHETIC_NAME, string_activation, synthetic_excitations
+from shoulder_mj.kinematics.rhythm import preset_motion
+from shoulder_mj.model.skeleton import Skeleton
+from shoulder_mj.workflows.synthetic_emg import (SYNTHETIC_NAME, string_activation,
+                                                 synthetic_excitations)
 
 
 @pytest.fixture(scope="module")

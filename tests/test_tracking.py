@@ -6,16 +6,16 @@ import mujoco
 import numpy as np
 import pytest
 
-from shoulder_mj.contact import ContactParameters, HumeralHeadContact
+from shoulder_mj.forward.contact import ContactParameters, HumeralHeadContact
 from shoulder_mj.errors import InvalidParameterError, SolverError
-from shoulder_mj.joint_reaction import ArmStringForces
-from shoulder_mj.kinematics import Motion
-from shoulder_mj.loadsharing import FrameQP
+from shoulder_mj.dynamics.joint_reaction import ArmStringForces
+from shoulder_mj.kinematics.motion import Motion
+from shoulder_mj.dynamics.loadsharing import FrameQP
 from shoulder_mj.names import COORDINATES
-from shoulder_mj.simulate import ScenarioOptions, scenario_model, scenario_motion
-from shoulder_mj.skeleton import Skeleton
-from shoulder_mj.tracking import (GH_MUSCLES, GH_ROTATIONS, STABILITY_MARGIN, MuscleTracking,
-                                  gh_orientation_error, seat_head)
+from shoulder_mj.forward.simulate import ScenarioOptions, scenario_model, scenario_motion
+from shoulder_mj.model.skeleton import Skeleton
+from shoulder_mj.forward.tracking import (GH_MUSCLES, GH_ROTATIONS, STABILITY_MARGIN,
+                                          MuscleTracking, gh_orientation_error, seat_head)
 from tests.conftest import duality_gap
 
 CONTACT = ContactParameters(damping=1e6, elements=2500)

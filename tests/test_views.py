@@ -8,19 +8,20 @@ import re
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from shoulder_mj.animation import KEYFRAMES_PER_SECOND, MotionScene, animate, keyframes
-from shoulder_mj.cli import main
+from shoulder_mj.view.animation import KEYFRAMES_PER_SECOND, MotionScene, animate, keyframes
+from shoulder_mj.cli.main import main
 from shoulder_mj.errors import InputFileError, InvalidParameterError
-from shoulder_mj.loadsharing import LoadSharing
-from shoulder_mj.muscle_paths import MusclePaths
+from shoulder_mj.dynamics.loadsharing import LoadSharing
+from shoulder_mj.model.muscle_paths import MusclePaths
 from shoulder_mj.names import COORDINATES
-from shoulder_mj.rhythm import preset_motion
-from shoulder_mj.skeleton import Skeleton
-from shoulder_mj.viz import posture_report, scene_of_analysis
+from shoulder_mj.kinematics.rhythm import preset_motion
+from shoulder_mj.model.skeleton import Skeleton
+from shoulder_mj.view.viz import posture_report, scene_of_analysis
 
 CHROMIUM = shutil.which("chromium-headless-shell") or shutil.which("chromium")
 
@@ -39,7 +40,7 @@ def analysis(generic_model, exported):
 def test_progress_bar_draws_on_terminals_only():
     import io
 
-    from shoulder_mj.progress import progress_bar
+    from shoulder_mj.io.progress import progress_bar
 
     class Terminal(io.StringIO):
         def isatty(self) -> bool:
@@ -80,7 +81,7 @@ def test_animation_of_an_analysis_has_one_keyframe_per_sample(generic_model, exp
 def test_bones_as_meshes_or_sticks_and_no_equality_tendons(exported):
     import mujoco
 
-    from shoulder_mj.animation import muscle_tendons
+    from shoulder_mj.view.animation import muscle_tendons
 
     model = mujoco.MjModel.from_xml_path(str(exported["mjcf"]))
     assert len(muscle_tendons(model)) == model.nu < model.ntendon  # scapulothoracic tendons
@@ -114,7 +115,7 @@ def test_bad_scenes_are_clear_errors(generic_model, exported, tmp_path):
     motion = tmp_path / "bad.mot"
     motion.write_text("bad\nendheader\ntime\tgh_elevation\n0\t0\n")
     with pytest.raises(InputFileError, match="missing sc_axial_rotation"):
-        from shoulder_mj.viz import scene_from_files
+        from shoulder_mj.view.viz import scene_from_files
 
         scene_from_files(generic_model, motion)
 
@@ -138,7 +139,7 @@ def test_analyze_writes_its_view_and_report_and_view_replays_the_files(tmp_path,
 
 
 def test_live_view_without_a_terminal_serves_until_interrupted(tmp_path):
-    server = subprocess.Popen([sys.executable, "-m", "shoulder_mj.cli", "view"],
+    server = subprocess.Popen([sys.executable, "-m", "shoulder_mj.cli.main", "view"],
                               stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True)
     try:
@@ -154,11 +155,30 @@ def test_live_view_without_a_terminal_serves_until_interrupted(tmp_path):
     assert "Traceback" not in errors and "EOFError" not in errors
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="no headless Chromium (Debian: "
-                    "chromium-headless-shell) to open the page")
+def headless_chromium(profile: Path) -> list[str]:
+    """The command line that runs this machine's Chromium headless, whichever it is: the
+    headless shell, or the full browser, which without --headless exits for want of an X
+    display. Skips, with Chromium's own words, where none can start headless."""
+    if CHROMIUM is None:
+        pytest.skip("no Chromium (Debian: chromium-headless-shell or chromium) to open the page")
+    flags = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync",
+             f"--user-data-dir={profile}", "--use-angle=swiftshader",
+             "--enable-unsafe-swiftshader", "--window-size=800,600"]
+    try:
+        probe = subprocess.run([*flags, "--dump-dom", "about:blank"], capture_output=True,
+                               text=True, timeout=60)
+    except subprocess.TimeoutExpired:
+        pytest.skip(f"{CHROMIUM} did not start headless within 60 s")
+    if probe.returncode != 0 or "<html" not in probe.stdout:
+        last = (probe.stderr.strip().splitlines() or ["no output"])[-1]
+        pytest.skip(f"{CHROMIUM} cannot run headless here: {last}")
+    return flags
+
+
 def test_page_in_headless_chromium_has_its_frames_and_is_not_blank(generic_model, exported,
                                                                   analysis, tmp_path):
-    from shoulder_mj.plotting import pyplot
+    from shoulder_mj.io.figures import pyplot
 
     html = animate(exported["mjcf"], scene_of_analysis(analysis, generic_model, "x")).html()
     probe = ("<script>window.addEventListener('load', () => setTimeout(() => {"
@@ -169,8 +189,7 @@ def test_page_in_headless_chromium_has_its_frames_and_is_not_blank(generic_model
              "</script></body>")
     page = tmp_path / "probe.html"
     page.write_text(html.replace("</body>", probe, 1))
-    flags = [CHROMIUM, "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-             "--window-size=800,600", "--virtual-time-budget=10000"]
+    flags = [*headless_chromium(tmp_path / "profile"), "--virtual-time-budget=10000"]
     dom = subprocess.run([*flags, "--dump-dom", str(page)], capture_output=True, text=True,
                          timeout=120).stdout
     state = json.loads(re.search(r"<title>(.*?)</title>", dom).group(1))

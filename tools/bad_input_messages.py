@@ -23,7 +23,7 @@ def main() -> None:
     sys.path.insert(0, str(ROOT / "tests"))
     import test_bad_inputs as cases
 
-    from shoulder_mj.cli import main as cli
+    from shoulder_mj.cli.main import main as cli
 
     inputs, outputs = Path(tempfile.mkdtemp()), Path(tempfile.mkdtemp())
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):

@@ -3,7 +3,8 @@
 Reruns the derivation that produced ``shoulder_mj/data/generic_model.toml``. myo-sim 0.2.4 pins
 mujoco < 4, so run it in its own virtual environment:
 
-    python -m venv /tmp/derive && /tmp/derive/bin/pip install myo-sim==0.2.4 scipy pin ezc3d matplotlib
+    python -m venv /tmp/derive
+    /tmp/derive/bin/pip install myo-sim==0.2.4 scipy pin ezc3d matplotlib
     /tmp/derive/bin/python tools/derive_generic_model.py   # writes the data file (three passes)
     shoulder-mj export --out assets/tmp                     # then refresh assets/ (README)
 
@@ -16,7 +17,7 @@ Inputs (facts, not files, are carried over):
 - Published musculotendon parameters (../shared/reference/muscle_parameters.md, sources per row).
 - The MyoTorso spine of the same package (cervical spine, T1 and T8 vertebra meshes) for C7 and
   T8; the Seth et al. 2019 thoracoscapular model's scapula triangle for the scapula's size.
-- Ludewig et al. 2009 (through shoulder_mj.rhythm) for the reference posture of the girdle.
+- Ludewig et al. 2009 (through kinematics.rhythm) for the reference posture of the girdle.
 - Scapulothoracic muscle attachments (not in MoBL) placed on this model's own landmarks by the
   anatomical description of their attachments (Gray's Anatomy; Klein Breteler et al. 1999):
   the construction is the code below (``scapulothoracic_muscles``).
@@ -70,7 +71,8 @@ def compose_mobl(models: pathlib.Path) -> ET.Element:
     thorax = ET.SubElement(ET.SubElement(spec, "worldbody"), "body", name="thorax_mobl")
     # myotorso_chain.xml: the ribcage mesh sits at (0.028, 0.365, 0) in `torso`, chest_r at
     # (0.02, 0.37, 0) with a net identity rotation; the arm attaches at site arm_attach_r.
-    ET.SubElement(thorax, "geom", type="mesh", mesh="thorax_r", name="ribcage", pos="0.008 -0.005 0")
+    ET.SubElement(thorax, "geom", type="mesh", mesh="thorax_r", name="ribcage",
+                  pos="0.008 -0.005 0")
     # The cervical spine and thoracic vertebrae of the same torso: their spinous processes
     # place C7 and T8 (extract_landmarks).
     asset = spec.find("asset")
@@ -439,7 +441,8 @@ PARAMETERS = {
                    "from its belly length at rest"),
     "serratus_anterior_upper": (388, None, 9.5, 0.5, 0.0, SETH + "; L_ts 0 in source, 0.5 cm used"),
     "serratus_anterior_middle": (508, None, 15.4, 1.2, 0.0, SETH),
-    "serratus_anterior_lower": (430, None, 15.9, 0.5, 0.0, SETH + "; L_ts 0 in source, 0.5 cm used"),
+    "serratus_anterior_lower": (430, None, 15.9, 0.5, 0.0,
+                                SETH + "; L_ts 0 in source, 0.5 cm used"),
     "trapezius_c1_c6": (202, None, 11.3, 2.7, 0.0, SETH + " (trapezius clavicular)"),
     "trapezius_c7": (1043, None, 11.3, 2.7, 0.0, SETH + " (trapezius scapular superior)"),
     "trapezius_t1": (470, None, 8.3, 3.2, 0.0, SETH + " (trapezius scapular middle)"),
@@ -770,8 +773,8 @@ def scapulothoracic_muscles(lm: dict, scap: np.ndarray, rib_centre: np.ndarray,
             "path": [], "geometry_source": anat + "first costal cartilage -> inferior middle "
                                                   "third of the clavicle"},
         "serratus_anterior_upper": serratus(
-            "upper", [z_ij - 0.03, z_ij - 0.06], 40.0, [superior_angle + 0.01 * np.array([0, 1.0, 0]),
-                                               border(0.15)]),
+            "upper", [z_ij - 0.03, z_ij - 0.06], 40.0,
+            [superior_angle + 0.01 * np.array([0, 1.0, 0]), border(0.15)]),
         "serratus_anterior_middle": serratus("middle", [z_ij - 0.08, z_ij - 0.13], 45.0,
                                              [border(0.25), border(0.75)]),
         "serratus_anterior_lower": serratus("lower", [z_ij - 0.15, z_ij - 0.22], 40.0,
@@ -844,7 +847,7 @@ def main(models: pathlib.Path) -> None:
     raw, how = extract_landmarks(mobl)
     raw["_coracoid"] = mobl.site("BICshort_BICshort-P1_r")
     # The reference posture (q = 0) is the Ludewig et al. 2009 rhythm at 0° humerothoracic
-    # elevation: the girdle closest to its absolute ISB angles on the ribcage (shoulder_mj.rhythm,
+    # elevation: the girdle closest to its absolute ISB angles on the ribcage (kinematics.rhythm,
     # from this model's own landmarks), arm hanging as in MoBL. Derive at MoBL's posture, find
     # that girdle on the model written, move clavicle and scapula there (rigidly; the arm
     # translated with GH) and derive again. Until 2026-12 q = 0 was MoBL's posture (scapular
@@ -861,9 +864,9 @@ def rest_posture_of_the_rhythm() -> dict[str, tuple[np.ndarray, np.ndarray]]:
     model just written to the rhythm's absolute girdle at 0° elevation."""
     import pinocchio as pin
 
-    from shoulder_mj.model import load_model
-    from shoulder_mj.rhythm import RhythmMapping
-    from shoulder_mj.skeleton import Skeleton
+    from shoulder_mj.model.definition import load_model
+    from shoulder_mj.kinematics.rhythm import RhythmMapping
+    from shoulder_mj.model.skeleton import Skeleton
 
     skeleton = Skeleton(load_model(OUT))
     rest = RhythmMapping(skeleton).girdle(0.0, absolute=True)
@@ -871,7 +874,8 @@ def rest_posture_of_the_rhythm() -> dict[str, tuple[np.ndarray, np.ndarray]]:
     placements = []
     for q in (np.zeros_like(rest), rest):
         pin.framesForwardKinematics(model, data, skeleton.to_pinocchio(q))
-        placements.append({b: data.oMf[model.getFrameId(b)].copy() for b in ("clavicle", "scapula")})
+        placements.append({b: data.oMf[model.getFrameId(b)].copy()
+                           for b in ("clavicle", "scapula")})
     move = {}
     for body in ("clavicle", "scapula"):
         m = placements[1][body] * placements[0][body].inverse()
@@ -948,11 +952,11 @@ def mid_range_lengths() -> dict[str, float]:
     import tempfile
 
     from shoulder_mj.export import MJCF_FILE, export_model
-    from shoulder_mj.model import load_model
-    from shoulder_mj.muscle_paths import MusclePaths
+    from shoulder_mj.model.definition import load_model
+    from shoulder_mj.model.muscle_paths import MusclePaths
     from shoulder_mj.names import COORDINATES
-    from shoulder_mj.rhythm import PRESETS, preset_motion
-    from shoulder_mj.skeleton import Skeleton
+    from shoulder_mj.kinematics.rhythm import PRESETS, preset_motion
+    from shoulder_mj.model.skeleton import Skeleton
 
     model = load_model(OUT)
     with tempfile.TemporaryDirectory() as folder:
@@ -969,12 +973,13 @@ def mid_range_lengths() -> dict[str, float]:
 def write_toml(lm, how, segments, mass, rib_centre, rib_axes, muscles, obstacles, scaler,
                optimal_at: dict[str, float]):
     """`optimal_at`: per group the musculotendon length [m] at which its fibre is optimal."""
-    from shoulder_mj.names import COORDINATES, MUSCLE_GROUPS  # the names contract
+    from shoulder_mj.names import COORDINATES, MUSCLE_GROUPS
 
     lines = [
         "# The generic shoulder_mj model: the single source of truth (DESIGN.md).",
         "# Generated by tools/derive_generic_model.py from the sources it names; rerun it rather",
-        "# than editing numbers by hand, or edit here and record the change in assets/CHANGELOG.md.",
+        "# than editing numbers by hand, or edit here and record the change in "
+        "assets/CHANGELOG.md.",
         "# Frame: thorax, origin IJ, x lateral (subject's right), y anterior, z up; metres, kg.",
         "# Every position is at the reference posture (all coordinates zero).",
         "",
@@ -995,7 +1000,8 @@ def write_toml(lm, how, segments, mass, rib_centre, rib_axes, muscles, obstacles
         f"# the scapula by a further {scaler.scapula_scale:.6f} about AC (its AA-TS-AI triangle to "
         "the TSM's,",
         f"# Seth et al. 2019), the arm moved with the glenoid by {fmt(scaler.arm_shift)} m,",
-        f"# the forearm by a further {scaler.forearm_scale:.6f} about HU (HU-US = Table 2.1 length).",
+        f"# the forearm by a further {scaler.forearm_scale:.6f} about HU "
+        "(HU-US = Table 2.1 length).",
         "[landmarks]",
     ]
     for code in ("IJ", "PX", "C7", "T8", "SC", "AC", "AA", "TS", "AI", "GH", "EM", "EL", "HU",
@@ -1054,8 +1060,10 @@ def write_toml(lm, how, segments, mass, rib_centre, rib_axes, muscles, obstacles
                   f"strings = {DEFAULT_STRINGS.get(group, 1)}",
                   f"parameter_source = {fmt(source)}",
                   f"geometry_source = {fmt(mus['geometry_source'])}",
-                  f"origin = {fmt({'body': mus['origin']['body'], 'points': mus['origin']['points']})}",
-                  f"insertion = {fmt({'body': mus['insertion']['body'], 'points': mus['insertion']['points']})}",
+                  "origin = " + fmt({'body': mus['origin']['body'],
+                                     'points': mus['origin']['points']}),
+                  "insertion = " + fmt({'body': mus['insertion']['body'],
+                                        'points': mus['insertion']['points']}),
                   "path = ["]
         for item in mus["path"]:
             entry = {k: v for k, v in item.items()}
@@ -1067,23 +1075,32 @@ def write_toml(lm, how, segments, mass, rib_centre, rib_axes, muscles, obstacles
 
 COORDINATE_TABLE = [
     # name, body, axis in the body frame, range deg, meaning of positive
-    ("sc_axial_rotation", "clavicle", [1, 0, 0], (-30, 60), "posterior (backward) rotation about the clavicle long axis x"),
+    ("sc_axial_rotation", "clavicle", [1, 0, 0], (-30, 60),
+     "posterior (backward) rotation about the clavicle long axis x"),
     ("sc_elevation", "clavicle", [0, -1, 0], (-20, 50), "elevation of the lateral end (about -y)"),
-    ("sc_protraction", "clavicle", [0, 0, 1], (-40, 40), "protraction: lateral end forward (about z)"),
+    ("sc_protraction", "clavicle", [0, 0, 1], (-40, 40),
+     "protraction: lateral end forward (about z)"),
     ("ac_tilt", "scapula", [1, 0, 0], (-40, 40), "posterior tilt (about the spine axis x)"),
-    ("ac_upward_rotation", "scapula", [0, -1, 0], (-30, 70), "upward rotation: inferior angle lateral (about -y)"),
-    ("ac_protraction", "scapula", [0, 0, 1], (-40, 40), "protraction: scapula turns forward about z"),
-    ("gh_plane_of_elevation", "humerus", [0, 0, 1], (-90, 160), "plane of elevation: 0 = frontal (abduction), 90 deg = sagittal (flexion)"),
+    ("ac_upward_rotation", "scapula", [0, -1, 0], (-30, 70),
+     "upward rotation: inferior angle lateral (about -y)"),
+    ("ac_protraction", "scapula", [0, 0, 1], (-40, 40),
+     "protraction: scapula turns forward about z"),
+    ("gh_plane_of_elevation", "humerus", [0, 0, 1], (-90, 160),
+     "plane of elevation: 0 = frontal (abduction), 90 deg = sagittal (flexion)"),
     ("gh_elevation", "humerus", [0, -1, 0], (-10, 170), "elevation of the humerus in that plane"),
-    ("gh_axial_rotation", "humerus", [0, 0, 1], (-120, 90), "internal rotation about the shaft z (ISB); an untwisted arm has axial = -plane, so sagittal flexion needs about -100 deg"),
+    ("gh_axial_rotation", "humerus", [0, 0, 1], (-120, 90),
+     "internal rotation about the shaft z (ISB); an untwisted arm has axial = -plane, "
+     "so sagittal flexion needs about -100 deg"),
     ("elbow_flexion", "ulna", [1, 0, 0], (0, 150), "flexion about the ulna x axis (Eq 2.1, 2.3)"),
-    ("forearm_pronation", "radius", [0, 0, 1], (-90, 90), "pronation about the radius z axis (Eq 2.2, 2.3); 0 = the neutral reference posture"),
+    ("forearm_pronation", "radius", [0, 0, 1], (-90, 90),
+     "pronation about the radius z axis (Eq 2.2, 2.3); 0 = the neutral reference posture"),
 ]
 
 
 def coordinate_lines(names) -> list[str]:
     lines = ["# The 11 coordinates (SPEC §1; order is the contract of DESIGN.md). Each is a hinge",
-             "# about `axis` in its body's frame (frames built from landmarks, shoulder_mj/model.py);",
+             "# about `axis` in its body's frame (frames built from landmarks,",
+             "# shoulder_mj/model/definition.py);",
              "# zero = the reference posture of the landmarks above.", ""]
     assert [c[0] for c in COORDINATE_TABLE] == list(names)
     for name, body, axis, (lo, hi), meaning in COORDINATE_TABLE:
@@ -1115,7 +1132,7 @@ scapula is held by the thorax constraints."""
 
 
 def passive_limit_lines() -> list[str]:
-    lines = ["# Passive joint stops (shoulder_mj/passive.py): beyond a limit a spring of the given",
+    lines = ["# Passive joint stops (model/passive.py): beyond a limit a spring of the given",
              "# stiffness switched on by a smooth step over the transition (CoordinateLimitForce",
              "# form, OpenSim); a posture resting on a stop lets it carry any moment in its",
              "# direction in load sharing; MuJoCo simulates them as joint limits.", ""]

@@ -6,7 +6,7 @@ MJCF, as an ``.osim`` model that OpenSim's IK, Static Optimization, CMC and Moco
   intrinsic order as ours (SPEC §1: SC and AC X-Y-Z, GH Z-Y-Z, elbow and forearm hinges); axes a
   body does not use are constant rotations of 0.
 - The 21 landmarks are markers with their DESIGN.md codes.
-- The elbow and forearm stops (shoulder_mj.passive) are CoordinateLimitForces.
+- The elbow and forearm stops (shoulder_mj.model.passive) are CoordinateLimitForces.
 - Every string is a DeGrooteFregly2016Muscle with its group's l_MO, l_TS, α_O and v_max and
   1/n of F_max, its path points and wrap objects. A MuJoCo sidesite picks the side a string
   wraps on; OpenSim's quadrant does the same: each wrap object's x axis points at the sidesite
@@ -29,11 +29,11 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..errors import SolverError
-from ..model import BODIES, PARENT, ShoulderModel
-from ..passive import JointStop
-from .mjcf import mjcf_string, num
-from .strings import muscle_strings
+from shoulder_mj.errors import SolverError
+from shoulder_mj.model.definition import BODIES, PARENT, ShoulderModel
+from shoulder_mj.model.passive import JointStop
+from shoulder_mj.model.mjcf import mjcf_string, num
+from shoulder_mj.model.strings import muscle_strings
 
 OSIM_FILE = "shoulder_elbow.osim"
 COUPLING_ORDER = 5  # polynomial order of the dependent girdle coordinates; 4 gave |Φ| 7.1e-3
@@ -73,10 +73,10 @@ def coupling_fit(model: ShoulderModel, order: int = COUPLING_ORDER,
     """Fit the DEPENDENT coordinates to exact solutions of Φ_TS = Φ_AI = 0 (Newton, SPEC §1)
     at random girdle postures in the standard motions' envelope widened by WORKSPACE_MARGIN,
     plus the motions' own samples."""
-    from ..kinematics import DEPENDENT, INDEPENDENT, solve_dependent
-    from ..names import COORDINATES
-    from ..rhythm import PRESETS, preset_motion
-    from ..skeleton import Skeleton
+    from shoulder_mj.kinematics.motion import DEPENDENT, INDEPENDENT, solve_dependent
+    from shoulder_mj.names import COORDINATES
+    from shoulder_mj.kinematics.rhythm import PRESETS, preset_motion
+    from shoulder_mj.model.skeleton import Skeleton
 
     skeleton = Skeleton(model)
     girdle = [COORDINATES.index(c) for c in INDEPENDENT[:4]]
@@ -170,7 +170,7 @@ def osim_string(model: ShoulderModel, counts: dict[str, int],
 
 
 def _coordinate_limit_force(forces: ET.Element, stop: JointStop) -> None:
-    """A joint stop (shoulder_mj.passive) as OpenSim's CoordinateLimitForce, whose form it
+    """A joint stop (shoulder_mj.model.passive) as OpenSim's CoordinateLimitForce, whose form it
     follows (stiffness switched on by a smooth step over the transition; units per degree)."""
     force = ET.SubElement(forces, "CoordinateLimitForce", name=f"{stop.coordinate}_stops")
     per_degree = np.radians(1.0)  # [rad/deg]
@@ -331,8 +331,8 @@ def _mujoco_wrap_sides(model: ShoulderModel, counts: dict[str, int]
     MuJoCo does not wrap there)."""
     import mujoco
 
-    from ..rhythm import PRESETS, preset_motion
-    from ..skeleton import Skeleton
+    from shoulder_mj.kinematics.rhythm import PRESETS, preset_motion
+    from shoulder_mj.model.skeleton import Skeleton
 
     text = mjcf_string(model, counts, gh_translations=False)
     skeleton = Skeleton(model)
@@ -371,7 +371,7 @@ def _tendon_lengths(mjcf_text: str, postures: np.ndarray) -> np.ndarray:
     """MuJoCo string lengths (n_postures, n_strings) [m] of an MJCF text."""
     import mujoco
 
-    from ..muscle_paths import MusclePaths
+    from shoulder_mj.model.muscle_paths import MusclePaths
 
     paths = MusclePaths(mujoco.MjModel.from_xml_string(mjcf_text))
     return np.array([paths.lengths(q) for q in postures])

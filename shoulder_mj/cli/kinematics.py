@@ -1,0 +1,253 @@
+"""`shoulder-mj motion` (feasible motion generation) and `shoulder-mj ik` (motion reconstruction
+from markers), SPEC §4; file formats in docs/kinematics.md."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from shoulder_mj.cli.common import add_model_options, model_from_args, number
+from shoulder_mj.errors import InvalidParameterError
+from shoulder_mj.kinematics.motion import DEFAULT_CUTOFF
+from shoulder_mj.kinematics.motion_spec import motion_from_spec
+from shoulder_mj.names import COORDINATES
+from shoulder_mj.io.figures import plot_coordinates
+from shoulder_mj.io.progress import progress_bar
+
+
+def _cutoff(text: str) -> float | str | None:
+    if text in ("auto", "none"):
+        return None if text == "none" else "auto"
+    try:
+        value = float(text)
+    except ValueError:
+        raise InvalidParameterError(f"--filter {text!r}: give auto, none or a cut-off in Hz") \
+            from None
+    if not value > 0:
+        raise InvalidParameterError(f"--filter {text}: the cut-off must be positive [Hz]")
+    return value
+
+
+def _skeleton(args: argparse.Namespace):
+    from shoulder_mj.model.skeleton import Skeleton
+
+    return Skeleton(model_from_args(args))
+
+
+def cmd_motion(args: argparse.Namespace) -> None:
+    from shoulder_mj.kinematics.motion import write_motion
+    from shoulder_mj.kinematics.rhythm import preset_motion
+
+    if (args.preset is None) == (args.spec is None):
+        raise InvalidParameterError("give a PRESET or --spec FILE (one of them)")
+    skeleton = _skeleton(args)
+    if args.spec:
+        motion = motion_from_spec(args.spec, skeleton, args.duration, args.samples)
+    else:
+        motion = preset_motion(args.preset, args.duration or 3.0, args.samples or 151,
+                               skeleton=skeleton)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_motion(out, motion)
+    print(f"wrote {out}: {motion.time.size} samples over {motion.time[-1]:.3g} s "
+          "(radians, inDegrees=no)")
+    print(f"wrote {plot_coordinates(motion, out.with_suffix('.png'))}")
+
+
+def _holds(items: list[str] | None) -> dict[str, float]:
+    """--hold coordinate=DEG items -> {coordinate: rad}."""
+    out = {}
+    for item in items or []:
+        name, _, value = item.partition("=")
+        try:
+            out[name.strip()] = float(np.radians(float(value)))
+        except ValueError:
+            raise InvalidParameterError(f"--hold {item!r}: give coordinate=degrees, e.g. "
+                                        "elbow_flexion=90") from None
+    return out
+
+
+def cmd_ik(args: argparse.Namespace) -> None:
+    from shoulder_mj.kinematics.multisegment_ik import humerothoracic_elevation
+    from shoulder_mj.kinematics.reconstruction import (prepare_markers, reconstruct,
+                                                       reconstruction_warnings)
+    from shoulder_mj.kinematics.motion import write_motion
+    from shoulder_mj.io.markers import marker_definitions, read_marker_mapping, read_markers
+    from shoulder_mj.kinematics.rhythm import clavicle_axial_rotation
+    from shoulder_mj.model.skeleton import Skeleton
+    from shoulder_mj.io.storage import Storage, write_storage
+
+    model = model_from_args(args)
+    mapping = read_marker_mapping(args.mapping) if args.mapping else None
+    markers = read_markers(args.markers, mapping)
+    for name, gaps in markers.gaps().items():
+        if gaps:
+            runs = ", ".join(f"{g.first_frame}-{g.last_frame}" for g in gaps)
+            print(f"gaps: {name} missing in frames {runs} "
+                  f"({sum(g.n_frames for g in gaps)} frames)", file=sys.stderr)
+    report = [f"shoulder_mj ik report: {args.markers}", ""]
+    if args.scale == "auto":
+        from shoulder_mj.kinematics.scaling import scale_to_markers
+
+        scaling = scale_to_markers(model, markers, marker_definitions(markers.names, mapping),
+                                   source=str(args.markers))
+        model = scaling.model
+        print(f"scaling: {scaling.method}")
+        report += ["scaling: " + scaling.method, *(
+            f"  {body:8s} " + " ".join(f"{f:.4f}" for f in b.factors)
+            for body, b in scaling.body_scalings.items()), ""]
+    skeleton = Skeleton(model)
+    weights = None
+    if args.weights:
+        from shoulder_mj.kinematics.multisegment_ik import IK_LANDMARKS
+        from shoulder_mj.kinematics.motion_capture import read_weights
+
+        weights = read_weights(args.weights, (*IK_LANDMARKS, *marker_definitions(markers.names,
+                                                                                 mapping)))
+    prepared = prepare_markers(markers, skeleton, mapping=mapping, cutoff=_cutoff(args.filter),
+                               max_gap_frames=args.max_gap,
+                               gh_estimator=args.gh_estimator)
+    report.append("markers used: " + ", ".join(
+        name if d == {name: 1.0} else f"{name} = " + " + ".join(f"{w:g} {c}" for c, w in d.items())
+        for name, d in prepared.definitions.items() if name not in prepared.estimated))
+    report.append(f"thorax pose from: {', '.join(prepared.pose.markers)}")
+    if prepared.estimated:
+        report.append(f"estimated: {', '.join(prepared.estimated)}")
+    if prepared.cutoffs is not None:
+        report.append("low-pass cut-off [Hz] per marker (x, y, z):")
+        report += [f"  {name:10s} " + " ".join(f"{c:6.2f}" for c in cutoffs)
+                   for name, cutoffs in zip(prepared.thorax.names, prepared.cutoffs)]
+    if prepared.estimate is not None:
+        print(prepared.estimate.summary())
+        report.append(prepared.estimate.summary())
+    if prepared.gh_estimate is not None and "GH" not in prepared.estimated:
+        distance = 1e3 * np.linalg.norm(prepared.gh_estimate - prepared.landmarks["GH"], axis=1)
+        line = (f"GH measured; estimated without it ({args.gh_estimator}): distance to the "
+                f"marker mean {distance.mean():.1f} mm, max {distance.max():.1f} mm")
+        print(line)
+        report.append(line)
+    rotation = None
+    if args.clavicle_rotation == "rhythm":
+        rotation = clavicle_axial_rotation(skeleton, humerothoracic_elevation(
+            prepared.landmarks, skeleton))
+    reconstruction = reconstruct(prepared, skeleton, weights=weights,
+                                 clavicle_axial_rotation=rotation, hold=_holds(args.hold),
+                                 scapula_prior=args.scapula_prior,
+                                 sensitivity_sigma=args.sensitivity, progress=progress_bar("ik"))
+    result, bands = reconstruction.result, reconstruction.bands
+    for name, value in reconstruction.held.items():
+        report.append(f"held (no marker sees it): {name} = {np.degrees(value):g}°")
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    motion = result.motion(skeleton, args.smooth)
+    write_motion(out, motion, name="shoulder_mj ik")
+    labels = (*prepared.pose.markers, *result.markers)
+    residuals = out.with_name(out.stem + "_residuals.sto")
+    write_storage(residuals, Storage(("time", *labels), np.column_stack(
+        [result.time, prepared.pose.residuals, result.residuals]), False,
+        "shoulder_mj ik marker residuals", {"units": "m (distance model - marker)"}))
+    smooth = args.smooth if args.smooth is not None else DEFAULT_CUTOFF
+    report.append("q smoothed before differentiation: "
+                  + (f"zero-phase Butterworth, {smooth:g} Hz" if smooth else "no"))
+    report += ["", "residual per marker [mm]: rms, max", *(
+        f"  {name:10s} {1e3 * np.sqrt(np.mean(r**2)):7.2f} {1e3 * r.max():7.2f}"
+        for name, r in zip(labels, np.column_stack([prepared.pose.residuals,
+                                                    result.residuals]).T))]
+    warnings = reconstruction_warnings(prepared, reconstruction, skeleton)
+    report += ["", f"warnings: {len(warnings)}", *(f"  {w}" for w in warnings)]
+    for line in warnings:
+        print(f"ik: {line}", file=sys.stderr)
+    report_path = out.with_name(out.stem + "_report.txt")
+    report_path.write_text("\n".join(report) + "\n")
+    print(f"wrote {out} ({result.time.size} frames, radians, inDegrees=no; "
+          f"{int((~result.converged).sum())} frames not converged)")
+    print(f"wrote {residuals}: rms marker residual mean "
+          f"{1e3 * np.sqrt(np.mean(result.residuals**2, axis=1)).mean():.2f} mm; "
+          f"max |Φ| {result.constraint.max():.1e}; {result.iterations.mean():.1f} iterations "
+          "per frame")
+    print(f"wrote {report_path} ({len(warnings)} warnings)")
+    if args.landmarks_out:
+        write_landmarks(args.landmarks_out, skeleton, result.q, prepared, markers.units)
+        print(f"wrote {args.landmarks_out} (the model's {len(skeleton.model.landmarks)} "
+              f"landmarks, lab frame, {markers.units})")
+    if bands is not None:
+        path = out.with_name(out.stem + "_sensitivity.sto")
+        columns = [f"{c}_{side}" for side in ("lower", "upper") for c in COORDINATES]
+        write_storage(path, Storage(("time", *columns), np.column_stack(
+            [result.time, result.q - bands, result.q + bands]), False,
+            "shoulder_mj ik sensitivity", {"sigma_m": repr(args.sensitivity),
+                                           "units": "rad (q -/+ 1 sigma, Eq 4.8)"}))
+        print(f"wrote {path}: ±1σ bands for σ = {1e3 * args.sensitivity:g} mm per marker "
+              "coordinate")
+    print(f"wrote {plot_coordinates(motion, out.with_suffix('.png'), bands)}")
+
+
+def write_landmarks(path: str | Path, skeleton, q: np.ndarray, prepared, units: str) -> None:
+    """The model's landmarks (all codes) at every reconstructed posture q (n, 11), carried into
+    the laboratory frame by the thorax pose, as a TRC in ``units``."""
+    from dataclasses import replace
+
+    from shoulder_mj.io.markers import write_trc
+
+    codes = tuple(skeleton.model.landmarks)
+    thorax = np.array([list(skeleton.landmark_positions(qi, codes).values()) for qi in q])
+    write_trc(path, replace(prepared.thorax, names=codes,
+                            positions=prepared.pose.to_lab(thorax)), units)
+
+
+def register(subparsers) -> None:
+    """Add `motion` and `ik` to the `shoulder-mj` sub-commands."""
+    from shoulder_mj.kinematics.gh_centre import GH_ESTIMATORS
+    from shoulder_mj.kinematics.rhythm import PRESETS
+
+    p = subparsers.add_parser("motion", help="generate a feasible motion (.mot): a preset with "
+                              "the scapulohumeral rhythm, or a TOML specification")
+    p.add_argument("preset", nargs="?", choices=tuple(PRESETS), help="; ".join(
+        f"{preset.name}: {preset.description}" for preset in PRESETS.values()))
+    p.add_argument("--spec", help="TOML motion specification (docs/kinematics.md)")
+    p.add_argument("--duration", type=number(low=0, open_low=True),
+                   help="duration [s] (default 3)")
+    p.add_argument("--samples", type=number(int, low=2), help="number of samples (default 151)")
+    p.add_argument("--out", required=True, help="output .mot file")
+    add_model_options(p)
+    p.set_defaults(func=cmd_motion, outputs=(("out", "file"),))
+
+    p = subparsers.add_parser("ik", help="reconstruct a motion from markers (.trc/.c3d) by "
+                              "multi-segment optimisation, estimating GH, TS, AI")
+    p.add_argument("markers", help="marker file (.trc or .c3d)")
+    p.add_argument("--out", required=True, help="output .mot file")
+    p.add_argument("--landmarks-out", help="write the model's reconstructed landmarks (all "
+                   "21 codes, .trc, lab frame, the input's units)")
+    p.add_argument("--weights", help="TOML [weights] landmark = weight (default 1)")
+    p.add_argument("--filter", default="auto",
+                   help="low-pass: auto (residual analysis), a cut-off in Hz, or none")
+    p.add_argument("--sensitivity", type=number(low=0, open_low=True), metavar="SIGMA",
+                   help="write ±1σ joint-angle bands for a marker uncertainty SIGMA [m]")
+    p.add_argument("--mapping", help="TOML [markers]: lab label = landmark code, or = { CODE = "
+                   "weight, ... } for a weighted combination (examples/marker_sets/)")
+    p.add_argument("--scale", choices=("none", "auto"), default="none",
+                   help="auto: scale the model per segment from the markers' landmark "
+                   "distances first (docs/scaling.md)")
+    p.add_argument("--hold", action="append", metavar="COORDINATE=DEG",
+                   help="value of a coordinate no marker sees (default 0, the rest posture), "
+                   "e.g. elbow_flexion=90; repeatable")
+    p.add_argument("--scapula-prior", type=number(low=0), default=0.0, metavar="LAMBDA",
+                   help="weight [m²/rad²] pulling the girdle towards the rhythm at the "
+                   "measured elevation (default 0: none), for a poorly observed scapula")
+    p.add_argument("--smooth", type=number(low=0), metavar="HZ",
+                   help=f"low-pass cut-off for q before differentiation (default "
+                   f"{DEFAULT_CUTOFF:g} Hz; 0: none)")
+    p.add_argument("--max-gap", type=number(int, low=0), default=10,
+                   help="longest marker gap filled by a spline [frames] (default 10)")
+    p.add_argument("--gh-estimator", choices=GH_ESTIMATORS, default=GH_ESTIMATORS[0],
+                   help="GH without a GH marker: trial-model (default; the whole trial and "
+                   "model, benchmarks/README_kinematics.md) or per-frame (Eq 4.3-4.5); with a "
+                   "GH marker the estimate is only compared with it")
+    p.add_argument("--clavicle-rotation", choices=("zero", "rhythm"), default="zero",
+                   help="sc_axial_rotation, which no marker sees: 0 (default) or the Ludewig "
+                   "rhythm at the measured humerothoracic elevation")
+    add_model_options(p)
+    p.set_defaults(func=cmd_ik, outputs=(("out", "file"), ("landmarks_out", "file")))

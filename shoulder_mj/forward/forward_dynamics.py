@@ -1,0 +1,598 @@
+"""Forward dynamics of the six-DOF glenohumeral model in MuJoCo (SPEC §6, thesis ch. 3).
+
+The six-DOF export (`MJCF_GH6_FILE`) has slide joints gh_tx, gh_ty, gh_tz along the glenoid axes
+in the humerus body, before the three GH hinges. Three pieces make it run (docs/contact.md):
+
+- `ContactForce`: the cartilage contact (`shoulder_mj.forward.contact`) as a MuJoCo passive force,
+  installed with `mujoco.set_mjcb_passive` only while its context is open, for one model. MuJoCo
+  then evaluates it inside every `mj_forward` (at every stage of RK4), so the integrator sees
+  the stiff contact as part of the dynamics rather than a force held over a step. It adds the
+  wrench to `qfrc_passive` with `mj_applyFT`, equal and opposite on humerus and scapula at the
+  head centre, so only the six GH joints feel it.
+- `PrescribedMotion` and computed-torque tracking: prescribed joints (girdle, forearm, and the
+  GH rotations unless a controller drives them) get, before each step, the generalized force
+  that gives them q̈ = q̈_d + 2λ(q̇_d - q̇) + λ²(q_d - q) (the form of Eq 3.12) given every other
+  force, solved through M⁻¹: the free joints (the translations) feel exactly the coupling of the
+  prescribed motion, as with a kinematic drive, without overwriting qpos/qvel.
+- `Controller`: a protocol for string tensions per step, where the muscle-driven tracking
+  controller of Eq 3.10–3.13 (`shoulder_mj.forward.tracking`) plugs in.
+
+Without a contact model (`contact=None`) the same machinery runs the 3-DOF export, an ideal
+ball joint. Every recorded sample also holds the string tensions applied over the next step and
+the joint reaction: the force the scapula exerts on the humerus through its joints, from
+`mj_rnePostConstraint` (`cfrc_int` of the humerus; MuJoCo 4 applies tendon forces along their
+paths there), i.e. the ball joint's force, or with the slides the contact force they transmit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from contextlib import nullcontext
+from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING, Protocol
+
+import mujoco
+import numpy as np
+from numba import njit
+from scipy.interpolate import CubicSpline
+
+from shoulder_mj.forward.capsule import CapsuleResult
+from shoulder_mj.forward.contact import ContactResult, HumeralHeadContact
+from shoulder_mj.forward.contact_kernel import capsule_sums, contact_sums
+from shoulder_mj.errors import InputFileError, InvalidParameterError, SolverError
+from shoulder_mj.names import COORDINATES
+from shoulder_mj.io.storage import Storage
+
+if TYPE_CHECKING:
+    from shoulder_mj.kinematics.motion import Motion
+
+GH_TRANSLATIONS: tuple[str, ...] = ("gh_tx", "gh_ty", "gh_tz")
+NO_CONTACT = ContactResult.untouched()
+"""The contact state recorded by a simulation without a contact model (3-DOF ball joint)."""
+
+
+def package_dynamics(mj_model: mujoco.MjModel) -> mujoco.MjModel:
+    """Switch off, in place, what the exported files carry for plain MuJoCo only (issue 13): the
+    scapulothoracic tendon equalities, the girdle springs and dampers, the GH slides' capsule
+    spring and damper, the GH hinges' singularity damping. The package prescribes the girdle and
+    models the cartilage contact itself, so its results do not depend on them. Returns the model."""
+    mj_model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EQUALITY
+    mj_model.jnt_stiffness[:] = 0.0
+    mj_model.dof_damping[:] = 0.0
+    return mj_model
+
+
+def welded_model(mjcf_path, free: Sequence[str] = GH_TRANSLATIONS) -> mujoco.MjModel:
+    """The MJCF model with every joint but `free` removed (bodies welded to their parents),
+    keyframes dropped: e.g. the head translations alone with the rotations locked."""
+    try:
+        spec = mujoco.MjSpec.from_file(str(mjcf_path))
+    except ValueError as exc:
+        raise InputFileError(f"{mjcf_path}: cannot read the MJCF model: {exc}") from None
+    names = {j.name for j in spec.joints}
+    missing = sorted(set(free) - names)
+    if missing:
+        raise InvalidParameterError(f"{mjcf_path}: no joint {', '.join(missing)}; known: "
+                                    + ", ".join(sorted(names)))
+    for element in [j for j in spec.joints if j.name not in free] + list(spec.keys):
+        spec.delete(element)
+    return package_dynamics(spec.compile())
+
+
+@njit(cache=True, error_model="numpy")
+def glenoid_frame_state(xmat: np.ndarray, xaxis: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
+                        index: tuple, glenoid_axes: np.ndarray) -> tuple[np.ndarray, ...]:
+    """From MuJoCo's kinematics (xmat, xaxis, qpos, qvel of MjData): the glenoid axes
+    (columns, world), and in the glenoid frame the head-centre translation [m], the humerus
+    axes, its velocity [m/s] and angular velocity [rad/s] relative to the scapula (the slides
+    do not rotate). index = ((scapula, humerus) bodies, the GH hinges, their dofs, the slides'
+    qpos and dof addresses) (`ContactForce`)."""
+    bodies, hinges, hinge_dof, slide_qpos, slide_dof = index
+    scapula, humerus = bodies[0], bodies[1]
+    axes, rotation = np.zeros((3, 3)), np.zeros((3, 3))
+    spin, omega = np.zeros(3), np.zeros(3)
+    for r in range(3):
+        for c in range(3):
+            for k in range(3):
+                axes[r, c] += xmat[scapula, 3 * r + k] * glenoid_axes[k, c]
+        for k in range(hinges.size):
+            spin[r] += qvel[hinge_dof[k]] * xaxis[hinges[k], r]
+    for r in range(3):
+        for c in range(3):
+            for k in range(3):
+                rotation[r, c] += axes[k, r] * xmat[humerus, 3 * k + c]
+            omega[r] += spin[c] * axes[c, r]
+    translation, velocity = np.empty(3), np.empty(3)
+    for r in range(3):
+        translation[r], velocity[r] = qpos[slide_qpos[r]], qvel[slide_dof[r]]
+    return axes, translation, rotation, velocity, omega
+
+
+@njit(cache=True, error_model="numpy")
+def contact_wrench(xmat: np.ndarray, xaxis: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
+                   index: tuple, glenoid_axes: np.ndarray, surface: tuple,
+                   constants: tuple, capsule: tuple) -> tuple:
+    """One evaluation of the GH contact from MuJoCo's kinematics (`glenoid_frame_state`): the
+    cartilage and labrum (`contact_kernel.contact_sums`, surface and constants as
+    `HumeralHeadContact.kernel_surface`, `kernel_constants`) and the capsule strings
+    (`contact_kernel.capsule_sums`, `HumeralHeadContact.kernel_capsule`). Returns the wrench on
+    the humerus at the head centre, world frame (force [N], moment [N m]), the sums and status
+    of contact_sums, the capsule's values, and whether the translation and velocity were
+    finite (nothing is evaluated otherwise)."""
+    axes, translation, rotation, velocity, omega = glenoid_frame_state(xmat, xaxis, qpos, qvel,
+                                                                       index, glenoid_axes)
+    wrench = np.zeros(6)
+    for r in range(3):
+        if not (math.isfinite(translation[r]) and math.isfinite(velocity[r])):
+            return wrench, np.zeros(35), 0, np.zeros(7), False
+    strings = capsule_sums(capsule[0], capsule[1], capsule[2], capsule[3], capsule[4],
+                           translation, velocity, capsule[5])
+    center = translation - constants[9]  # from the glenoid-sphere centre
+    values, status = contact_sums(surface, rotation, center, velocity, omega, constants, True)
+    passive, moment = strings[:3].copy(), np.zeros(3)  # the capsule acts at the head centre
+    if status == 2:
+        passive = values[:3] + strings[:3]
+        moment = values[32:35]
+    for r in range(3):
+        for k in range(3):
+            wrench[r] += axes[r, k] * passive[k]
+            wrench[3 + r] += axes[r, k] * moment[k]
+    return wrench, values, status, strings, True
+
+
+def _joint_id(mj_model: mujoco.MjModel, name: str, what: str) -> int:
+    joint = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, name)
+    if joint < 0:
+        known = ", ".join(mj_model.joint(i).name for i in range(mj_model.njnt))
+        raise InvalidParameterError(f"{what}: the MuJoCo model has no joint '{name}' (known: "
+                                    f"{known}); the six-DOF GH export is shoulder_elbow_gh6.xml")
+    return joint
+
+
+class ContactForce:
+    """The GH contact (cartilage, labrum and capsule) as a passive force of one MuJoCo model
+    (SPEC §6, Eq 3.4–3.5).
+
+    Use as a context manager: `mujoco.set_mjcb_passive` is process-wide, so it is installed on
+    entry (refused if another callback is installed) and reset to None on exit, also after an
+    error. The callback acts only on this model. `last` holds the latest evaluation.
+    """
+
+    def __init__(self, mj_model: mujoco.MjModel, contact: HumeralHeadContact):
+        self.mj_model = package_dynamics(mj_model)  # the contact replaces the capsule spring
+        self.contact = contact
+        slides = [_joint_id(mj_model, n, "contact") for n in GH_TRANSLATIONS]
+        self.humerus = int(mj_model.jnt_bodyid[slides[0]])
+        self.scapula = int(mj_model.body_parentid[self.humerus])
+        self.slide_qpos = mj_model.jnt_qposadr[slides]
+        self.slide_dof = mj_model.jnt_dofadr[slides]
+        hinges = [j for j in range(mj_model.njnt) if mj_model.jnt_bodyid[j] == self.humerus
+                  and mj_model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
+        self.hinges = np.array(hinges, dtype=int)
+        self.hinge_dof = mj_model.jnt_dofadr[self.hinges]
+        body_rotation = np.empty(9)
+        mujoco.mju_quat2Mat(body_rotation, mj_model.body_quat[self.humerus])
+        # glenoid axes (columns) in the scapula body frame: the slide axes, humerus -> scapula
+        self.glenoid_axes = body_rotation.reshape(3, 3) @ mj_model.jnt_axis[slides].T
+        if not np.allclose(self.glenoid_axes.T @ self.glenoid_axes, np.eye(3), atol=1e-9):
+            raise InvalidParameterError("contact: the axes of gh_tx, gh_ty, gh_tz are not "
+                                        "orthonormal; they must be the glenoid axes")
+        self._installed = False
+        self._index = (np.array([self.scapula, self.humerus]), self.hinges.astype(np.intp),
+                       self.hinge_dof.astype(np.intp), self.slide_qpos.astype(np.intp),
+                       self.slide_dof.astype(np.intp))
+        self._latest: tuple | None = None  # the kernel's values of the latest evaluation
+
+    @property
+    def last(self) -> ContactResult | None:
+        """The latest evaluation (None before the first)."""
+        if self._latest is None:
+            return None
+        values, status, capsule = self._latest
+        return self.contact.result(values, status, CapsuleResult(
+            capsule[:3], float(capsule[3]), float(capsule[4]), int(capsule[5]),
+            float(capsule[6])))
+
+    def glenoid_state(self, data: mujoco.MjData) -> tuple[np.ndarray, ...]:
+        """Head-centre translation [m], humerus axes, velocity [m/s] and angular velocity
+        [rad/s] relative to the scapula, in the glenoid frame (after MuJoCo's kinematics)."""
+        return glenoid_frame_state(data.xmat, data.xaxis, data.qpos, data.qvel, self._index,
+                                   self.glenoid_axes)[1:]
+
+    def apply(self, data: mujoco.MjData) -> None:
+        """Evaluate the contact (`contact_wrench`) and add its wrench to data.qfrc_passive
+        (humerus +, scapula -); `last` has the evaluation."""
+        c = self.contact
+        wrench, values, status, capsule, finite = contact_wrench(
+            data.xmat, data.xaxis, data.qpos, data.qvel, self._index, self.glenoid_axes,
+            c.kernel_surface, c.kernel_constants, c.kernel_capsule)
+        if not finite:
+            raise SolverError(f"contact at t = {data.time:.6g} s: non-finite GH translation "
+                              f"{data.qpos[self.slide_qpos]} m or velocity "
+                              f"{data.qvel[self.slide_dof]} m/s")
+        force, moment, center = wrench[:3], wrench[3:], data.xpos[self.humerus]
+        mujoco.mj_applyFT(self.mj_model, data, force, moment, center, self.humerus,
+                          data.qfrc_passive)
+        mujoco.mj_applyFT(self.mj_model, data, -force, -moment, center, self.scapula,
+                          data.qfrc_passive)
+        self._latest = values, status, capsule
+
+    def _passive(self, mj_model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        if mj_model is self.mj_model:
+            self.apply(data)
+
+    def __enter__(self) -> ContactForce:
+        if mujoco.get_mjcb_passive() is not None:
+            raise SolverError("a MuJoCo passive callback is already installed (it is "
+                              "process-wide): close the other ContactForce first")
+        mujoco.set_mjcb_passive(self._passive)
+        self._installed = True
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._installed:
+            mujoco.set_mjcb_passive(None)
+            self._installed = False
+
+
+@dataclass(frozen=True)
+class PrescribedMotion:
+    """Trajectories imposed on MJCF joints: samples `positions` (n_samples × n_joints) [rad, m]
+    at `time` [s] of `joints`, interpolated by C² cubic splines (velocities, accelerations)."""
+
+    time: np.ndarray
+    positions: np.ndarray
+    joints: tuple[str, ...]
+
+    def __post_init__(self):
+        time = np.array(self.time, dtype=float)
+        positions = np.array(self.positions, dtype=float)
+        joints = tuple(self.joints)
+        if time.ndim != 1 or time.size < 2 or np.any(np.diff(time) <= 0):
+            raise InvalidParameterError("PrescribedMotion.time must be at least 2 increasing "
+                                        f"samples [s], got {time!r}")
+        if positions.shape != (time.size, len(joints)):
+            raise InvalidParameterError(f"PrescribedMotion.positions has shape {positions.shape};"
+                                        f" need {(time.size, len(joints))} (samples × joints)")
+        if not np.all(np.isfinite(positions)):
+            raise InvalidParameterError("PrescribedMotion.positions has non-finite values")
+        translations = [j for j in joints if j in GH_TRANSLATIONS]
+        if translations or len(set(joints)) != len(joints):
+            raise InvalidParameterError(
+                f"PrescribedMotion.joints {joints}: each joint once, and not the GH "
+                f"translations {', '.join(GH_TRANSLATIONS)} (they are free in forward dynamics)")
+        object.__setattr__(self, "time", time)
+        object.__setattr__(self, "positions", positions)
+        object.__setattr__(self, "joints", joints)
+
+    @classmethod
+    def hold(cls, joints: Sequence[str], values: Sequence[float], duration: float
+             ) -> PrescribedMotion:
+        """A constant posture `values` [rad] of `joints` over [0, duration] s."""
+        return cls(np.array([0.0, duration]), np.array([values, values], dtype=float), joints)
+
+    @classmethod
+    def from_motion(cls, motion: Motion, joints: Sequence[str] = COORDINATES
+                    ) -> PrescribedMotion:
+        """The `joints` coordinates of a `shoulder_mj.kinematics.motion.Motion` (e.g. a preset; the
+        girdle and forearm alone when a controller drives the GH rotations)."""
+        unknown = [j for j in joints if j not in COORDINATES]
+        if unknown:
+            raise InvalidParameterError(f"unknown coordinates {', '.join(unknown)}; known: "
+                                        + ", ".join(COORDINATES))
+        return cls(motion.time, motion.q[:, [COORDINATES.index(j) for j in joints]], joints)
+
+    @classmethod
+    def from_storage(cls, storage: Storage, joints: Sequence[str]) -> PrescribedMotion:
+        """The `joints` columns of a motion storage (degrees converted to radians)."""
+        columns = np.column_stack([storage.column(j) for j in joints])
+        return cls(storage.time, np.radians(columns) if storage.in_degrees else columns, joints)
+
+    @cached_property
+    def _pieces(self) -> np.ndarray:
+        """The C² cubic spline's coefficients (4, n_samples - 1, n_joints), highest power first
+        (scipy's PPoly layout), evaluated directly by `spline_sample`: a step samples it 6
+        times, and CubicSpline.__call__ costs ~10 µs a call."""
+        return np.ascontiguousarray(CubicSpline(self.time, self.positions, axis=0).c)
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """q_d, q̇_d, q̈_d at time t [s] (within the sampled span; the end pieces extend it)."""
+        return spline_sample(self._pieces, self.time, t)
+
+    def feedback_acceleration(self, t: float, position: np.ndarray, velocity: np.ndarray,
+                              rate: float, timestep: float) -> np.ndarray:
+        """q̈ = q̈_d + 2λ(q̇_d - q̇) + λ²(q_d - q) at time t [s], λ = rate [1/s] (the form of
+        Eq 3.12, critically damped). Semi-implicit Euler's velocity after a step is the mean
+        over it, (q_k - q_k-1)/h = q̇(t_k - h/2) + O(h²), so q̇_d is taken half a `timestep`
+        back: comparing with q̇_d(t_k) would make the feedback fight an O(h) offset."""
+        return spline_feedback(self._pieces, self.time, t, position, velocity, rate, timestep)
+
+
+@njit(cache=True, error_model="numpy")
+def spline_sample(pieces: np.ndarray, breaks: np.ndarray, t: float
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Value, first and second derivative at t of the piecewise cubic with coefficients
+    `pieces` (4, n_breaks - 1, n), highest power first, on `breaks` (the end pieces extend
+    beyond them)."""
+    low, high = 0, breaks.size  # the piece: last break ≤ t, within [0, n_breaks - 2]
+    while low < high:
+        middle = (low + high) // 2
+        if t < breaks[middle]:
+            high = middle
+        else:
+            low = middle + 1
+    piece = min(max(low - 1, 0), breaks.size - 2)
+    x = t - breaks[piece]
+    n = pieces.shape[2]
+    q, rate, acceleration = np.empty(n), np.empty(n), np.empty(n)
+    for j in range(n):
+        c0, c1, c2, c3 = pieces[0, piece, j], pieces[1, piece, j], pieces[2, piece, j], \
+            pieces[3, piece, j]
+        q[j] = x * x * x * c0 + x * x * c1 + x * c2 + c3
+        rate[j] = 3.0 * x * x * c0 + 2.0 * x * c1 + c2
+        acceleration[j] = 6.0 * x * c0 + 2.0 * c1
+    return q, rate, acceleration
+
+
+@njit(cache=True, error_model="numpy")
+def spline_feedback(pieces: np.ndarray, breaks: np.ndarray, t: float, position: np.ndarray,
+                    velocity: np.ndarray, rate: float, timestep: float) -> np.ndarray:
+    """`PrescribedMotion.feedback_acceleration` on the spline `pieces` (`spline_sample`)."""
+    desired, _, acceleration = spline_sample(pieces, breaks, t)
+    desired_velocity = spline_sample(pieces, breaks, t - 0.5 * timestep)[1]
+    return acceleration + 2.0 * rate * (desired_velocity - velocity) \
+        + rate**2 * (desired - position)
+
+
+@njit(cache=True, error_model="numpy")
+def computed_torque(inverse_rows: np.ndarray, dofs: np.ndarray, target: np.ndarray,
+                    acceleration: np.ndarray) -> np.ndarray:
+    """The generalized force on `dofs` that changes their acceleration from `acceleration`
+    (all dofs) to `target`: ((M⁻¹)_pp)⁻¹ (target - q̈_p), with inverse_rows = the rows `dofs`
+    of M⁻¹."""
+    mobility = np.empty((dofs.size, dofs.size))
+    for i in range(dofs.size):
+        for j in range(dofs.size):
+            mobility[i, j] = inverse_rows[i, dofs[j]]
+    change = np.empty(dofs.size)
+    for i in range(dofs.size):
+        change[i] = target[i] - acceleration[dofs[i]]
+    return np.linalg.solve(mobility, change)
+
+
+class Controller(Protocol):
+    """Muscle string tensions per step: the plug for the tracking controller of Eq 3.10–3.13."""
+
+    def tensions(self, time: float, mj_model: mujoco.MjModel, data: mujoco.MjData
+                 ) -> np.ndarray:
+        """Actuator commands (n_actuators,): string tensions [N], 0 ≤ f ≤ F_max. Called once
+        per step at the current state with everything mj_forward computes up to date
+        (kinematics, M, bias, passive and contact forces, qacc with the previous tensions and
+        without the prescribed joints' torques, which are computed after the tensions)."""
+
+
+@dataclass(frozen=True)
+class ForwardResult:
+    """Recorded samples of a forward simulation. Positions/velocities per MJCF joint [rad, m];
+    GH translation (= gh_tx, gh_ty, gh_tz) and contact vectors in the glenoid frame; contact
+    force [N] and moment [N m] (about the head centre) act on the humerus (cartilage and
+    labrum; capsule_force [N]: the capsule strings', also on the humerus); energies [J]:
+    mechanical = kinetic + gravitational + elastic energy stored in the cartilage and the
+    capsule; dissipation
+    [W] by the cartilage damping; tracking_error = q_d - q of the prescribed joints [rad];
+    tensions: actuator commands applied from each sample on (string tensions [N], actuator
+    order); joint_reaction [N]: force the scapula exerts on the humerus through the joints
+    (world frame), from mj_rnePostConstraint with the forces of the step. Without a contact
+    model the contact fields are zero (NaN centre of pressure) and gh_translation is zero."""
+
+    time: np.ndarray
+    joint_names: tuple[str, ...]
+    positions: np.ndarray
+    velocities: np.ndarray
+    gh_translation: np.ndarray
+    contact_force: np.ndarray
+    contact_moment: np.ndarray
+    contact_area: np.ndarray
+    max_pressure: np.ndarray
+    center_of_pressure: np.ndarray
+    max_strain: np.ndarray
+    elastic_energy: np.ndarray
+    mechanical_energy: np.ndarray
+    dissipation: np.ndarray
+    prescribed_joints: tuple[str, ...]
+    tracking_error: np.ndarray
+    tensions: np.ndarray
+    joint_reaction: np.ndarray
+    capsule_force: np.ndarray
+
+    def joint(self, name: str) -> np.ndarray:
+        """Position samples of one joint [rad or m]."""
+        if name not in self.joint_names:
+            raise InvalidParameterError(f"unknown joint '{name}'; known: "
+                                        + ", ".join(self.joint_names))
+        return self.positions[:, self.joint_names.index(name)]
+
+
+class ForwardSimulation:
+    """Six-DOF GH forward dynamics: contact, prescribed joints and an optional controller.
+
+    contact: the cartilage model of the six-DOF export, or None for a model without GH
+    translations (the 3-DOF export: an ideal ball joint). tracking_rate λ [1/s]: the critically
+    damped feedback on the prescribed joints (keep λ · timestep ≲ 0.5). The model's own options
+    (timestep, integrator, gravity, flags) are used; the contact is evaluated once per step
+    with Euler and implicitfast (`mj_step1`/`mj_step2`) and at every stage with RK4. `data` is
+    public: set external loads there (e.g. xfrc_applied) between `reset` and `run`.
+    """
+
+    def __init__(self, mj_model: mujoco.MjModel, contact: HumeralHeadContact | None,
+                 motion: PrescribedMotion | None = None, controller: Controller | None = None,
+                 tracking_rate: float = 100.0):
+        if not tracking_rate > 0:
+            raise InvalidParameterError(f"tracking_rate must be positive [1/s], got "
+                                        f"{tracking_rate!r}")
+        self.mj_model = package_dynamics(mj_model)  # in place: the package's own dynamics
+        self.data = mujoco.MjData(mj_model)
+        self.contact_force = None if contact is None else ContactForce(mj_model, contact)
+        self.motion = motion
+        self.controller = controller
+        self.tracking_rate = tracking_rate
+        self._rk4 = mj_model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+        if motion is not None and self._rk4:
+            raise InvalidParameterError(
+                "prescribed motion needs the Euler, implicit or implicitfast integrator: RK4 "
+                "would hold the computed torque over its four stages (unstable near the GH "
+                "Z-Y-Z singularity); RK4 suits models without prescribed joints")
+        joints = () if motion is None else motion.joints
+        ids = [_joint_id(mj_model, j, "prescribed motion") for j in joints]
+        self.prescribed_qpos = mj_model.jnt_qposadr[ids].astype(int)
+        self.prescribed_dof = mj_model.jnt_dofadr[ids].astype(int)
+        self.joint_names = tuple(mj_model.joint(i).name for i in range(mj_model.njnt))
+        self.humerus = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_BODY, "humerus")
+        if self.humerus < 0:
+            raise InvalidParameterError("the MuJoCo model has no body 'humerus': not an export "
+                                        "of the shoulder model")
+        self._unit_rows = np.eye(mj_model.nv)[self.prescribed_dof]
+        self._inverse_rows = np.empty_like(self._unit_rows)
+
+    def reset(self, translation: Sequence[float] = (0.0, 0.0, 0.0),
+              translation_velocity: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
+        """State at the motion's start: prescribed joints on their trajectory, the GH head
+        centre at `translation` [m] moving at `translation_velocity` [m/s] (glenoid frame; zero
+        without a contact model), every other joint at 0 and at rest."""
+        mujoco.mj_resetData(self.mj_model, self.data)
+        if self.contact_force is not None:
+            self.data.qpos[self.contact_force.slide_qpos] = translation
+            self.data.qvel[self.contact_force.slide_dof] = translation_velocity
+        elif np.any(translation) or np.any(translation_velocity):
+            raise InvalidParameterError("a GH translation needs the six-DOF model and a "
+                                        "contact model; this simulation has none")
+        if self.motion is not None:
+            self.data.time = self.motion.time[0]
+            self.data.qpos[self.prescribed_qpos] = self.motion.sample(self.data.time)[0]
+            self.data.qvel[self.prescribed_dof] = self.motion.sample(
+                self.data.time - 0.5 * self.mj_model.opt.timestep)[1]
+
+    def run(self, duration: float, record_every: int = 1,
+            progress: Callable[[int, int], None] | None = None) -> ForwardResult:
+        """Integrate from the current state for `duration` [s], recording every
+        `record_every` steps (and the first and last states); `progress(step, steps)` is
+        called every 2 % of the steps. A SolverError raised by the controller gets the
+        samples recorded so far as `partial` (a ForwardResult)."""
+        m, d = self.mj_model, self.data
+        steps = round(duration / m.opt.timestep)
+        if steps < 1 or not (isinstance(record_every, int) and record_every >= 1):
+            raise InvalidParameterError(f"need duration ≥ one timestep ({m.opt.timestep} s) and "
+                                        f"an integer record_every ≥ 1; got {duration}, "
+                                        f"{record_every!r}")
+        end = d.time + steps * m.opt.timestep
+        if self.motion is not None and not (self.motion.time[0] <= d.time
+                                            and end <= self.motion.time[-1] + 1e-12):
+            raise InvalidParameterError(
+                f"simulation span [{d.time:.6g}, {end:.6g}] s is outside the prescribed motion's "
+                f"[{self.motion.time[0]:.6g}, {self.motion.time[-1]:.6g}] s")
+        rows: list[tuple] = []
+        report = max(1, steps // 50)
+        try:
+            # RK4 evaluates the contact at every stage, inside mj_forward: as a passive callback
+            with self.contact_force if self._rk4 and self.contact_force else nullcontext():
+                for step in range(steps + 1):
+                    self._forward()
+                    self._drive()
+                    if step % record_every == 0 or step == steps:
+                        rows.append(self._record())
+                    if step < steps:
+                        self._step()
+                    if progress is not None and (step % report == 0 or step == steps):
+                        progress(step, steps)
+        except SolverError as exc:
+            exc.partial = self._result(rows) if rows else None
+            raise
+        return self._result(rows)
+
+    def _forward(self) -> None:
+        """Everything mj_forward computes at the current state, with zero torque on the
+        prescribed joints; Euler and implicitfast stop before integrating (`mj_step1`, whose
+        last force stage is the passive one) and add the contact wrench to qfrc_passive there,
+        once per step, as the passive callback would."""
+        m, d = self.mj_model, self.data
+        d.qfrc_applied[self.prescribed_dof] = 0.0
+        if self._rk4:
+            mujoco.mj_forward(m, d)
+            return
+        mujoco.mj_step1(m, d)
+        if self.contact_force is not None:
+            self.contact_force.apply(d)
+        self._accelerate()
+
+    def _accelerate(self) -> None:
+        m, d = self.mj_model, self.data
+        mujoco.mj_fwdActuation(m, d)
+        mujoco.mj_fwdAcceleration(m, d)
+        mujoco.mj_fwdConstraint(m, d)
+
+    def _step(self) -> None:
+        if self._rk4:
+            mujoco.mj_step(self.mj_model, self.data)
+        else:
+            mujoco.mj_step2(self.mj_model, self.data)
+
+    def _drive(self) -> None:
+        """Controller tensions, then the computed torque of the prescribed joints (the
+        acceleration is recomputed in between), leaving d.qacc the step's acceleration."""
+        m, d = self.mj_model, self.data
+        if self.controller is not None:
+            tensions = np.asarray(self.controller.tensions(d.time, m, d), dtype=float)
+            if tensions.shape != (m.nu,) or not math.isfinite(tensions.sum()):
+                raise InvalidParameterError(
+                    f"controller at t = {d.time:.6g} s: need {m.nu} finite tensions [N] (one "
+                    f"per actuator), got shape {tensions.shape}")
+            d.ctrl[:] = tensions
+            self._accelerate()
+        if self.motion is None:
+            return
+        target = self.motion.feedback_acceleration(  # SPEC §6, Eq 3.12 form
+            d.time, d.qpos[self.prescribed_qpos], d.qvel[self.prescribed_dof],
+            self.tracking_rate, m.opt.timestep)
+        mujoco.mj_solveM(m, d, self._inverse_rows, self._unit_rows)
+        d.qfrc_applied[self.prescribed_dof] = computed_torque(
+            self._inverse_rows, self.prescribed_dof, target, d.qacc)
+        self._accelerate()
+
+    def _record(self) -> tuple:
+        m, d = self.mj_model, self.data
+        contact = NO_CONTACT if self.contact_force is None else self.contact_force.last
+        mujoco.mj_rnePostConstraint(m, d)  # with the step's forces and acceleration
+        mujoco.mj_energyPos(m, d)
+        mujoco.mj_energyVel(m, d)
+        error = np.zeros(0)
+        if self.motion is not None:
+            error = self.motion.sample(d.time)[0] - d.qpos[self.prescribed_qpos]
+        return (d.time, d.qpos.copy(), d.qvel.copy(), contact,
+                d.energy[0] + d.energy[1] + contact.stored_energy, error, d.ctrl.copy(),
+                d.cfrc_int[self.humerus, 3:].copy())
+
+    def _result(self, rows: list[tuple]) -> ForwardResult:
+        time, qpos, qvel, contacts, energy, error, tensions, reaction = zip(*rows)
+        qpos, qvel = np.array(qpos), np.array(qvel)
+        joints = [self.mj_model.joint(n) for n in self.joint_names]
+        translation = np.zeros((len(rows), 3)) if self.contact_force is None \
+            else qpos[:, self.contact_force.slide_qpos]
+
+        def field(name: str) -> np.ndarray:
+            return np.array([getattr(c, name) for c in contacts])
+
+        return ForwardResult(
+            time=np.array(time), joint_names=self.joint_names,
+            positions=qpos[:, [j.qposadr[0] for j in joints]],
+            velocities=qvel[:, [j.dofadr[0] for j in joints]],
+            gh_translation=translation, contact_force=field("force"),
+            contact_moment=field("moment"), contact_area=field("area"),
+            max_pressure=field("max_pressure"), center_of_pressure=field("center_of_pressure"),
+            max_strain=field("max_strain"), elastic_energy=field("elastic_energy"),
+            mechanical_energy=np.array(energy), dissipation=field("dissipation"),
+            prescribed_joints=() if self.motion is None else self.motion.joints,
+            tracking_error=np.array(error), tensions=np.array(tensions),
+            joint_reaction=np.array(reaction),
+            capsule_force=np.array([c.capsule.force for c in contacts]))

@@ -1,0 +1,517 @@
+"""Muscle-driven tracking of the glenohumeral rotations (SPEC §6, thesis Eq 3.10–3.13).
+
+The GH coordinates split into the rotations q_r (GH_ROTATIONS) and the translations q_t
+(gh_tx, gh_ty, gh_tz). Muscles make q_r follow the motion; q_t is not controlled: it follows
+from the muscle, gravity, inertial and contact forces. Every step the string tensions f solve
+
+    min ½ fᵀ E f,  E = diag(1 / PCSA_k²)       (the sum of squared stresses, Eq 3.13)
+    s.t. M11 v + L_r(q, q̇) = W_g f              (the rotation rows of M q̈ + ... = τ)
+         N Rᵀ (U f - F_arm) ≥ 0                   (the joint load in the fossa cone, below)
+         f_min ≤ f ≤ f_max = K · PCSA
+
+with v = q̈_rd - 2λ(q̇_r - q̇_rd) - λ²(q_r - q_rd) (Eq 3.12). From MuJoCo's quantities at the
+current state: M11 = M_rr - A (mj_fullM's rotation block without the hinge armature A),
+W_g = -∂L/∂q_r of the controlled strings (ten_J), and L_r = M_rp a_p - F_r with a_p the
+prescribed joints' accelerations (`PrescribedMotion.feedback_acceleration`, as the simulation
+drives them) and F_r everything else on the rotation rows: -qfrc_bias (gravity, Coriolis),
+qfrc_passive (the contact wrench), applied and constraint forces. The translation accelerations
+enter as zero (the head held, as Eq 3.9 writes L_r(q, q̇) without them): M_rt q̈_t is left to the
+feedback. Solving for the exact q̈_r = v with q̈_t eliminated instead makes the muscles cancel
+the arm's pivoting about its centre of mass whenever the contact pushes the head, with about ten
+times the contact force change, which threw the head out of the fossa within 15 ms.
+
+The Z-Y-Z singularity. At the hanging arm (gh_elevation = 0) plane of elevation and axial
+rotation turn about one axis: their rows of W_g coincide and muscles cannot move the coordinates
+apart. The exporter's armature A (1e-6 kg m² per GH hinge) keeps M invertible there; it is
+driven by its own hinge torque A v (qfrc_applied, ≤ 1e-5 N m), not by the muscles, so the
+equality stays consistent, and `_solve` orthonormalises its rows so that ProxSuite does not
+crawl on the nearly equal ones. The tracking error is also reported as the humerus orientation
+error (`gh_orientation_error`), which the coordinates' undefined split near the singularity
+does not inflate.
+
+Stability cone (a departure from Eq 3.13). The thesis's cartilage covers its whole glenoid
+sphere, so a hanging arm rests on it; this package's layer covers the fossa only, and a joint
+load tilted beyond what the fossa holds (about 25° at 35 N, 16° inferior–superior and 7°
+posterior–anterior at 660 N) pushes the head over the rim. So the tensions also keep the
+predicted joint load c = U f - F_arm (muscles plus gravity and inertia on the arm, the force
+the humerus presses into the glenoid with the head held) inside the SPEC §2 stability cone
+(`joint_reaction.StabilityCone`, apex GH) narrowed to `stability_margin` of the fossa radii:
+the rotator-cuff compression the CNS supplies. U are the strings' net forces on the arm per
+newton: with the six-DOF export -∂L/∂q_t along the slide axes (the slides translate the whole
+arm), otherwise from the path points (`joint_reaction.ArmStringForces`, 20 times slower; the
+two agree, tests/test_tracking.py). F_arm is the net force the arm needs
+(`mj_rnePostConstraint` with q̈ = (v, a_p, 0) and no actuator force).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import proxsuite
+from numba import njit
+from scipy.optimize import linprog
+from scipy.spatial.transform import Rotation
+
+from shoulder_mj.forward.contact import HumeralHeadContact
+from shoulder_mj.errors import InvalidParameterError, SolverError
+from shoulder_mj.forward.forward_dynamics import (GH_TRANSLATIONS, ForwardSimulation,
+                                                  PrescribedMotion)
+from shoulder_mj.dynamics.joint_reaction import ArmStringForces, StabilityCone
+from shoulder_mj.kinematics.motion import Motion
+from shoulder_mj.model.definition import ShoulderModel
+from shoulder_mj.names import COORDINATES, MUSCLE_GROUPS
+
+GH_ROTATIONS: tuple[str, ...] = ("gh_plane_of_elevation", "gh_elevation", "gh_axial_rotation")
+"""The tracked coordinates q_r (SPEC §6)."""
+
+PRESCRIBED: tuple[str, ...] = tuple(c for c in COORDINATES if c not in GH_ROTATIONS)
+"""Girdle and forearm: prescribed from the motion (computed torque), not muscle-driven."""
+
+GH_MUSCLES: tuple[str, ...] = (
+    "deltoid_clavicular", "deltoid_acromial", "deltoid_scapular",
+    "supraspinatus", "infraspinatus", "subscapularis", "teres_minor",
+    "teres_major", "coracobrachialis", "latissimus_dorsi_lumbar", "pectoralis_major_sternal",
+)  # fmt: skip
+"""The thesis's "11 major muscles spanning the GH joint" (ch. 3): the deltoid's three parts,
+the rotator cuff, teres major, coracobrachialis and, for latissimus dorsi and pectoralis major,
+their part of largest PCSA. The biarticular biceps and triceps heads are left out: their elbow
+torques would act on a prescribed joint."""
+
+TRACKING_RATE = 4.0
+"""λ [1/s] of Eq 3.12 (time constant 0.25 s). The feedforward is exact up to the omitted head
+acceleration, so the feedback only corrects slow drift; a faster one couples the muscles' shear
+on the head to its barely damped sliding mode in the fossa (25–50 Hz). Measured on the 7.2 s
+abduction (benchmarks/README_simulate.md): λ = 2–6 run through with a largest orientation error
+of 1.3–1.7e-3 rad, 8 fails at 5.5 s, 10 at 4.3 s, 15 at 2.2 s; 4 is half the failing rate."""
+
+STABILITY_MARGIN = 0.15
+"""Fraction of the fossa radii within which the predicted joint load's line must meet the
+glenoid plane (module docstring). Measured on the 7.2 s abduction: the cone binds at every step;
+0.1–0.25 run through, with head translation ranges growing with the margin (inferior–superior
+0.47 to 1.17 mm), 0.3 loses the head at 6.5 s; 0.15 keeps a margin on both sides."""
+
+CONTROL_PERIOD = 1e-3
+"""[s] between solves of the tension QP in the scenario (`MuscleTracking.control_period`):
+every 1 ms step. Longer periods hold the tensions (zero-order) and run faster (six-DOF 1.8×
+at 5 ms) but let the rotations drift: largest orientation error over the 7.2 s abduction
+1.5e-3 rad at 1 ms, 2.2e-2 at 5 ms, 5.1e-2 at 10 ms, the contact force within 1 %
+(benchmarks/README_simulate.md)."""
+
+_CONE_FACETS = 16
+_SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+_WARM_START = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+
+
+@dataclass(frozen=True)
+class QPStatistics:
+    """Solver bookkeeping over a run: solves, total and largest ProxSuite iterations of one
+    solve, solves repeated from a cold start after a warm start failed, and the largest
+    equality residual [N m]."""
+
+    solves: int
+    iterations: int
+    max_iterations: int
+    cold_restarts: int
+    max_residual: float
+
+
+class MuscleTracking:
+    """The tracking controller (a `forward.Controller`) of Eq 3.10–3.13 for an exported MJCF
+    model (3-DOF or six-DOF GH): string tensions of `muscles` [group names] that make the GH
+    rotations follow `motion`; every other actuator gets zero.
+
+    tracking_rate λ [1/s] (Eq 3.12); prescribed_rate [1/s]: the girdle and forearm feedback
+    (as `ForwardSimulation.tracking_rate`); stability_margin (module docstring; None: Eq 3.13
+    without the cone); min_activation: f_min as a fraction of f_max; tolerance [N]: ProxSuite's
+    eps_abs on the orthonormalised equality rows (`_solve`) and the cone rows; control_period
+    [s]: the QP is solved every control_period (a whole number of time steps; None: every step)
+    and its tensions held in between (`CONTROL_PERIOD`). Build the
+    simulation with `simulation` and its initial state with `start`, so that the prescribed
+    joints and the controller share one motion and rate. The controller sets the GH hinges'
+    qfrc_applied (their armature torque, module docstring).
+    """
+
+    def __init__(self, mj_model: mujoco.MjModel, model: ShoulderModel, motion: Motion,
+                 muscles: Sequence[str] = GH_MUSCLES, tracking_rate: float = TRACKING_RATE,
+                 prescribed_rate: float = 100.0, stability_margin: float | None = None,
+                 min_activation: float = 0.0, tolerance: float = 1e-6,
+                 control_period: float | None = None):
+        self.muscles = _checked_muscles(muscles, mj_model)
+        for name, value in (("tracking_rate", tracking_rate), ("prescribed_rate",
+                                                                prescribed_rate),
+                            ("tolerance", tolerance)):
+            if not (np.isfinite(value) and value > 0):
+                raise InvalidParameterError(f"{name} must be positive, got {value!r}")
+        if not 0.0 <= min_activation < 1.0:
+            raise InvalidParameterError(f"min_activation must be in [0, 1) (a fraction of "
+                                        f"f_max), got {min_activation!r}")
+        step = mj_model.opt.timestep
+        control_period = step if control_period is None else control_period
+        if not (np.isfinite(control_period) and control_period >= step * (1 - 1e-9)
+                and abs(control_period / step - round(control_period / step)) < 1e-9):
+            raise InvalidParameterError(f"control_period must be a whole number of time steps "
+                                        f"({step} s), got {control_period!r}")
+        if stability_margin is not None and not 0.0 < stability_margin <= 1.0:
+            raise InvalidParameterError(f"stability_margin must be in (0, 1] (a fraction of "
+                                        f"the fossa radii) or None, got {stability_margin!r}")
+        self.mj_model, self.model = mj_model, model
+        self.tracking_rate, self.prescribed_rate = tracking_rate, prescribed_rate
+        self.stability_margin, self.tolerance = stability_margin, tolerance
+        self.control_period = control_period
+        self.desired = PrescribedMotion.from_motion(motion, GH_ROTATIONS)
+        self.prescribed = PrescribedMotion.from_motion(motion, PRESCRIBED)
+
+        def dofs(names):
+            ids = [mj_model.joint(n).id for n in names]
+            return mj_model.jnt_qposadr[ids], mj_model.jnt_dofadr[ids]
+
+        self._rotation_qpos, self._rotation_dof = dofs(GH_ROTATIONS)
+        self._prescribed_qpos, self._prescribed_dof = dofs(PRESCRIBED)
+        self.actuators = np.array([i for i in range(mj_model.nu)
+                                   if _group(mj_model.actuator(i).name) in self.muscles])
+        self.string_names = tuple(mj_model.actuator(i).name for i in self.actuators)
+        self._tendons = mj_model.actuator_trnid[self.actuators, 0]
+        self._armature = mj_model.dof_armature[self._rotation_dof].copy()
+        counts = {g: sum(_group(s) == g for s in self.string_names) for g in self.muscles}
+        pcsa = np.array([model.muscles[_group(s)].pcsa_cm2 / counts[_group(s)]
+                         for s in self.string_names])  # SPEC §2: group PCSA / strings
+        self.max_tension = model.specific_tension * pcsa  # f_max = K · PCSA [N]
+        self.min_tension = min_activation * self.max_tension
+        self._stress_weight = 1.0 / pcsa**2  # E [cm⁻⁴]: fᵀ E f = Σ (f / PCSA)² [(N/cm²)²]
+        slides = [mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, n)
+                  for n in GH_TRANSLATIONS]
+        self._slides = None if min(slides) < 0 else np.array(slides)
+        self._arm_forces = ArmStringForces(mj_model) if self._slides is None else None
+        self._humerus = mj_model.body("humerus").id
+        self._scapula = mj_model.body("scapula").id
+        rest = mujoco.MjData(mj_model)
+        mujoco.mj_kinematics(mj_model, rest)  # qpos0: the reference posture
+        self.glenoid_axes = rest.xmat[self._scapula].reshape(3, 3).T @ model.glenoid.axes
+        self._cone = None if stability_margin is None else _narrowed_cone(model,
+                                                                           stability_margin)
+        self._jacobian = np.zeros((mj_model.ntendon, mj_model.nv))
+        self._mass = np.zeros((mj_model.nv, mj_model.nv))
+        self._qp: proxsuite.proxqp.dense.QP | None = None
+        self._stats = [0, 0, 0, 0, 0.0]
+        self._hold = control_period - 0.5 * step  # hold while t < last update + this
+        self._held: np.ndarray | None = None  # the actuator commands of the last update
+        self._updated = -np.inf
+
+    @property
+    def statistics(self) -> QPStatistics:
+        return QPStatistics(*self._stats)
+
+    def simulation(self, contact: HumeralHeadContact | None) -> ForwardSimulation:
+        """A ForwardSimulation of this controller's model: the girdle and forearm prescribed
+        from the motion, the GH rotations driven by this controller; contact: the cartilage of
+        the six-DOF export, None for the 3-DOF one."""
+        return ForwardSimulation(self.mj_model, contact, self.prescribed, self,
+                                 self.prescribed_rate)
+
+    def start(self, simulation: ForwardSimulation) -> None:
+        """The motion's initial state: everything on the motion at its first instant and, with
+        a contact model, the head seated where the cartilage carries the predicted joint load
+        (`seat_head`) at rest relative to the glenoid."""
+        simulation.reset()
+        self._held = None  # the first step solves afresh
+        m, d = self.mj_model, simulation.data
+        t0 = float(self.desired.time[0])
+        d.qpos[self._rotation_qpos] = self.desired.sample(t0)[0]
+        d.qvel[self._rotation_dof] = self.desired.sample(t0 - 0.5 * m.opt.timestep)[1]
+        if simulation.contact_force is None:
+            return
+        translation = np.zeros(3)
+        for _ in range(2):  # the string paths move with the head: settle once more
+            d.qpos[simulation.contact_force.slide_qpos] = translation
+            mujoco.mj_forward(m, d)
+            tensions = self._solved_commands(t0, m, d)[self.actuators]
+            translation = seat_head(simulation.contact_force.contact, self.glenoid_in(d).T
+                                    @ self.predicted_joint_load(t0, d, tensions))
+        d.qpos[simulation.contact_force.slide_qpos] = translation
+
+    def glenoid_in(self, data: mujoco.MjData) -> np.ndarray:
+        """Glenoid frame axes (columns) in the world frame at the current state."""
+        return data.xmat[self._scapula].reshape(3, 3) @ self.glenoid_axes
+
+    def tensions(self, time: float, mj_model: mujoco.MjModel, data: mujoco.MjData
+                 ) -> np.ndarray:
+        """Actuator commands: the QP's string tensions [N] on `muscles`, zero elsewhere; solved
+        every `control_period` and held in between (zero-order hold, with the hinges' rotor
+        torques)."""
+        if self._held is None or time >= self._updated + self._hold:
+            self._held, self._updated = self._solved_commands(time, mj_model, data), time
+        return self._held
+
+    def _solved_commands(self, time: float, mj_model: mujoco.MjModel, data: mujoco.MjData
+                         ) -> np.ndarray:
+        """The tension QP solved at the current state: actuator commands, and the hinges' rotor
+        torques set in data.qfrc_applied."""
+        v, a_p = self._accelerations(time, data)
+        moment_arms, required = self._equality(data, v, a_p)
+        cone, cone_bound = (None, None) if self._cone is None else self._cone_rows(
+            data, self._arm_load(data, v, a_p), self.strings_on_arm(data))
+        tensions = self._solve(time, moment_arms, required, cone, cone_bound)
+        data.qfrc_applied[self._rotation_dof] = self._armature * v  # the hinges' own rotors
+        ctrl = np.zeros(mj_model.nu)
+        ctrl[self.actuators] = tensions
+        return ctrl
+
+    def predicted_joint_load(self, time: float, data: mujoco.MjData, tensions: np.ndarray
+                             ) -> np.ndarray:
+        """The joint reaction c = F_arm - Uᵀ f [N] (world) the QP predicts with string
+        tensions f [N] (`string_names` order) at the current state: the load the cartilage
+        must carry with the head held (module docstring)."""
+        v, a_p = self._accelerations(time, data)
+        return self._arm_load(data, v, a_p) - self.strings_on_arm(data).T @ tensions
+
+    def _accelerations(self, time: float, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """v of Eq 3.12 (GH rotations) and the prescribed joints' feedback accelerations."""
+        h = self.mj_model.opt.timestep
+        v = self.desired.feedback_acceleration(  # SPEC §6, Eq 3.12
+            time, data.qpos[self._rotation_qpos], data.qvel[self._rotation_dof],
+            self.tracking_rate, h)
+        a_p = self.prescribed.feedback_acceleration(
+            time, data.qpos[self._prescribed_qpos], data.qvel[self._prescribed_dof],
+            self.prescribed_rate, h)
+        return v, a_p
+
+    def _equality(self, data: mujoco.MjData, v: np.ndarray, a_p: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        """W_g and the right-hand side M11 v + M_rp a_p - F_r of M11 v + L_r = W_g f (module
+        docstring)."""
+        m, d = self.mj_model, data
+        mujoco.mj_fullM(m, d, self._mass)
+        mujoco.mju_sparse2dense(self._jacobian, d.ten_J, m.ten_J_rownnz, m.ten_J_rowadr,
+                                m.ten_J_colind)
+        return equality_rows(self._mass, self._jacobian, d.qfrc_smooth, d.qfrc_actuator,
+                             d.qfrc_constraint, d.qfrc_applied, self._tendons,
+                             self._rotation_dof, self._prescribed_dof, self._armature, v, a_p)
+
+    def strings_on_arm(self, data: mujoco.MjData) -> np.ndarray:
+        """Net force [N] of each controlled string on the arm per newton of tension (n, 3),
+        world frame, after MuJoCo's tendon stage at the current state (module docstring)."""
+        if self._slides is None:
+            return self._arm_forces(data).force[self.actuators]  # rows: actuators
+        mujoco.mju_sparse2dense(self._jacobian, data.ten_J, self.mj_model.ten_J_rownnz,
+                                self.mj_model.ten_J_rowadr, self.mj_model.ten_J_colind)
+        dofs = self.mj_model.jnt_dofadr[self._slides]
+        return -self._jacobian[np.ix_(self._tendons, dofs)] @ data.xaxis[self._slides]
+
+    def _arm_load(self, d: mujoco.MjData, v: np.ndarray, a_p: np.ndarray) -> np.ndarray:
+        """F_arm = m a_com - m g - F_external of the arm [N], world: mj_rnePostConstraint's
+        cfrc_int of the humerus at q̈ = (v, a_p, 0) without actuator forces."""
+        m = self.mj_model
+        saved_acceleration, saved_force = d.qacc.copy(), d.actuator_force.copy()
+        d.qacc[:] = 0.0
+        d.qacc[self._rotation_dof] = v
+        d.qacc[self._prescribed_dof] = a_p
+        d.actuator_force[:] = 0.0
+        mujoco.mj_rnePostConstraint(m, d)
+        load = d.cfrc_int[self._humerus, 3:].copy()
+        d.qacc[:], d.actuator_force[:] = saved_acceleration, saved_force
+        return load
+
+    def _cone_rows(self, d: mujoco.MjData, load: np.ndarray, strings: np.ndarray):
+        """N Rᵀ (U f - F_arm) ≥ 0 as C f ≥ l (no rows without a cone)."""
+        if self._cone is None:
+            return None, None
+        normals = self._cone.normals @ self.glenoid_in(d).T
+        return normals @ strings.T, normals @ load
+
+    def _solve(self, time: float, moment_arms: np.ndarray, required: np.ndarray,
+               cone: np.ndarray | None, cone_bound: np.ndarray | None) -> np.ndarray:
+        """ProxSuite dense QP, warm-started from the previous step; the status is checked
+        every step and a failed warm start repeated cold once before giving up. The equality
+        rows enter orthonormalised (S⁻¹ Uᵀ of A = U S Vᵀ, an invertible row transform): near
+        the Z-Y-Z singularity two rows of W_g become nearly equal, which ProxSuite then needs
+        thousands of iterations for. Rank-deficient rows (fewer than 3 strings) stay as they
+        are, for the feasibility diagnosis."""
+        rows, rhs = orthonormal_rows(moment_arms, required)
+        qp = self._qp
+        if qp is None:
+            qp = proxsuite.proxqp.dense.QP(len(self.actuators), len(required),
+                                           0 if cone is None else len(cone_bound), True,
+                                           proxsuite.proxqp.dense.HessianType.Diagonal)
+            qp.settings.eps_abs = self.tolerance
+            qp.settings.eps_rel = 0.0
+            qp.settings.max_iter = 200  # warm solves take 2-25 over the 7.2 s abduction
+            upper = None if cone is None else np.full(len(cone_bound), 1e20)
+            qp.init(np.diag(self._stress_weight), np.zeros(len(self.actuators)), rows, rhs,
+                    cone, cone_bound, upper, self.min_tension, self.max_tension)
+            qp.solve()
+            # only now: a warm start before any result crashes ProxSuite 0.8
+            qp.settings.initial_guess = _WARM_START
+            self._qp = qp
+        else:
+            qp.update(A=rows, b=rhs, C=cone, l=cone_bound)
+            qp.solve()
+        info = qp.results.info
+        status, iterations = info.status, info.iter
+        stats = self._stats
+        stats[0] += 1
+        stats[1] += iterations
+        stats[2] = max(stats[2], iterations)
+        if status != _SOLVED:
+            stats[3] += 1
+            qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
+            qp.solve()
+            qp.settings.initial_guess = _WARM_START
+            status = qp.results.info.status
+        if status != _SOLVED:
+            raise SolverError(self._failure(time, status, required, rows, rhs, cone, cone_bound))
+        tensions, residual = within_bounds(qp.results.x, self.min_tension, self.max_tension,
+                                           moment_arms, required)  # eps_abs slack
+        stats[4] = max(stats[4], residual)
+        return tensions
+
+    def _failure(self, time: float, status, required: np.ndarray, rows: np.ndarray,
+                 rhs: np.ndarray, cone: np.ndarray | None, cone_bound: np.ndarray | None) -> str:
+        """Why the QP failed: feasibility of its constraints by linear programming (HiGHS),
+        without and with the stability cone."""
+        torques = ", ".join(f"{n} {t:.3g}" for n, t in zip(GH_ROTATIONS, required))
+        bounds = list(zip(self.min_tension, self.max_tension))
+        zero = np.zeros(len(self.actuators))
+        torques_only = linprog(zero, A_eq=rows, b_eq=rhs, bounds=bounds).status != 2
+        with_cone = cone is None or linprog(zero, A_eq=rows, b_eq=rhs, A_ub=-cone,
+                                            b_ub=-cone_bound, bounds=bounds).status != 2
+        muscles = ", ".join(self.muscles)
+        if not torques_only:
+            reason = (f"infeasible: the strings of {muscles} cannot produce the GH torques "
+                      f"[{torques}] N m within f_min ≤ f ≤ K·PCSA")
+        elif not with_cone:
+            reason = (f"infeasible: the strings of {muscles} produce the GH torques "
+                      f"[{torques}] N m only with the joint load outside the stability cone "
+                      f"(margin {self.stability_margin:g}): the head would leave the fossa")
+        else:
+            reason = (f"not solved ({status.name} after {self._qp.results.info.iter} "
+                      f"iterations) although feasible; GH torques [{torques}] N m")
+        return f"muscle tracking at t = {time:.4f} s: the tension QP is {reason}"
+
+
+@njit(cache=True, error_model="numpy")
+def equality_rows(mass: np.ndarray, jacobian: np.ndarray, smooth: np.ndarray,
+                  actuator: np.ndarray, constraint: np.ndarray, applied: np.ndarray,
+                  tendons: np.ndarray, rotation: np.ndarray, prescribed: np.ndarray,
+                  armature: np.ndarray, v: np.ndarray, a_p: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """W_g = -∂L/∂q_r of the `tendons` (rows of the dense tendon Jacobian) and the right-hand
+    side M11 v + M_rp a_p - F_r (module docstring): mass = M (mj_fullM), M11 = M_rr less the
+    hinge armature; F_r from MuJoCo's qfrc_smooth, qfrc_actuator, qfrc_constraint and
+    qfrc_applied: everything but the muscles and the hinge rotors' own torque."""
+    k, n = rotation.size, tendons.size
+    moment_arms, required = np.empty((k, n)), np.empty(k)
+    for r in range(k):
+        for j in range(n):
+            moment_arms[r, j] = -jacobian[tendons[j], rotation[r]]
+        total = 0.0
+        for c in range(k):
+            rigid = mass[rotation[r], rotation[c]] - (armature[r] if r == c else 0.0)
+            total += rigid * v[c]
+        coupling = 0.0
+        for c in range(prescribed.size):
+            coupling += mass[rotation[r], prescribed[c]] * a_p[c]
+        dof = rotation[r]
+        others = smooth[dof] - actuator[dof] + constraint[dof] - applied[dof]
+        required[r] = total + coupling - others
+    return moment_arms, required
+
+
+@njit(cache=True, error_model="numpy")
+def within_bounds(x: np.ndarray, lower: np.ndarray, upper: np.ndarray, rows: np.ndarray,
+                  rhs: np.ndarray) -> tuple[np.ndarray, float]:
+    """x clipped to [lower, upper] and the largest residual |rows x - rhs| it leaves."""
+    clipped = np.minimum(np.maximum(x, lower), upper)
+    return clipped, np.abs(rows @ clipped - rhs).max()
+
+
+@njit(cache=True, error_model="numpy")
+def orthonormal_rows(rows: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The equality rows A f = b (A: k × n, k ≤ n) orthonormalised by the row transform
+    T = S⁻¹ Uᵀ of A = U S Vᵀ, each column of U signed so that its largest entry is positive
+    (steady signs from step to step keep ProxSuite's warm start): (T A, T b). Rank-deficient
+    rows (singular values below 1e-14 of the largest) are returned as they are."""
+    u, singular, _ = np.linalg.svd(rows)
+    k = rhs.size
+    if singular.size < k or not singular[k - 1] > 1e-14 * singular[0]:
+        return rows.copy(), rhs.copy()
+    transform = np.empty((k, k))
+    for column in range(k):
+        sign = np.sign(u[np.argmax(np.abs(u[:, column])), column])
+        for row in range(k):
+            transform[column, row] = u[row, column] * sign / singular[column]
+    return transform @ rows, transform @ rhs
+
+
+def seat_head(contact: HumeralHeadContact, joint_reaction: np.ndarray,
+              max_iterations: int = 50) -> np.ndarray:
+    """Head-centre translation [m] (glenoid frame) where the cartilage, labrum and capsule push
+    the humerus with `joint_reaction` [N] (glenoid frame; the static equilibrium, head at
+    rest): Newton's method on the passive force with central-difference Jacobians (1 µm),
+    steps capped at 0.2 mm, from the head pressed 0.1 mm along the load."""
+    load = np.asarray(joint_reaction, dtype=float)
+    size = float(np.linalg.norm(load))
+    if not size > 0:
+        raise InvalidParameterError("seat_head needs a nonzero joint reaction")
+    gap = contact.glenoid_radius - contact.head_radius
+    translation = contact.glenoid_center - (gap + 1e-4) * load / size
+    for _ in range(max_iterations):
+        residual = contact.evaluate(translation).passive_force - load
+        if np.abs(residual).max() < 1e-4 * size:
+            return translation
+        jacobian = np.column_stack([
+            contact.evaluate(translation + step).passive_force
+            - contact.evaluate(translation - step).passive_force
+            for step in np.eye(3) * 1e-6]) / 2e-6
+        step = np.linalg.lstsq(jacobian, -residual, rcond=None)[0]
+        translation = translation + step * min(1.0, 2e-4 / max(np.linalg.norm(step), 1e-300))
+    raise SolverError(f"no seated head for the joint reaction {np.round(load, 2)} N (glenoid "
+                      f"frame) in {max_iterations} Newton steps: the load leaves the socket")
+
+
+def gh_orientation_error(desired: np.ndarray, actual: np.ndarray) -> np.ndarray:
+    """Angle [rad] between the humerus orientations (relative to the scapula) of GH rotation
+    samples (n, 3) [plane, elevation, axial rotation]: R = Rz(p) R_-y(e) Rz(a) (SPEC §1). Unlike
+    the coordinates it stays meaningful at the Z-Y-Z singularity (elevation 0)."""
+
+    def rotation(q):
+        q = np.atleast_2d(q)
+        return Rotation.from_euler("ZYZ", np.column_stack([q[:, 0], -q[:, 1], q[:, 2]]))
+
+    return (rotation(desired).inv() * rotation(actual)).magnitude()
+
+
+def _group(string: str) -> str:
+    return string.rsplit("_", 1)[0]
+
+
+def _checked_muscles(muscles: Sequence[str], mj_model: mujoco.MjModel) -> tuple[str, ...]:
+    muscles = tuple(muscles)
+    unknown = [g for g in muscles if g not in MUSCLE_GROUPS]
+    if unknown or not muscles or len(set(muscles)) != len(muscles):
+        raise InvalidParameterError(
+            f"muscles {', '.join(unknown) or muscles!r}: need distinct known muscle groups; "
+            f"known: {', '.join(MUSCLE_GROUPS)}")
+    present = {_group(mj_model.actuator(i).name) for i in range(mj_model.nu)}
+    missing = [g for g in muscles if g not in present]
+    if missing:
+        raise InvalidParameterError(f"the MuJoCo model has no actuators of {', '.join(missing)}"
+                                    " (strings named <group>_<k>)")
+    for joint in GH_ROTATIONS + PRESCRIBED:
+        if mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, joint) < 0:
+            raise InvalidParameterError(f"the MuJoCo model has no joint '{joint}': not an "
+                                        "export of the shoulder model")
+    return muscles
+
+
+def _narrowed_cone(model: ShoulderModel, margin: float) -> StabilityCone:
+    """The SPEC §2 stability cone through `margin` times the fossa radii."""
+    glenoid = model.glenoid
+    narrowed = dataclasses.replace(
+        glenoid, radius_inferior_superior=margin * glenoid.radius_inferior_superior,
+        radius_posterior_anterior=margin * glenoid.radius_posterior_anterior)
+    return StabilityCone.of(dataclasses.replace(model, glenoid=narrowed), _CONE_FACETS)
+

@@ -1,0 +1,74 @@
+"""Figures written by the commands (matplotlib, no display needed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from shoulder_mj.names import COORDINATES
+
+
+def pyplot():
+    """matplotlib.pyplot on the Agg backend (no display), imported on first use so that the
+    command line starts fast."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def colormap(name: str):
+    """A matplotlib colormap (RGBA in [0, 1] for values in [0, 1])."""
+    import matplotlib
+
+    return matplotlib.colormaps[name]
+
+
+def save_figure(fig, path: str | Path, dpi: int = 100, tight: bool = True) -> Path:
+    """Lay out (tight_layout unless the figure set its own margins), write and close a
+    figure; returns its path."""
+    if tight:
+        fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    pyplot().close(fig)
+    return Path(path)
+
+
+def plot_moment_arms(result, path: str | Path) -> Path:
+    """Per-string geometric (lines) and tendon-excursion (dots) moment arms, group mean bold."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, ax = pyplot().subplots(figsize=(7, 4.5))
+    deg = np.degrees(result.angles)
+    for k, name in enumerate(result.strings):
+        ax.plot(deg, result.moment_arms[:, k] * 1e3, lw=1, label=name)
+        ax.plot(deg, result.excursion_moment_arms[:, k] * 1e3, ".", ms=2, color="k")
+    ax.plot(deg, result.group_mean * 1e3, "k", lw=2.5, label="group mean")
+    ax.set_xlabel(f"{result.coordinate} [deg]")
+    ax.set_ylabel("moment arm [mm]")
+    ax.set_title(f"{result.muscle}: geometric (lines) vs tendon excursion (dots)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    return save_figure(fig, path)
+
+
+def plot_coordinates(motion, path: Path, bands: np.ndarray | None = None) -> Path:
+    """The 11 coordinates [deg] over time, with ±1σ bands when given (n, 11) [rad]."""
+    plt = pyplot()
+    fig, axes = plt.subplots(4, 3, figsize=(11, 9), sharex=True)
+    for j, (name, ax) in enumerate(zip(COORDINATES, axes.flat)):
+        angle = np.degrees(motion.q[:, j])
+        ax.plot(motion.time, angle, "k", lw=1.2)
+        if bands is not None:
+            spread = np.degrees(bands[:, j])
+            ax.fill_between(motion.time, angle - spread, angle + spread, color="C0", alpha=0.3)
+        ax.set_title(name, fontsize=9)
+        ax.grid(alpha=0.3)
+    axes.flat[-1].axis("off")
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    fig.supylabel("angle [deg]")
+    return save_figure(fig, path, dpi=110)

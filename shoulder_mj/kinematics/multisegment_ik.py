@@ -1,0 +1,467 @@
+"""Multi-segment optimisation (SPEC §4, Eq 4.6) and its first-order sensitivity (Eq 4.8–4.9).
+
+Per frame: min_q Σ_j w_j |x_j(q) - m_j|² subject to Φ_TS(q) = Φ_AI(q) = 0, with the measured
+landmarks m_j in the thorax frame. Solver: Gauss–Newton steps on the KKT system of the
+linearised problem, Levenberg–Marquardt damping (a step is kept only if it lowers the cost),
+each trial point projected back onto Φ = 0 by Newton's method; analytic Jacobians from
+Pinocchio frame Jacobians of the landmark frames; each frame warm-started from the previous one
+(the first from rest, as in the thesis). The GH Z-Y-Z angles are reported on the branch where
+gh_elevation is mostly positive (``gh_branch``).
+
+Identifiability: the clavicle carries only SC and AC, both on its long axis, so turning the
+clavicle about that axis while the acromioclavicular angles undo it moves no landmark:
+``sc_axial_rotation`` is prescribed (0 by default, which is what the thesis's optimisation
+returned; or given per frame, e.g. from the rhythm). At gh_elevation = 0 only the sum of the
+GH plane and axial angles is defined; the damping keeps the split at the warm start's.
+
+Markers come in the laboratory frame: each frame's thorax pose is the least-squares rigid fit
+(Kabsch) of the thorax markers (IJ, PX, C7, T8 or weighted combinations of them, at least three
+non-collinear points) onto the model's, and every marker is carried into the thorax frame with
+it. A marker may be a weighted combination of landmarks (``markers.MarkerMapping``): the model
+matches the same combination of its landmarks to it.
+
+Robustness (never abort a trial): coordinates stay inside their ranges (bounds, projected
+Gauss–Newton: a coordinate at a bound that the gradient pushes outwards is held for the step);
+a frame that does not converge keeps its best feasible iterate and is flagged
+(``IKResult.converged``); coordinates no marker sees (no epicondyle or forearm marker) are
+held at a stated posture; an optional prior pulls the girdle towards the rhythm.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from shoulder_mj.errors import InputFileError, InvalidParameterError, SolverError
+from shoulder_mj.kinematics.motion import Motion, smooth_motion
+from shoulder_mj.io.markers import (MarkerTrajectories, marker_definitions)
+from shoulder_mj.names import COORDINATES, LANDMARKS
+from shoulder_mj.model.skeleton import Skeleton
+
+THORAX_LANDMARKS: tuple[str, ...] = ("IJ", "PX", "C7", "T8")
+"""Landmarks on the thorax: they fix the thorax pose, not q."""
+
+IK_LANDMARKS: tuple[str, ...] = ("SC", "AC", "AA", "TS", "AI", "GH", "EM", "EL", "US", "RS")
+"""The moving landmarks of Eq 4.6 (HU, the epicondyles' midpoint, adds nothing)."""
+
+ESTIMATED_LANDMARKS: tuple[str, ...] = ("GH", "TS", "AI")
+DEFAULT_PRESCRIBED: tuple[str, ...] = ("sc_axial_rotation",)
+CONSTRAINT_TOLERANCE = 1e-10
+"""|Φ| at every reconstructed frame (the issue asks for 1e-8)."""
+COST_TOLERANCE = 1e-5
+"""Default ``cost_tolerance``: a frame has converged when an accepted step lowers the cost by
+less than this fraction (near the optimum the markers are then within about
+sqrt(1e-5) = 0.3 % of their rms residual of it), or moves no marker by more than the
+displacement tolerance."""
+
+SEEN_BY: dict[str, tuple[str, ...]] = {
+    "gh_plane_of_elevation": ("EM", "EL", "HU", "US", "RS"),
+    "gh_elevation": ("EM", "EL", "HU", "US", "RS"),
+    "gh_axial_rotation": ("EM", "EL", "HU", "US", "RS"),
+    "elbow_flexion": ("US", "RS"),
+    "forearm_pronation": ("RS",),
+}
+"""Coordinates and the landmarks that see them: without a marker on one of these, the
+coordinate is held (at ``reconstruct``'s ``hold`` value, default 0 = the model's rest)."""
+
+UNBOUNDED: tuple[str, ...] = ("gh_plane_of_elevation", "gh_elevation", "gh_axial_rotation")
+"""Coordinates not bounded during the solve: the GH Z-Y-Z angles have two branches, (p, e, a)
+and (p + π, -e, a + π), chosen for the whole trial afterwards (``gh_branch``), and at zero
+elevation only p + a is defined; values outside their ranges are reported by
+``reconstruction_warnings``."""
+
+THORAX_RESIDUAL_WARNING = 0.010
+"""[m] thorax markers farther than this from the rigid fit are reported."""
+MARKER_RESIDUAL_WARNING = 0.020
+"""[m] markers farther than this from the model after the fit are reported."""
+BOUND_TOLERANCE = 1e-6
+"""[rad] a coordinate this close to a bound of its range is reported as at the bound."""
+
+GH_INDICES = np.array([COORDINATES.index(c) for c in
+                ("gh_plane_of_elevation", "gh_elevation", "gh_axial_rotation")])
+
+
+@dataclass(frozen=True, eq=False)
+class IKResult:
+    """Reconstructed coordinates: time (n,) [s]; q (n, 11) [rad]; residuals (n, k) [m]: the
+    distance of each marker of ``markers`` (landmark codes or combination labels) to its
+    model point; iterations (n,); constraint (n,) max |Φ|; ``prescribed``: coordinates that
+    were held, not solved; converged (n,): False where a frame stopped at the iteration limit
+    (it keeps its best feasible iterate)."""
+
+    time: np.ndarray
+    q: np.ndarray
+    markers: tuple[str, ...]
+    residuals: np.ndarray
+    iterations: np.ndarray
+    constraint: np.ndarray
+    prescribed: tuple[str, ...]
+    converged: np.ndarray
+
+    def motion(self, skeleton: Skeleton, cutoff: float | None = None) -> Motion:
+        """The motion with q smoothed and differentiated by ``kinematics.smooth_motion``
+        (``cutoff`` [Hz], default its DEFAULT_CUTOFF; 0 = no smoothing)."""
+        return smooth_motion(skeleton, self.time, self.q, cutoff)
+
+
+class MultiSegmentIK:
+    """Eq 4.6 for one set of markers (landmarks or weighted combinations of them); ``weights``
+    per marker (default 1), ``prescribed`` coordinates held at given values, the others inside
+    their ranges (except UNBOUNDED). Iterations stop when a step moves no marker by more than
+    ``displacement_tolerance`` [m] (so a direction no marker sees cannot hold them up) or lowers
+    the cost by less than ``cost_tolerance`` of it; after ``max_iterations`` the frame keeps its
+    best feasible iterate and is flagged."""
+
+    def __init__(self, skeleton: Skeleton,
+                 markers: Sequence[str] | Mapping[str, Mapping[str, float]],
+                 weights: Mapping[str, float] | None = None,
+                 prescribed: Sequence[str] = DEFAULT_PRESCRIBED, *,
+                 displacement_tolerance: float = 1e-8, max_iterations: int = 50,
+                 cost_tolerance: float = COST_TOLERANCE, prior_weight: float = 0.0):
+        """``markers``: landmark codes of IK_LANDMARKS, or marker name -> {landmark code:
+        weight} (a weighted combination of landmarks); ``prior_weight`` [m²/rad²]: λ of the
+        prior term λ |q - q_prior|² (``solve``'s ``prior``)."""
+        if not isinstance(markers, Mapping):
+            unknown = [c for c in markers if c not in IK_LANDMARKS]
+            if unknown or not markers:
+                raise InvalidParameterError(f"IK landmarks {', '.join(unknown) or '(none)'} not "
+                                            f"usable; choose from {', '.join(IK_LANDMARKS)}")
+            markers = {c: {c: 1.0} for c in markers}
+        if not markers:
+            raise InvalidParameterError("no markers to fit")
+        codes = sorted({c for d in markers.values() for c in d}, key=LANDMARKS.index)
+        if not set(codes) - set(THORAX_LANDMARKS):
+            raise InvalidParameterError("no marker is on a moving segment")
+        weights = dict(weights or {})
+        for code, w in weights.items():
+            if code not in (*IK_LANDMARKS, *THORAX_LANDMARKS, *markers):
+                raise InvalidParameterError(f"weight for unknown marker {code!r}; known: "
+                                            + ", ".join(dict.fromkeys((*markers, *IK_LANDMARKS))))
+            if not (np.isfinite(w) and w >= 0):
+                raise InvalidParameterError(f"weight of {code} must be >= 0, got {w}")
+        if not (np.isfinite(prior_weight) and prior_weight >= 0):
+            raise InvalidParameterError(f"prior weight must be >= 0, got {prior_weight}")
+        for name in prescribed:
+            if name not in COORDINATES:
+                raise InvalidParameterError(f"unknown prescribed coordinate {name!r}; known: "
+                                            + ", ".join(COORDINATES))
+        self.skeleton = skeleton
+        self.markers = tuple(markers)
+        self.weights = np.array([float(weights.get(c, 1.0)) for c in self.markers])
+        self.prescribed = tuple(prescribed)
+        self.free = np.array([i for i, c in enumerate(COORDINATES) if c not in prescribed])
+        self._held = np.array([COORDINATES.index(c) for c in prescribed], dtype=int)
+        self.displacement_tolerance = displacement_tolerance
+        self.max_iterations = max_iterations
+        self.cost_tolerance = cost_tolerance
+        self.prior_weight = float(prior_weight)
+        self.lower = np.array([-np.inf if c.name in UNBOUNDED else c.range[0]
+                               for c in skeleton.model.coordinates])
+        self.upper = np.array([np.inf if c.name in UNBOUNDED else c.range[1]
+                               for c in skeleton.model.coordinates])
+        model = skeleton.pin_model
+        self._k = len(self.markers)
+        moving = [c for c in codes if c not in THORAX_LANDMARKS]
+        self._combination = np.array([[markers[m].get(c, 0.0) for c in moving]
+                                      for m in self.markers])  # (k, moving codes)
+        self._fixed = np.array([sum(w * skeleton.model.landmarks[c] for c, w in
+                                    markers[m].items() if c in THORAX_LANDMARKS) + np.zeros(3)
+                                for m in self.markers])  # thorax part, constant (k, 3)
+        self._frames = [model.getFrameId(f"landmark_{c}") for c in (*moving, "TS", "AI")]
+        self._ellipsoids = (skeleton.model.ribcage_ts, skeleton.model.ribcage_ai)
+        self._columns = np.array([model.joints[model.getJointId(c)].idx_v for c in COORDINATES])
+        self._w3 = np.repeat(self.weights, 3)
+
+    # -- evaluation -----------------------------------------------------------------------
+
+    def _kinematics(self, q: np.ndarray, jacobians: bool
+                    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """Model positions (k + 2, 3) of the markers (their landmark combinations), then TS
+        and AI; with ``jacobians`` also their Jacobians (3 (k + 2), 11) in COORDINATES order."""
+        model, data = self.skeleton.pin_model, self.skeleton.pin_data
+        if jacobians:
+            pin.computeJointJacobians(model, data, self.skeleton.to_pinocchio(q))
+            pin.updateFramePlacements(model, data)
+        else:
+            pin.framesForwardKinematics(model, data, self.skeleton.to_pinocchio(q))
+        points = np.array([data.oMf[f].translation for f in self._frames])
+        positions = np.vstack([self._combination @ points[:-2] + self._fixed, points[-2:]])
+        if not jacobians:
+            return positions, None
+        jac = np.stack([pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)[:3]
+                        for f in self._frames])[:, :, self._columns]  # (codes + 2, 3, 11)
+        combined = np.einsum("kc,cij->kij", self._combination, jac[:-2])
+        return positions, np.concatenate([combined, jac[-2:]]).reshape(-1, len(COORDINATES))
+
+    def _constraints(self, positions: np.ndarray, jac: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, np.ndarray | None]:
+        """Φ (2,) and, given the Jacobians, ∂Φ/∂q (2, 11) from the TS and AI rows of
+        ``_kinematics`` (SPEC §1, Eq 4.2)."""
+        values, rows = np.empty(2), np.empty((2, len(COORDINATES)))
+        for i, e in enumerate(self._ellipsoids):
+            point = positions[self._k + i]
+            scaled = (point - e.center) / e.semi_axes**2
+            values[i] = scaled @ (point - e.center) - 1.0
+            if jac is not None:
+                row = 3 * (self._k + i)
+                rows[i] = 2.0 * scaled @ jac[row:row + 3]
+        return values, (rows if jac is not None else None)
+
+    def _cost(self, positions: np.ndarray, targets: np.ndarray, q: np.ndarray,
+              prior: np.ndarray | None) -> float:
+        cost = float(self.weights @ np.sum((positions[:self._k] - targets) ** 2, axis=1))
+        if prior is not None:
+            cost += self.prior_weight * float(np.nansum((q - prior) ** 2))
+        return cost
+
+    def project(self, q: np.ndarray, where: str = "frame",
+                moving: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """q moved onto Φ = 0 by minimum-norm Newton steps in the ``moving`` coordinates
+        (default: the free ones) that are not at a bound, kept inside the bounds, and its
+        ``_kinematics`` positions; SolverError when Φ = 0 is out of reach."""
+        q = np.array(q, dtype=float)
+        moving = self.free if moving is None else moving
+        for _ in range(30):
+            positions, _ = self._kinematics(q, False)
+            phi, _ = self._constraints(positions)
+            if np.max(np.abs(phi)) < CONSTRAINT_TOLERANCE:
+                return q, positions
+            positions, jac = self._kinematics(q, True)
+            phi, rows = self._constraints(positions, jac)
+            inside = moving[(q[moving] > self.lower[moving]) & (q[moving] < self.upper[moving])]
+            q[inside] -= np.linalg.lstsq(rows[:, inside], phi, rcond=None)[0]
+            q[inside] = np.clip(q[inside], self.lower[inside], self.upper[inside])
+        raise SolverError(f"{where}: cannot put TS and AI back on the ribcage ellipsoids "
+                          f"(|Φ| = {np.max(np.abs(phi)):.3g})")
+
+    def cost(self, q: np.ndarray, targets: np.ndarray) -> float:
+        """Σ_j w_j |x_j(q) - m_j|² [m²] (Eq 4.6) for targets (k, 3)."""
+        return self._cost(self._kinematics(q, False)[0], targets, q, None)
+
+    # -- solving ----------------------------------------------------------------------------
+
+    def solve_frame(self, targets: np.ndarray, guess: np.ndarray, where: str = "frame",
+                    prior: np.ndarray | None = None) -> tuple[np.ndarray, int, bool]:
+        """The optimum q (11,) inside the bounds for targets (k, 3) [m] in the thorax frame,
+        from ``guess`` (whose prescribed coordinates are kept); the number of iterations; and
+        whether it converged (if not, q is the best feasible iterate). ``prior`` (11,) [rad],
+        NaN where none, adds prior_weight |q - prior|²."""
+        guess = np.array(guess, dtype=float)
+        guess[self.free] = np.clip(guess[self.free], self.lower[self.free],
+                                   self.upper[self.free])
+        try:
+            q, positions = self.project(guess, where)
+        except SolverError:  # a guess off the ribcage: start again from rest
+            rest = np.zeros(len(COORDINATES))
+            rest[self._held] = guess[self._held]
+            q, positions = self.project(rest, where)
+        cost = self._cost(positions, targets, q, prior)
+        prior_mask = np.zeros(len(COORDINATES)) if prior is None \
+            else self.prior_weight * np.isfinite(prior)
+        prior_target = np.zeros(len(COORDINATES)) if prior is None else np.nan_to_num(prior)
+        damping = 1e-9
+        rows = 3 * self._k
+        for iteration in range(1, self.max_iterations + 1):
+            positions, jac = self._kinematics(q, True)
+            phi, cjac = self._constraints(positions, jac)
+            a_all = jac[:rows] * self._w3[:, None]
+            gradient = a_all.T @ (positions[:self._k] - targets).ravel() \
+                + prior_mask * (q - prior_target)
+            blocked = ((q <= self.lower) & (gradient > 0)) | ((q >= self.upper) & (gradient < 0))
+            moving = self.free[~blocked[self.free]]
+            n = moving.size
+            a = jac[:rows, moving]
+            kkt = np.zeros((n + 2, n + 2))
+            kkt[:n, :n] = a.T @ (a * self._w3[:, None]) + np.diag(prior_mask[moving]) \
+                + damping * np.eye(n)
+            kkt[:n, n:], kkt[n:, :n] = cjac[:, moving].T, cjac[:, moving]
+            rhs = np.concatenate([-gradient[moving], -phi])
+            try:
+                step = np.linalg.solve(kkt, rhs)[:n]
+            except np.linalg.LinAlgError:  # e.g. the constraint rows lost rank at a bound
+                step = np.linalg.lstsq(kkt, rhs, rcond=None)[0][:n]
+            trial = q.copy()
+            trial[moving] = np.clip(q[moving] + step, self.lower[moving], self.upper[moving])
+            try:
+                trial, trial_positions = self.project(trial, where, moving)
+                trial_cost = self._cost(trial_positions, targets, trial, prior)
+            except SolverError:
+                trial_cost = np.inf
+            if trial_cost <= cost * (1 + 1e-14):  # equal up to rounding: keep the step
+                moved = a @ (trial - q)[moving]
+                stalled = cost - trial_cost <= self.cost_tolerance * cost
+                q, cost = trial, trial_cost
+                damping = max(damping / 10, 1e-12)
+                if np.max(np.abs(moved)) < self.displacement_tolerance or stalled:
+                    return q, iteration, True
+            else:
+                damping *= 10
+                if damping > 1e6 or np.max(np.abs(a @ step)) < self.displacement_tolerance:
+                    return q, iteration, True  # no descent left below the cost's resolution
+        return q, self.max_iterations, False
+
+    def solve(self, time: np.ndarray, targets: np.ndarray, *,
+              prescribed_values: np.ndarray | None = None, start: np.ndarray | None = None,
+              prior: np.ndarray | None = None,
+              progress: Callable[[int, int], None] | None = None) -> IKResult:
+        """Reconstruct every frame of targets (n, k, 3) [m, thorax frame], each frame
+        warm-started from the previous one (the first from ``start``, default rest);
+        ``prescribed_values`` (n, len(prescribed)) [rad], default 0; ``prior`` (n, 11) [rad],
+        NaN where none (see solve_frame). Every frame is solved; frames that did not converge
+        are marked in ``converged``."""
+        time = np.asarray(time, dtype=float)
+        targets = np.asarray(targets, dtype=float)
+        n = time.size
+        if targets.shape != (n, len(self.markers), 3):
+            raise InvalidParameterError(f"targets of shape {targets.shape}; expected "
+                                        f"({n}, {len(self.markers)}, 3) for "
+                                        f"{', '.join(self.markers)}")
+        if not np.all(np.isfinite(targets)):
+            frame, j = np.argwhere(~np.isfinite(targets).all(axis=2))[0]
+            raise InvalidParameterError(f"target {self.markers[j]} is missing at frame "
+                                        f"{frame}: fill the gaps first")
+        held = np.zeros((n, self._held.size)) if prescribed_values is None \
+            else np.asarray(prescribed_values, dtype=float).reshape(n, self._held.size)
+        q = np.zeros((n, len(COORDINATES)))
+        iterations = np.zeros(n, dtype=int)
+        converged = np.zeros(n, dtype=bool)
+        guess = np.zeros(len(COORDINATES)) if start is None else np.array(start, dtype=float)
+        for i in range(n):
+            guess[self._held] = held[i]
+            q[i], iterations[i], converged[i] = self.solve_frame(
+                targets[i], guess, f"frame {i} (t = {time[i]:.4g} s)",
+                None if prior is None else prior[i])
+            guess = q[i].copy()
+            if progress is not None:
+                progress(i + 1, n)
+        q[:, GH_INDICES] = gh_branch(q[:, GH_INDICES])
+        positions = [self._kinematics(qi, False)[0] for qi in q]
+        residuals = np.array([np.linalg.norm(p[:self._k] - t, axis=1)
+                              for p, t in zip(positions, targets)])
+        constraint = np.array([np.max(np.abs(self._constraints(p)[0])) for p in positions])
+        return IKResult(time, q, self.markers, residuals, iterations, constraint,
+                        self.prescribed, converged)
+
+    # -- sensitivity ------------------------------------------------------------------------
+
+    def sensitivity(self, q: np.ndarray, targets: np.ndarray, step: float = 1e-6) -> np.ndarray:
+        """dq*/dm (11, 3k) [rad/m] at the optimum q* for targets m (Eq 4.8–4.9): the free rows
+        of M⁻¹N with M = [[∇²L, ∇Φᵀ], [∇Φ, 0]], N = [-∂∇L/∂m; 0] = [2 AᵀW; 0]. ∇²L is the
+        central difference of the analytic ∇L = 2 AᵀW (x(q) - m) + ∇Φᵀ ν (ν from stationarity);
+        where M is singular (unidentifiable directions) the minimum-norm solution is used."""
+        n, rows = self.free.size, 3 * self._k
+
+        def gradient(qq: np.ndarray, nu: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+            positions, jac = self._kinematics(qq, True)
+            objective = 2.0 * (jac[:rows, self.free] * self._w3[:, None]).T \
+                @ (positions[:self._k] - targets).ravel()
+            cjac = self._constraints(positions, jac)[1][:, self.free]
+            if nu is None:
+                nu = -np.linalg.lstsq(cjac.T, objective, rcond=None)[0]
+            return objective + cjac.T @ nu, nu
+
+        _, nu = gradient(q, None)
+        hessian = np.empty((n, n))
+        for k, i in enumerate(self.free):
+            dq = np.zeros(len(COORDINATES))
+            dq[i] = step
+            hessian[:, k] = (gradient(q + dq, nu)[0] - gradient(q - dq, nu)[0]) / (2 * step)
+        hessian = (hessian + hessian.T) / 2
+        positions, jac = self._kinematics(q, True)
+        cjac = self._constraints(positions, jac)[1][:, self.free]
+        kkt = np.block([[hessian, cjac.T], [cjac, np.zeros((2, 2))]])
+        data = np.vstack([2.0 * (jac[:rows, self.free] * self._w3[:, None]).T,
+                          np.zeros((2, rows))])
+        out = np.zeros((len(COORDINATES), rows))
+        out[self.free] = np.linalg.lstsq(kkt, data, rcond=1e-10)[0][:n]
+        return out
+
+    def bands(self, result: IKResult, targets: np.ndarray, sigma: float) -> np.ndarray:
+        """±1σ coordinate bands (n, 11) [rad] for independent perturbations of every target
+        coordinate with standard deviation ``sigma`` [m] (first order, Eq 4.8)."""
+        if not (np.isfinite(sigma) and sigma > 0):
+            raise InvalidParameterError(f"sensitivity sigma must be positive, got {sigma} m")
+        return np.array([sigma * np.sqrt(np.sum(self.sensitivity(q, t) ** 2, axis=1))
+                         for q, t in zip(result.q, targets)])
+
+
+def gh_branch(angles: np.ndarray) -> np.ndarray:
+    """GH (plane, elevation, axial) trajectories (n, 3) [rad] on the branch with mostly
+    positive elevation: (p + π, -e, a + π) is the same humerus orientation, so a trajectory
+    solved on the negative side is turned over as a whole (frames stay continuous); plane and
+    axial unwrapped, centred in (-π, π]."""
+    plane, elevation, axial = np.array(angles, dtype=float).T
+    if np.median(elevation) < 0:
+        plane, elevation, axial = plane + np.pi, -elevation, axial + np.pi
+    plane, axial = (np.unwrap(x) for x in (plane, axial))
+    plane, axial = (x - 2 * np.pi * np.round(np.median(x) / (2 * np.pi)) for x in (plane, axial))
+    return np.column_stack([plane, elevation, axial])
+
+
+# -- marker preparation -----------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class ThoraxPose:
+    """Per frame x_thorax = rotation @ x_lab + translation: rotation (n, 3, 3), translation
+    (n, 3) [m]; residuals (n, k) [m] of the thorax markers ``markers`` after the fit."""
+
+    rotation: np.ndarray
+    translation: np.ndarray
+    markers: tuple[str, ...]
+    residuals: np.ndarray
+
+    def to_thorax(self, positions: np.ndarray) -> np.ndarray:
+        """Lab positions (n, m, 3) → thorax frame."""
+        return np.einsum("nij,nmj->nmi", self.rotation, positions) + self.translation[:, None]
+
+    def to_lab(self, positions: np.ndarray) -> np.ndarray:
+        """Thorax-frame positions (n, m, 3) → lab frame."""
+        return np.einsum("nji,nmj->nmi", self.rotation, positions - self.translation[:, None])
+
+
+def thorax_pose(markers: MarkerTrajectories, skeleton: Skeleton,
+                definitions: Mapping[str, Mapping[str, float]] | None = None) -> ThoraxPose:
+    """Least-squares rigid fit (Kabsch) of the measured thorax markers onto the model's, per
+    frame. Thorax markers: those whose ``definitions`` (default: marker names that are landmark
+    codes) use IJ, PX, C7, T8 only; at least three non-collinear ones are needed."""
+    definitions = marker_definitions(markers.names) if definitions is None else definitions
+    present = tuple(m for m, d in definitions.items()
+                    if m in markers.names and set(d) <= set(THORAX_LANDMARKS))
+    model = np.array([sum(w * skeleton.model.landmarks[c] for c, w in definitions[m].items())
+                      for m in present]).reshape(-1, 3)
+    if len(present) < 3 or np.linalg.svd(model - model.mean(axis=0), compute_uv=False)[1] \
+            < 0.01:  # the points span less than a centimetre across a line
+        raise InputFileError(f"the thorax pose needs at least 3 non-collinear thorax markers "
+                             f"({', '.join(THORAX_LANDMARKS)} or weighted combinations of "
+                             f"them); the markers have {', '.join(present) or 'none'}")
+    measured = markers.subset(present).positions
+    m_mean, p_mean = measured.mean(axis=1), model.mean(axis=0)
+    cov = np.einsum("nki,kj->nij", measured - m_mean[:, None], model - p_mean)
+    u, _, vt = np.linalg.svd(cov)
+    sign = np.sign(np.linalg.det(np.einsum("nij,njk->nik", u, vt)))
+    fix = np.broadcast_to(np.eye(3), u.shape).copy()
+    fix[:, 2, 2] = sign
+    rotation = np.einsum("nji,njk,nlk->nil", vt, fix, u)  # V diag(1, 1, d) Uᵀ
+    translation = p_mean - np.einsum("nij,nj->ni", rotation, m_mean)
+    fitted = np.einsum("nij,nkj->nki", rotation, measured) + translation[:, None]
+    return ThoraxPose(rotation, translation, present, np.linalg.norm(fitted - model, axis=2))
+
+
+def humerothoracic_elevation(landmarks: Mapping[str, np.ndarray], skeleton: Skeleton
+                             ) -> np.ndarray:
+    """Angle [rad] between the humerus long axis (HU→GH, HU the epicondyles' midpoint) and its
+    rest direction, thorax frame: the elevation the rhythm is indexed by. ``landmarks``: code ->
+    (n, 3) trajectories with GH, EM, EL (e.g. ``PreparedMarkers.landmarks``)."""
+    missing = [c for c in ("GH", "EM", "EL") if c not in landmarks]
+    if missing:
+        raise InputFileError(f"the humerothoracic elevation (for the rhythm) needs GH, EM, EL; "
+                             f"the markers do not give {', '.join(missing)}")
+    lm = skeleton.model.landmarks
+    rest = lm["GH"] - (lm["EM"] + lm["EL"]) / 2
+    axis = landmarks["GH"] - (landmarks["EM"] + landmarks["EL"]) / 2
+    cosine = axis @ rest / (np.linalg.norm(axis, axis=1) * np.linalg.norm(rest))
+    return np.arccos(np.clip(cosine, -1.0, 1.0))

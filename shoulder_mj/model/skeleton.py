@@ -1,0 +1,61 @@
+"""The rigid-body skeleton in Pinocchio: landmarks, scapulothoracic constraints and their
+Jacobians (SPEC §1, Eq 2.10 / 4.2), in the coordinate order of DESIGN.md."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from shoulder_mj.model.urdf import urdf_string
+from shoulder_mj.model.definition import ShoulderModel
+from shoulder_mj.names import COORDINATES
+
+
+class Skeleton:
+    """Pinocchio model built from the model's URDF; q is always in COORDINATES order [rad]."""
+
+    def __init__(self, model: ShoulderModel):
+        self.model = model
+        counts = model.string_counts(1)
+        self.pin_model = pin.buildModelFromXML(urdf_string(model, counts, tool_inertials=False))
+        self.pin_data = self.pin_model.createData()
+        self._index = np.array([self.pin_model.joints[self.pin_model.getJointId(n)].idx_q
+                                for n in COORDINATES])
+        self._frame = {code: self.pin_model.getFrameId(f"landmark_{code}")
+                       for code in model.landmarks}
+        self._ellipsoids = {"TS": model.ribcage_ts, "AI": model.ribcage_ai}
+
+    def to_pinocchio(self, q: np.ndarray) -> np.ndarray:
+        """Coordinates in DESIGN.md order -> Pinocchio's configuration vector."""
+        out = np.zeros(self.pin_model.nq)
+        out[self._index] = q
+        return out
+
+    def from_pinocchio(self, vector: np.ndarray) -> np.ndarray:
+        return np.asarray(vector)[self._index]
+
+    def landmark_positions(self, q: np.ndarray, codes=None) -> dict[str, np.ndarray]:
+        """Landmarks in the thorax frame [m] at posture q."""
+        pin.framesForwardKinematics(self.pin_model, self.pin_data, self.to_pinocchio(q))
+        codes = self._frame if codes is None else codes
+        return {c: self.pin_data.oMf[self._frame[c]].translation.copy() for c in codes}
+
+    def constraints(self, q: np.ndarray) -> np.ndarray:
+        """[Φ_TS, Φ_AI] (SPEC §1): zero when TS and AI lie on their ribcage ellipsoids."""
+        points = self.landmark_positions(q, ("TS", "AI"))
+        return np.array([self._ellipsoids[c].level(points[c]) for c in ("TS", "AI")])
+
+    def constraint_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """J = ∂Φ/∂q (2 × 11) analytically: 2 (p - c)ᵀ E · ∂p/∂q with Pinocchio frame Jacobians."""
+        qp = self.to_pinocchio(q)
+        pin.computeJointJacobians(self.pin_model, self.pin_data, qp)
+        pin.framesForwardKinematics(self.pin_model, self.pin_data, qp)
+        rows = []
+        for code in ("TS", "AI"):
+            e = self._ellipsoids[code]
+            p = self.pin_data.oMf[self._frame[code]].translation
+            jac = pin.getFrameJacobian(self.pin_model, self.pin_data, self._frame[code],
+                                       pin.LOCAL_WORLD_ALIGNED)[:3]
+            grad = 2.0 * (p - e.center) / e.semi_axes**2
+            rows.append(self.from_pinocchio(grad @ jac))
+        return np.array(rows)

@@ -1,0 +1,3 @@
+"""Whole jobs over the stages, as the API and the commands run them: an analysis of a
+motion (load sharing with its files, figures and pages), the parameter study, synthetic EMG. May
+import every earlier stage up to ``view``."""
