@@ -161,7 +161,9 @@ def headless_chromium(profile: Path) -> list[str]:
     display. Skips, with Chromium's own words, where none can start headless."""
     if CHROMIUM is None:
         pytest.skip("no Chromium (Debian: chromium-headless-shell or chromium) to open the page")
-    flags = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+    # no --disable-gpu: the full browser then never finishes a screenshot of the WebGL page
+    # (measured: killed after 150 s; 34 s without it on a loaded machine)
+    flags = [CHROMIUM, "--headless", "--no-sandbox", "--no-first-run",
              "--disable-background-networking", "--disable-component-update", "--disable-sync",
              f"--user-data-dir={profile}", "--use-angle=swiftshader",
              "--enable-unsafe-swiftshader", "--window-size=800,600"]
@@ -191,11 +193,11 @@ def test_page_in_headless_chromium_has_its_frames_and_is_not_blank(generic_model
     page.write_text(html.replace("</body>", probe, 1))
     flags = [*headless_chromium(tmp_path / "profile"), "--virtual-time-budget=10000"]
     dom = subprocess.run([*flags, "--dump-dom", str(page)], capture_output=True, text=True,
-                         timeout=120).stdout
+                         timeout=300).stdout
     state = json.loads(re.search(r"<title>(.*?)</title>", dom).group(1))
     assert state["frames"] == 9 and state["duration"] == pytest.approx(1.0, abs=1e-6)
     shot = tmp_path / "shot.png"
     subprocess.run([*flags, f"--screenshot={shot}", str(page)], capture_output=True,
-                   timeout=120, check=True)
+                   timeout=300, check=True)
     pixels = pyplot().imread(shot)[..., :3]
     assert pixels.std() > 0.05  # not one flat colour
