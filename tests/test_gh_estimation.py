@@ -1,23 +1,33 @@
 """GH, TS, AI estimation (SPEC §4, Eq 4.3–4.5): circle geometry against brute force, exact
-recovery without artefact, frame invariance, the shift bound, the predictive method by hand, and
-scenario 1 at a fixed seed (the measured bounds of benchmarks/README_kinematics.md)."""
+recovery without artefact, frame invariance, the shift bound, the predictive method by hand,
+scenario 1 at a fixed seed (the measured bounds of benchmarks/README_kinematics.md), the tracked
+scapula's GH (exact, then on a real trial against its GH marker) and the sphere fit."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
 from shoulder_mj.errors import InvalidParameterError
+from shoulder_mj.io.markers import (marker_definitions, read_marker_mapping, read_markers,
+                                    resolved_landmarks)
 from shoulder_mj.kinematics.gh_estimation import (SHIFT_BOUND, Circle, SubjectGeometry, estimate_gh,
-                                                  estimation_errors, predict_gh_rab,
-                                                  soft_tissue_artefact, scapula_frame,
+                                                  estimate_gh_tracked_scapula, estimation_errors,
+                                                  predict_gh_rab, scapula_frame,
+                                                  soft_tissue_artefact, sphere_fit,
                                                   sphere_intersection)
 from shoulder_mj.kinematics.motion import landmark_trajectories
+from shoulder_mj.kinematics.reconstruction import prepare_markers
 from shoulder_mj.kinematics.rhythm import preset_motion
+from shoulder_mj.kinematics.scaling import scale_to_markers
 from shoulder_mj.model.skeleton import Skeleton
 
 pytestmark = pytest.mark.filterwarnings("ignore::shoulder_mj.kinematics.motion.RangeWarning")
+DATA = Path(__file__).parent / "data"
+EXAMPLES = Path(__file__).parents[1] / "examples"
 CODES = ("IJ", "PX", "C7", "T8", "SC", "AC", "AA", "EM", "EL", "US", "RS", "GH", "TS", "AI")
 
 
@@ -182,3 +192,71 @@ def test_missing_samples_are_rejected(geometry):
     points[1, 0] = np.nan
     with pytest.raises(InvalidParameterError, match="NaN"):
         estimate_gh(points, points + 1, points + 2, points + 3, geometry)
+
+
+def test_tracked_scapula_gives_gh_exactly_and_in_any_frame(flexion, generic_model):
+    """Without artefact the scapula's point is GH and the humerus distances from the trial
+    are the model's: GH to 1e-9 m; a rigid motion of the markers moves GH with them."""
+    codes = ("AA", "TS", "AI", "EM", "EL")
+    gh = estimate_gh_tracked_scapula(*(flexion.marker(c) for c in codes), generic_model)
+    np.testing.assert_allclose(gh, flexion.marker("GH"), atol=1e-9)
+    rng = np.random.default_rng(4)
+    noisy = [flexion.marker(c)[::10] + rng.normal(0, 0.005, (31, 3)) for c in codes]
+    rotation = Rotation.from_rotvec([-0.6, 1.3, 0.2]).as_matrix()
+    base = estimate_gh_tracked_scapula(*noisy, generic_model)
+    moved = estimate_gh_tracked_scapula(*(p @ rotation.T - 1.5 for p in noisy), generic_model)
+    np.testing.assert_allclose(moved, base @ rotation.T - 1.5, atol=1e-9)
+    lm = generic_model.landmarks
+    given = estimate_gh_tracked_scapula(*noisy, generic_model, (0.2, 0.2))
+    for code in ("EM", "EL"):  # on the humerus circle at the distances given
+        np.testing.assert_allclose(np.linalg.norm(given - noisy[codes.index(code)], axis=1),
+                                   0.2, atol=1e-9)
+    assert np.linalg.norm(lm["GH"] - lm["EM"]) > 0.25  # so 0.2 m is not the model's
+    noisy[2][4, 1] = np.nan
+    with pytest.raises(InvalidParameterError, match="AA, TS, AI, EM, EL contain NaN"):
+        estimate_gh_tracked_scapula(*noisy, generic_model)
+
+
+def test_sphere_fit_finds_the_centre_of_markers_on_spheres():
+    rng = np.random.default_rng(6)
+    centre, radii = np.array([0.1, -0.3, 0.2]), np.array([0.25, 0.31])
+    directions = rng.normal(size=(40, 2, 3))
+    directions /= np.linalg.norm(directions, axis=2, keepdims=True)
+    fitted, fitted_radii = sphere_fit(centre + radii[:, None] * directions)
+    np.testing.assert_allclose(fitted, centre, atol=1e-12)
+    np.testing.assert_allclose(fitted_radii, radii, atol=1e-12)
+
+
+def test_artefact_at_one_frequency_repeats_with_its_period():
+    time = np.linspace(0, 3, 301)
+    artefact = soft_tissue_artefact(time, 4, np.random.default_rng(1), frequency=(2.0, 2.0))
+    np.testing.assert_allclose(artefact[50:], artefact[:-50], atol=1e-12)  # 0.5 s period
+
+
+def test_real_subject_gh_without_gu_within_15_mm(generic_model):
+    """tests/data/seth2019_FLX02_every5.trc (README there: Seth et al. 2019, CC BY 4.0): GH
+    from the tracked scapula and the epicondyles, the subject scaled without `gu`, against
+    `gu`: measured 8.4 mm RMS (8.4 on the full trial, benchmarks/real_subject_gh.py); the
+    model's humerus (scaled by the epicondyle width alone) instead: 25.2 mm. `ik` takes this
+    estimator for a missing GH when the scapula is tracked."""
+    markers = read_markers(DATA / "seth2019_FLX02_every5.trc")
+    mapping = read_marker_mapping(EXAMPLES / "marker_sets" / "thorax_fixed_midpoints.toml")
+    definitions = marker_definitions(markers.names, mapping)
+    without = {m: d for m, d in definitions.items() if m != "GH"}
+    subject = scale_to_markers(generic_model, markers.subset(tuple(without)), without).model
+    p = resolved_landmarks(markers, definitions)
+    tracked = [p[c] for c in ("AA", "TS", "AI", "EM", "EL")]
+    lm = subject.landmarks
+
+    def rms(gh: np.ndarray) -> float:
+        return float(np.sqrt(np.mean(np.sum((gh - p["GH"]) ** 2, axis=1))))
+
+    gh = estimate_gh_tracked_scapula(*tracked, subject)
+    assert rms(gh) < 0.011
+    model_humerus = tuple(np.linalg.norm(lm["GH"] - lm[c]) for c in ("EM", "EL"))
+    assert rms(estimate_gh_tracked_scapula(*tracked, subject, model_humerus)) > 0.02
+    # `ik`'s seam: GH not measured, no AC, TS and AI measured: the same estimate
+    prepared = prepare_markers(markers.subset(tuple(without)), Skeleton(subject),
+                               mapping=mapping, cutoff=None)
+    assert prepared.estimated == ("GH",) and prepared.estimate is None
+    np.testing.assert_allclose(prepared.lab.marker("GH"), gh, atol=1e-9)

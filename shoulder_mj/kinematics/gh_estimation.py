@@ -204,18 +204,59 @@ def predict_gh_rab(ac: np.ndarray, aa: np.ndarray, ij: np.ndarray, c7: np.ndarra
     return (ac + aa) / 2 - RAB_2002_OFFSET * shoulder_width * vertical
 
 
+def estimate_gh_tracked_scapula(aa: np.ndarray, ts: np.ndarray, ai: np.ndarray, em: np.ndarray,
+                                el: np.ndarray, model: ShoulderModel,
+                                humerus_distances: tuple[float, float] | None = None
+                                ) -> np.ndarray:
+    """GH (n, 3) [m] when the scapula is tracked (AA, TS, AI) and the humerus only by EM and EL
+    (n, 3), any common frame: Eq 4.3–4.5 with the scapula circle replaced by the scapula's
+    point (the model's GH in the frame on TS, AA, AI, ``scapula_frame``). GH is the point of
+    the humerus circle closest to that point; the circle's GH–EM and GH–EL distances [m] are
+    ``humerus_distances``, by default the trial's mean distances from EM and EL to the
+    scapula's point (the subject's humerus, which the model's scaling may not know)."""
+    aa, ts, ai, em, el = (np.atleast_2d(np.asarray(p, dtype=float)) for p in (aa, ts, ai, em, el))
+    if not aa.shape == ts.shape == ai.shape == em.shape == el.shape or aa.shape[1] != 3:
+        raise InvalidParameterError(f"AA, TS, AI, EM, EL must be (n_frames, 3) arrays of equal "
+                                    f"shape, got {aa.shape}, {ts.shape}, {ai.shape}, {em.shape}, "
+                                    f"{el.shape}")
+    if not np.all(np.isfinite(np.stack([aa, ts, ai, em, el]))):
+        raise InvalidParameterError("AA, TS, AI, EM, EL contain NaN: fill the marker gaps first")
+    lm = model.landmarks
+    in_scapula = scapula_frame(lm["TS"], lm["AA"], lm["AI"]).T @ (lm["GH"] - lm["TS"])
+    on_scapula = ts + scapula_frame(ts, aa, ai) @ in_scapula
+    if humerus_distances is None:
+        humerus_distances = tuple(float(np.mean(np.linalg.norm(p - on_scapula, axis=1)))
+                                  for p in (em, el))
+    humerus = sphere_intersection(em, el, *humerus_distances)
+    return humerus.closest(on_scapula[:, None])[1][:, 0]
+
+
+def sphere_fit(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Functional centre: the one point (3,) [m] about which every marker of ``points``
+    (n, k, 3) moves on a sphere, and the radii (k,) [m]; algebraic least squares
+    (|p|² = 2 p·c + r² − |c|², linear in c and r² − |c|² per marker)."""
+    points = np.asarray(points, dtype=float)
+    n, k, _ = points.shape
+    rows = np.zeros((n * k, 3 + k))
+    rows[:, :3] = 2 * points.reshape(-1, 3)
+    rows[np.arange(n * k), 3 + np.tile(np.arange(k), n)] = 1.0
+    solution, *_ = np.linalg.lstsq(rows, np.sum(points**2, axis=2).ravel(), rcond=None)
+    centre = solution[:3]
+    return centre, np.sqrt(np.maximum(solution[3:] + centre @ centre, 0.0))
+
+
 def soft_tissue_artefact(time: np.ndarray, n_markers: int, rng: np.random.Generator, *,
                          amplitude: tuple[float, float] = (0.01, 0.03),
-                         max_frequency: float = 4.0) -> np.ndarray:
+                         frequency: tuple[float, float] = (0.0, 4.0)) -> np.ndarray:
     """Scenario 1's artefact (SPEC §4): a·sin(2π f t + φ) per marker and axis, (n, n_markers, 3)
-    [m], with a uniform in ``amplitude`` [m], the frequency f uniform in (0, ``max_frequency``)
-    [Hz] (ω = 2π f < 2π · 4 rad/s) and φ uniform in [0, 2π)."""
+    [m], with a uniform in ``amplitude`` [m], f uniform in ``frequency`` [Hz] (the thesis's
+    "ω < 4 Hz": (0, 4); equal bounds give one frequency) and φ uniform in [0, 2π)."""
     shape = (n_markers, 3)
     a = rng.uniform(*amplitude, shape)
-    frequency = rng.uniform(0.0, max_frequency, shape)
+    f = rng.uniform(*frequency, shape)
     phase = rng.uniform(0.0, 2 * np.pi, shape)
     t = np.asarray(time, dtype=float)[:, None, None]
-    return a * np.sin(2 * np.pi * frequency * t + phase)
+    return a * np.sin(2 * np.pi * f * t + phase)
 
 
 def estimation_errors(truth: np.ndarray, estimate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

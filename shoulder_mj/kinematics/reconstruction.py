@@ -18,7 +18,8 @@ from shoulder_mj.errors import InputFileError, InvalidParameterError
 from shoulder_mj.io.markers import (MarkerMapping, MarkerTrajectories, lowpass_markers,
                                     marker_definitions, resolved_landmarks)
 from shoulder_mj.kinematics.gh_centre import TrialGHEstimate, estimate_missing_gh
-from shoulder_mj.kinematics.gh_estimation import GHEstimate, SubjectGeometry, scapula_landmarks
+from shoulder_mj.kinematics.gh_estimation import (GHEstimate, SubjectGeometry,
+                                                  estimate_gh_tracked_scapula, scapula_landmarks)
 from shoulder_mj.kinematics.motion import INDEPENDENT
 from shoulder_mj.kinematics.multisegment_ik import (BOUND_TOLERANCE, DEFAULT_PRESCRIBED,
                                                     ESTIMATED_LANDMARKS, MARKER_RESIDUAL_WARNING,
@@ -40,11 +41,13 @@ def estimated_landmarks(thorax: MarkerTrajectories, landmarks: Mapping[str, np.n
     """Whichever of GH, TS, AI no marker measures, from the ``landmarks`` the markers
     determine (thorax frame, on the time base of ``thorax``): GH by ``estimator``
     (``gh_centre.estimate_missing_gh``, gh_centre.GH_ESTIMATORS; "trial-model" needs AC, AA,
-    EM, EL, US, RS, with AC, AA, EM, EL only "per-frame" is used), then TS and AI from AC, AA,
-    GH (``scapula_landmarks``). A measured GH, TS or AI is used as it is; GH is then also
-    estimated, only to compare. What the markers cannot give is left out. Returns the added
-    landmarks, GH estimated without any GH marker (n, 3) [m] (None when not estimated) and the
-    estimator's result. This is the one call into the GH estimators."""
+    EM, EL, US, RS, with AC, AA, EM, EL only "per-frame" is used; without AC but with TS and AI
+    measured, any estimator is ``estimate_gh_tracked_scapula`` of AA, TS, AI, EM, EL), then TS
+    and AI from AC, AA, GH (``scapula_landmarks``). A measured GH, TS or AI is used as it is;
+    GH is then also estimated, only to compare. What the markers cannot give is left out.
+    Returns the added landmarks, GH estimated without any GH marker (n, 3) [m] (None when not
+    estimated) and the estimator's result (None for the tracked scapula). This is the one call
+    into the GH estimators."""
     added: dict[str, np.ndarray] = {}
     gh_estimate = estimate = None
     if estimator is None and "GH" not in measured:
@@ -65,6 +68,10 @@ def estimated_landmarks(thorax: MarkerTrajectories, landmarks: Mapping[str, np.n
         gh_estimate, estimate = estimate_missing_gh(
             replace(coded, positions=pose.to_lab(coded.positions)), coded, pose, skeleton,
             estimator)
+    elif estimator is not None and {"TS", "AI"} <= measured \
+            and {"AA", "EM", "EL"} <= landmarks.keys():
+        gh_estimate = estimate_gh_tracked_scapula(
+            *(landmarks[c] for c in ("AA", "TS", "AI", "EM", "EL")), skeleton.model)
     gh = landmarks.get("GH") if "GH" in measured else gh_estimate
     if "GH" not in measured and gh is not None:
         added["GH"] = gh
