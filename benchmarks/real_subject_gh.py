@@ -27,12 +27,12 @@ from pathlib import Path
 import numpy as np
 
 from shoulder_mj.errors import InputFileError
-from shoulder_mj.kinematics.gh_estimation import (estimate_gh_tracked_scapula, scapula_frame,
-                                                  sphere_fit)
 from shoulder_mj.io.markers import (MarkerMapping, marker_definitions, read_markers,
                                     resolved_landmarks)
-from shoulder_mj.model.definition import load_model
+from shoulder_mj.kinematics.gh_estimation import (estimate_gh_tracked_scapula, scapula_frame,
+                                                  sphere_fit)
 from shoulder_mj.kinematics.scaling import scale_to_markers
+from shoulder_mj.model.definition import load_model
 
 SETH_2019 = MarkerMapping(
     labels={"ij": "IJ", "aa": "AA", "ts": "TS", "ai": "AI", "gu": "GH", "EpL": "EL"},

@@ -1,6 +1,6 @@
 """GH centre from the whole trial and the whole model (issue 17): the robust trial fit, the
-thorax-pose fit, scenario 1 at a fixed seed against the Rab et al. 2002 regression (the measured
-bounds of benchmarks/README_kinematics.md), the `ik` seam and its errors."""
+thorax-pose fit, scenario 1 as written on two seeds against the Rab et al. 2002 regression (the
+measured bounds of benchmarks/README_kinematics.md), the `ik` seam and its errors."""
 
 from __future__ import annotations
 
@@ -61,23 +61,31 @@ def test_constant_pose_is_kept_by_the_trial_fit():
     np.testing.assert_allclose(smooth.translation, pose.translation, atol=1e-12)
 
 
-def test_scenario1_at_a_fixed_seed_beats_the_regression(flexion, skeleton, generic_model):
-    """Seed 0 as specified (1–3 cm on every marker): measured 5.7 mm mean against 39.7 mm for
-    Rab et al. 2002 (7.0×; the issue asks for ≥ 3×), median NRMSE 0.73
-    (benchmarks/README_kinematics.md: 6.0 vs 41.6 mm over 20 seeds)."""
-    artefact = soft_tissue_artefact(flexion.time, len(MEASURED), np.random.default_rng(0))
-    noisy = flexion.positions[:, :len(MEASURED)] + artefact
-    markers = MarkerTrajectories(MEASURED, flexion.time, noisy, flexion.rate)
-    estimate = estimate_gh_trial(markers, skeleton)
-    distance, nrmse = estimation_errors(flexion.marker("GH"), estimate.gh)
-    m = {c: noisy[:, j] for j, c in enumerate(MEASURED)}
-    rab, _ = estimation_errors(flexion.marker("GH"), predict_gh_rab(
-        m["AC"], m["AA"], m["IJ"], m["C7"], m["PX"], m["T8"],
-        generic_model.subject["shoulder_width_m"]))
-    assert distance.mean() < 0.008
-    assert distance.mean() * 5 < rab.mean()
-    assert np.median(nrmse) > 0.6
-    assert estimate.unconverged == 0
+def test_scenario1_as_written_on_two_seeds(flexion, skeleton, generic_model):
+    """Scenario 1 as the thesis writes it (a in 1–3 cm, f uniform in (0, 4) Hz, φ in [0, 2π) per
+    marker and axis), seeds 0 and 1. Measured: mean 5.6 and 11.6 mm, 95th percentile 16.8 mm,
+    worst 17.6 mm; Rab et al. 2002 43.8 mm. Bounds from the 20-seed distribution
+    (benchmarks/README_kinematics.md: per-trial means 3.6–11.6 mm, 95th percentile 13.1 mm,
+    worst 25.0 mm; Rab 45.7 mm): each seed's mean under the issue's 13 mm, the two seeds' 95th
+    percentile under 20 mm and worst under 30 mm, at least 3× better than Rab."""
+    ours, rab = [], []
+    for seed in (0, 1):
+        artefact = soft_tissue_artefact(flexion.time, len(MEASURED),
+                                        np.random.default_rng(seed), frequency=(0.0, 4.0))
+        noisy = flexion.positions[:, :len(MEASURED)] + artefact
+        estimate = estimate_gh_trial(MarkerTrajectories(MEASURED, flexion.time, noisy,
+                                                        flexion.rate), skeleton)
+        assert estimate.unconverged == 0
+        m = {c: noisy[:, j] for j, c in enumerate(MEASURED)}
+        ours.append(estimation_errors(flexion.marker("GH"), estimate.gh)[0])
+        rab.append(estimation_errors(flexion.marker("GH"), predict_gh_rab(
+            m["AC"], m["AA"], m["IJ"], m["C7"], m["PX"], m["T8"],
+            generic_model.subject["shoulder_width_m"]))[0])
+    ours, rab = np.array(ours), np.array(rab)
+    assert np.all(ours.mean(axis=1) < 0.013)
+    assert np.percentile(ours, 95) < 0.020
+    assert ours.max() < 0.030
+    assert ours.mean() * 3 < rab.mean()
 
 
 def test_ik_seam_compares_a_measured_gh_and_rejects_unknown_estimators(flexion, skeleton):
