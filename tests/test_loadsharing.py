@@ -83,7 +83,8 @@ def test_equilibrium_holds_at_every_frame(sls, sharing, mechanics):
                    + mechanics.constraint_jacobian[i].T @ sls.multipliers[i]
                    + sharing.stop_directions @ sls.stop_reactions[i])
         assert np.abs(applied - tau).max() <= 1e-6 * max(np.abs(tau).max(), 1.0)
-    assert np.all(sls.forces >= 0.0) and np.all(sls.forces <= sharing.max_force)
+    assert np.all(sls.forces >= 0.0)
+    assert np.all(sls.forces <= sharing.max_force * mechanics.strength * (1 + 1e-12))
     assert np.all(sls.multipliers >= 0.0) and np.all(sls.stop_reactions >= 0.0)
 
 
@@ -301,7 +302,7 @@ def test_cone_facets_respected_and_needed(sls, sharing, generic_model, paths, mo
     # free one's. (Its JRF need not be higher: at 0° the cone's muscles give 207.6 N against
     # the free 210.6 N since the rest posture of issue 11; the JRF is not the objective.)
     def objective(result):
-        return (np.sum((result.forces / sharing.pcsa) ** 2, axis=1)
+        return (np.sum((result.forces / (sharing.pcsa * mechanics.strength)) ** 2, axis=1)
                 + MULTIPLIER_WEIGHT * np.sum(result.multipliers ** 2, axis=1)
                 + MULTIPLIER_WEIGHT * np.sum(result.stop_reactions ** 2, axis=1))
     assert np.all(objective(sls) >= objective(free) * (1 - 1e-9))

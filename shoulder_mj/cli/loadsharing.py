@@ -30,6 +30,7 @@ def cmd_analyze(args) -> None:
                        emg=None if args.emg is None else Path(args.emg), epsilon=args.epsilon,
                        per_frame_epsilon=args.per_frame_epsilon,
                        stability=not args.no_stability, reserves=args.reserves,
+                       strength=args.strength,
                        strings=args.strings, progress=progress_bar(f"analyze {args.method}"))
     summary, result = analysis.summary, analysis.result
     title = f"{summary['method']} on {Path(args.motion).name}, {args.load_kg:g} kg in the hand"
@@ -49,6 +50,8 @@ def cmd_analyze(args) -> None:
 
 def register(subparsers) -> None:
     """Add `analyze` to the `shoulder-mj` sub-commands."""
+    from shoulder_mj.dynamics.loadsharing import STRENGTHS
+
     p = subparsers.add_parser("analyze", help="muscle forces (SLS, or EALS with excitations), GH "
                               "joint reaction and stability along a motion")
     p.add_argument("--motion", required=True,
@@ -69,6 +72,9 @@ def register(subparsers) -> None:
     p.add_argument("--per-frame-epsilon", action="store_true",
                    help="the smallest feasible epsilon of each frame instead of the motion's")
     p.add_argument("--no-stability", action="store_true", help="no GH stability cone")
+    p.add_argument("--strength", choices=STRENGTHS, default=STRENGTHS[0],
+                   help="the strings' strength: force-length (default: K PCSA f_L cos α at the "
+                        "string's length) or constant (K PCSA, Eq 2.12 as the thesis prints it)")
     p.add_argument("--reserves", action="store_true",
                    help="reserve torques (one per coordinate, costly) so every frame solves")
     p.add_argument("--project", action="store_true",

@@ -4,15 +4,25 @@ per frame of a motion, solved with ProxSuite, the GH joint reaction and its stab
 Per frame i, with x = [f (strings) [N]; λ_TS; λ_AI [N m]; s (stop reactions) [N m];
 r (optional reserves) [N m]]:
 
-    minimise   Σ_k (f_k / PCSA_k)²  +  w_λ (λ_TS² + λ_AI² + Σ s²)  +  w_r Σ_j r_j²
+    minimise   Σ_k (f_k / (PCSA_k s_k))²  +  w_λ (λ_TS² + λ_AI² + Σ s²)  +  w_r Σ_j r_j²
     subject to τ_ID = W f + J_TSᵀ λ_TS + J_AIᵀ λ_AI + D s + r      (11 equations)
-               0 ≤ f_k ≤ K PCSA_k      (EALS: (1 - ε) F_T,k ≤ f_k ≤ (1 + ε) F_T,k, k with EMG)
+               0 ≤ f_k ≤ K PCSA_k s_k  (EALS: (1 - ε) F_T,k ≤ f_k ≤ (1 + ε) F_T,k, k with EMG)
                λ ≥ 0                   (the thorax can only push the scapula outward)
                s ≥ 0                   (D's columns are zero for stops the posture is off)
                N_j · (-JRF(x)) ≥ 0     (GH stability: the JRF inside the glenoid cone)
 
-PCSA_k [cm²] is the string's share of its group's PCSA, so the cost is the sum of squared muscle
-stresses in (N/cm²)². The multiplier weight w_λ = 1e-6 (N/cm²)² / (N m)² only makes the Hessian
+PCSA_k [cm²] is the string's share of its group's PCSA. s_k is the string's strength at its
+length (`strength="force-length"`, the default): s_k = f_L(l̃_M) cos α of the Hill model (SPEC §5,
+Eq 5.2-5.3, De Groote et al. 2016) with the tendon at its slack length, l̃_M cos α = (l_MT - l_TS)
+/ l_MO and l̃_M sin α = sin α_O, so K PCSA_k s_k is the most the fully active fibres pull along
+the tendon at this posture and the cost is the sum of squared activations (Σ a², the criterion
+of OpenSim's Static Optimization with muscle physiology, Anderson & Pandy 2001, J Biomech 34:153,
+as Seth et al. 2019 use it on the TSM). `strength="constant"` (s_k = 1) is Eq 2.12 as the thesis
+prints it, the sum of squared stresses with f_max = K PCSA at every length: measured in
+benchmarks/README_loadsharing.md (issue 25), it lets the acromial deltoid carry the arm at
+lengths where its fibres cannot and puts the unloaded GH reaction at 34 % BW, below every
+in-vivo-validated model. s_k ≥ MIN_STRENGTH keeps the Hessian bounded. The fibres' passive force
+is not added. The multiplier weight w_λ = 1e-6 (N/cm²)² / (N m)² only makes the Hessian
 positive definite: a λ of 10 N m costs as much as a stress of 0.01 N/cm². Reserves (one torque
 per coordinate, off by default) cost w_r = 1e4 (N/cm²)² / (N m)²: 1 N m of reserve costs as much
 as one string at 100 N/cm², three times the specific tension K, so muscles carry all they can.
@@ -52,7 +62,7 @@ from shoulder_mj.dynamics.joint_reaction import (ArmStringForces, StabilityCone,
                                                  glenoid_intersection)
 from shoulder_mj.model.definition import ShoulderModel
 from shoulder_mj.model.muscle_paths import MusclePaths
-from shoulder_mj.dynamics.musculotendon import HillMuscle
+from shoulder_mj.dynamics.musculotendon import HillMuscle, active_force_length
 from shoulder_mj.names import COORDINATES
 from shoulder_mj.model.passive import resting_stops, stop_directions
 from shoulder_mj.io.figures import pyplot, save_figure
@@ -63,6 +73,8 @@ MULTIPLIER_WEIGHT = 1e-6  # w_λ [(N/cm²)² / (N m)²]
 RESERVE_WEIGHT = 1e4  # w_r [(N/cm²)² / (N m)²]
 EQUILIBRIUM_TOLERANCE = 1e-6  # relative: ‖τ_ID - [W Jᵀ I] x‖∞ / max(‖τ_ID‖∞, 1 N m)
 EPSILON_MAX = 5.0  # largest EALS ε considered
+STRENGTHS = ("force-length", "constant")  # s_k of the module docstring
+MIN_STRENGTH = 0.05  # floor of s_k: f_L falls below it only under l̃_M ≈ 0.45 or above 1.8
 EPSILON_MARGIN = 1e-3  # added to the LP's smallest ε: ProxSuite stalls on a one-point feasible set
 MAX_ITERATIONS = 100  # ProxSuite outer (and inner) iterations per QP; feasible frames take < 40
 ACTIVE_SET_UPDATES = 4  # trials from the previous frame's active set before ProxSuite
@@ -92,13 +104,15 @@ class TendonForces:
 class MotionMechanics:
     """What the load-sharing QPs need at every frame: inverse dynamics, moment arms W (n, 11,
     n_strings) [m], constraint Jacobians (n, 2, 11) [1/rad], the net force of each string per
-    newton of tension on the arm (n, n_strings, 3) and the glenoid axes (n, 3, 3), thorax frame."""
+    newton of tension on the arm (n, n_strings, 3), the glenoid axes (n, 3, 3), thorax frame, and
+    the strings' strength s_k (n, n_strings) (module docstring)."""
 
     dynamics: InverseDynamicsResult
     moment_arms: np.ndarray
     constraint_jacobian: np.ndarray
     arm_force_per_tension: np.ndarray
     glenoid_axes: np.ndarray
+    strength: np.ndarray
 
     @property
     def frames(self) -> int:
@@ -268,7 +282,8 @@ class QPSolver:
                     u=p.cone_upper, l_box=p.lower, u_box=p.upper)
         if self.started:
             settings = self.qp.settings
-            self.qp.update(**data, mu_eq=settings.default_mu_eq, mu_in=settings.default_mu_in)
+            self.qp.update(H=np.diag(p.hessian), **data, mu_eq=settings.default_mu_eq,
+                           mu_in=settings.default_mu_in)
         else:
             self.qp.init(np.diag(p.hessian), np.zeros(p.hessian.size), **data)
         self.qp.solve()
@@ -437,7 +452,7 @@ class LoadSharing:
                  stability: bool = True, cone_facets: int = 16, reserves: bool = False,
                  reserve_weight: float = RESERVE_WEIGHT,
                  multiplier_weight: float = MULTIPLIER_WEIGHT,
-                 active_set_updates: int = ACTIVE_SET_UPDATES):
+                 active_set_updates: int = ACTIVE_SET_UPDATES, strength: str = "force-length"):
         for name, weight in (("reserve_weight", reserve_weight),
                              ("multiplier_weight", multiplier_weight)):
             if not (np.isfinite(weight) and weight > 0):
@@ -446,6 +461,9 @@ class LoadSharing:
                 or active_set_updates < 0:
             raise InvalidParameterError(f"active_set_updates must be an integer ≥ 0, got "
                                         f"{active_set_updates!r}")
+        if strength not in STRENGTHS:
+            raise InvalidParameterError(f"strength must be one of {', '.join(STRENGTHS)}, got "
+                                        f"{strength!r}")
         paths.lengths(np.zeros(len(COORDINATES)))  # the MJCF must be this model's export
         for code in ("GH", "TS", "RS"):
             site = paths.mj_data.site_xpos[paths.mj_model.site(f"landmark_{code}").id]
@@ -468,6 +486,11 @@ class LoadSharing:
                                  f"{', '.join(unknown)}; the model has {', '.join(model.muscles)}")
         self.pcsa = np.array([model.muscles[g].pcsa_cm2 / groups.count(g) for g in groups])
         self.max_force = model.specific_tension * self.pcsa  # K · PCSA [N]
+        self.strength = strength
+        muscles = [model.muscles[g] for g in groups]
+        self._optimal = np.array([m.optimal_fiber_length for m in muscles])
+        self._slack = np.array([m.tendon_slack_length for m in muscles])
+        self._sin_pennation = np.sin([m.pennation_at_optimal for m in muscles])
         self.stop_directions = stop_directions(model.joint_stops)
         stops = self.stop_directions.shape[1]
         extra = [multiplier_weight] * (2 + stops) + [reserve_weight] * (len(COORDINATES) * reserves)
@@ -483,23 +506,40 @@ class LoadSharing:
         arms = np.empty((n, len(COORDINATES), strings))
         jacobians = np.empty((n, 2, len(COORDINATES)))
         per_tension = np.empty((n, strings, 3))
+        lengths = np.empty((n, strings))
         for i, posture in enumerate(dynamics.q):
             arms[i] = self.paths.moment_arms(posture)  # leaves the path points in mj_data
             per_tension[i] = self.arm_forces(self.paths.mj_data).force
+            lengths[i] = self.paths.mj_data.ten_length[self.paths.string_tendons]
             jacobians[i] = self.skeleton.constraint_jacobian(posture)
         return MotionMechanics(dynamics, arms, jacobians, per_tension,
-                               glenoid_axes(self.model, dynamics.scapula_rotation))
+                               glenoid_axes(self.model, dynamics.scapula_rotation),
+                               self.string_strength(lengths))
+
+    def string_strength(self, lengths: np.ndarray) -> np.ndarray:
+        """s_k (module docstring) of the strings at musculotendon lengths l_MT (..., n_strings)
+        [m]: f_L(l̃_M) cos α with a tendon at slack length (Eq 5.2-5.3), at least MIN_STRENGTH;
+        1 with strength="constant"."""
+        if self.strength == "constant":
+            return np.ones_like(lengths)
+        depth = np.maximum(lengths - self._slack, 0.0) / self._optimal  # l̃_M cos α
+        fiber = np.sqrt(depth**2 + self._sin_pennation**2)  # l̃_M
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cosine = np.where(fiber > 0.0, depth / fiber, 0.0)
+        return np.maximum(active_force_length(fiber) * cosine, MIN_STRENGTH)
 
     def frame_qp(self, mech: MotionMechanics, i: int, lower: np.ndarray | None = None,
                  upper: np.ndarray | None = None, reserves: bool = True) -> FrameQP:
         """Frame i's QP; lower/upper: string force bounds [N] (default 0 and K · PCSA);
         reserves False holds the reserve torques (if any) at 0."""
         strings = len(self.string_names)
+        strength = mech.strength[i]
         resting = resting_stops(self.model.joint_stops, mech.dynamics.q[i])
         columns = [mech.moment_arms[i], mech.constraint_jacobian[i].T,
                    self.stop_directions * resting]  # a stop off its posture acts on nothing
         bounds_low = [np.zeros(strings) if lower is None else lower, np.zeros(2 + resting.size)]
-        bounds_up = [self.max_force if upper is None else upper, np.full(2 + resting.size, np.inf)]
+        bounds_up = [self.max_force * strength if upper is None else upper,
+                     np.full(2 + resting.size, np.inf)]
         if self.reserves:
             columns.append(np.eye(len(COORDINATES)))
             limit = np.inf if reserves else 0.0
@@ -514,7 +554,9 @@ class LoadSharing:
         else:  # normals · (-JRF) ≥ 0, normals in thorax components
             normals = self.cone.normals @ mech.glenoid_axes[i].T
             cone, cone_upper = normals @ jrf_matrix, -normals @ jrf_offset
-        return FrameQP(self.hessian, equality, mech.dynamics.torques[i], cone, cone_upper,
+        hessian = self.hessian.copy()
+        hessian[:strings] = (self.pcsa * strength) ** -2.0
+        return FrameQP(hessian, equality, mech.dynamics.torques[i], cone, cone_upper,
                        np.concatenate(bounds_low), np.concatenate(bounds_up), jrf_matrix,
                        jrf_offset)
 
@@ -571,11 +613,11 @@ class LoadSharing:
         return np.array([self.string_names.index(s) for s in tendon_forces.strings],
                         dtype=int), forces
 
-    def _string_bounds(self, columns: np.ndarray, forces: np.ndarray, epsilon: float
-                       ) -> tuple[np.ndarray, np.ndarray]:
+    def _string_bounds(self, columns: np.ndarray, forces: np.ndarray, epsilon: float,
+                       strength: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Eq 6.6 bounds of one frame: (1 ∓ ε) F_T for EMG strings (the lower one at least 0),
-        0 and K · PCSA for the others."""
-        lower, upper = np.zeros(len(self.string_names)), self.max_force.copy()
+        0 and K · PCSA · s_k for the others."""
+        lower, upper = np.zeros(len(self.string_names)), self.max_force * strength
         lower[columns] = np.maximum(0.0, (1.0 - epsilon) * forces)
         upper[columns] = (1.0 + epsilon) * forces
         return lower, upper
@@ -625,7 +667,8 @@ class LoadSharing:
             if not per_frame:
                 frame_epsilon[:] = np.nanmax(frame_epsilon, initial=0.0)
             frame_epsilon = np.nan_to_num(frame_epsilon, nan=EPSILON_MAX)
-        bounds = [self._string_bounds(columns, forces[i], frame_epsilon[i]) for i in range(n)]
+        bounds = [self._string_bounds(columns, forces[i], frame_epsilon[i], mech.strength[i])
+                  for i in range(n)]
         reported = frame_epsilon if per_frame and epsilon is None else float(frame_epsilon[0])
         return self._solve_motion("EALS", mech, bounds, reported, strict, progress, start)
 
@@ -687,7 +730,8 @@ class LoadSharing:
         strings = len(self.string_names)
         df, djrf = np.full((mech.frames, strings), np.nan), np.full((mech.frames, 3), np.nan)
         for i in np.flatnonzero(np.array(result.status) == "solved"):
-            p = self.frame_qp(mech, i, *self._string_bounds(columns, forces[i], epsilon[i]))
+            p = self.frame_qp(mech, i, *self._string_bounds(columns, forces[i], epsilon[i],
+                                                            mech.strength[i]))
             x = np.concatenate([result.forces[i], result.multipliers[i],
                                 result.stop_reactions[i],
                                 result.reserves[i] if self.reserves else []])

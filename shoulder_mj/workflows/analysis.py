@@ -154,7 +154,7 @@ def analyze(model: ShoulderModel | Scaling, motion: Motion, *, method: str = "sl
             load_kg: float = 0.0, emg: str | Path | Storage | None = None,
             epsilon: float | None = None, per_frame_epsilon: bool = False,
             stability: bool = True, reserves: bool = False,
-            strings: dict[str, int] | int | None = None,
+            strings: dict[str, int] | int | None = None, strength: str = "force-length",
             progress: Callable[[int, int], None] | None = None) -> Analysis:
     """Muscle forces, GH joint reaction and stability along `motion` (SPEC §2).
 
@@ -163,9 +163,10 @@ def analyze(model: ShoulderModel | Scaling, motion: Motion, *, method: str = "sl
     group and optional `<group>_std` columns (σ over trials); load_kg [kg] held in the hand;
     epsilon: EALS ε (None: the smallest feasible, per frame with per_frame_epsilon); stability:
     the GH cone; reserves: a reserve torque per coordinate; strings per muscle group (None:
-    the data file's); progress(done, total) after each frame. Frames without a solution are NaN
-    rows named in `Analysis.failures` (nothing is raised for them; `Analysis.save` refuses to
-    write them)."""
+    the data file's); strength: the strings' strength at their length or constant (Eq 2.12 as
+    printed; dynamics/loadsharing.py); progress(done, total) after each frame. Frames without
+    a solution are NaN rows named in `Analysis.failures` (nothing is raised for them;
+    `Analysis.save` refuses to write them)."""
     if method not in METHODS:
         raise InvalidParameterError(f"unknown method {method!r}; choose sls or eals")
     if (method == "eals") != (emg is not None):
@@ -177,7 +178,7 @@ def analyze(model: ShoulderModel | Scaling, motion: Motion, *, method: str = "sl
     skeleton = Skeleton(model)
     paths = muscle_paths(model, strings)
     sharing = LoadSharing(model, paths, skeleton, hand_load_kg=load_kg, stability=stability,
-                          reserves=reserves)
+                          reserves=reserves, strength=strength)
     arrays = (motion.time, motion.q, motion.qdot, motion.qddot)
     if emg is None:
         return Analysis(model, strings, sharing.sls(*arrays, strict=False, progress=progress),
