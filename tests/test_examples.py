@@ -20,7 +20,9 @@ SMALL = {  # script: (arguments, a file it writes)
     "gh_estimation.py": (("--samples", "41"), "flexion_completed.trc"),
     "ik_from_markers.py": (("--samples", "41", "--cutoff", "6"), "abduction_ik.mot"),
     "initialisation.py": (("--periods", "2", "--span", "0.2"), "initialisation.png"),
-    "sls_vs_eals.py": (("--duration", "0.5", "--samples", "6", "--strings", "1", "--no-plots"),
+    # 1 s: flexion 0-150° with 2 kg in 0.5 s needs more than the strings' strength at their
+    # length at t = 0.1 s with one string per group (issue 25); 1 s solves every frame
+    "sls_vs_eals.py": (("--duration", "1.0", "--samples", "6", "--strings", "1", "--no-plots"),
                        "eals/summary.json"),
     "head_translation.py": (("--window", "2.0", "2.03", "--elements", "500", "--strings", "1"),
                             "hht.sto"),

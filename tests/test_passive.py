@@ -169,17 +169,24 @@ def test_extended_elbow_is_carried_by_its_stop(generic_model, skeleton, paths, a
     assert result.group_forces[:, elbow_only].max() < 50.0
 
 
-def test_unloaded_abduction_recruits_no_elbow_muscle_above_50_n(generic_model, skeleton, paths):
+@pytest.mark.parametrize("strength", ["constant", "force-length"])
+def test_unloaded_abduction_recruits_no_elbow_muscle_above_50_n(generic_model, skeleton, paths,
+                                                               strength):
     """The standard unloaded scapular abduction (151 frames, SLS, no reserves): every muscle
     crossing the elbow, the biceps and triceps long heads included, stays ≤ 50 N (issue 11;
-    measured 33.7 N biceps long, 37.6 N triceps long; before the biceps' elbow wrap, with about
-    0 mm elbow moment arm at extension, 91 and 58 N biceps long and short)."""
+    measured with strength constant 33.7 N biceps long, 37.6 N triceps long; before the biceps'
+    elbow wrap, with about 0 mm elbow moment arm at extension, 91 and 58 N biceps long and
+    short). With the strength at length (issue 25) the long triceps, also a shoulder muscle, is
+    recruited at the shoulder beyond 90° (118.0 N at the most, 7 % of its F_max; the elbow stop
+    takes its extension moment): it alone is bounded at 150 N, biceps long measured 36.5 N."""
     motion = preset_motion("scapular-abduction", samples=151, skeleton=skeleton)
-    result = LoadSharing(generic_model, paths, skeleton).sls(
+    result = LoadSharing(generic_model, paths, skeleton, strength=strength).sls(
         motion.time, motion.q, motion.qdot, motion.qddot)
     assert set(result.status) == {"solved"}
     crossing = [g for g, m in generic_model.muscles.items()
                 if m.insertion.body in ("ulna", "radius")]
     assert {"biceps_long", "biceps_short", "triceps_long", "brachialis"} <= set(crossing)
     forces = result.group_forces[:, [list(result.groups).index(g) for g in crossing]]
-    assert forces.max() <= 50.0, dict(zip(crossing, forces.max(axis=0).round(1)))
+    bound = np.array([150.0 if g == "triceps_long" and strength == "force-length" else 50.0
+                      for g in crossing])
+    assert np.all(forces.max(axis=0) <= bound), dict(zip(crossing, forces.max(axis=0).round(1)))
