@@ -205,7 +205,7 @@ EMG_PROCESS = [
     (["{d}/trial.csv"], {"--map": "{d}/map_unknown.toml"}, "deltoid_mid"),
     (["{d}/trial.csv"], {"--map": "{d}/map_missing_channel.toml"},
      "trial.csv: no EMG of deltoid_acromial (channel 'EMG 9' of the mapping)"),
-    (["{d}/nan_emg.csv"], {}, "nan_emg.csv: channel 'EMG 1': 1 NaN"),
+    (["{d}/nan_emg.csv"], {}, "nan_emg.csv, line 6 (t = 0.004 s), channel 'EMG 1': 1 NaN"),
     (["{d}/trial.csv"], {"--mvc": "{d}/flat_mvc.csv"},
      "MVC of deltoid_acromial (channel 'EMG 1') has no envelope"),
     (["{d}/trial.csv"], {"--mvc": "{d}/missing.csv"}, "missing.csv"),
@@ -218,6 +218,17 @@ for raw, options, text in EMG_PROCESS:
     CASES.append(("emg-process", ["emg", "process", *raw,
                                   *(x for item in settings.items() for x in item),
                                   "--out", "{out}"], text))
+NORAXON = [  # Noraxon exports normalised without MVC, by the peak over the subject's trials
+    ("{d}/headerless.exp", "headerless.exp, line 1: numbers without a Noraxon header"),
+    ("{d}/nan_run.exp", "nan_run.exp, line 16 (t = 0.012 s), channel 'EMG 2': 3 NaN/inf"),
+    ("{d}/short.exp", "short.exp: 100 samples (0.1 s) is shorter than one period of the 4 Hz"),
+    ("{d}/unmapped.exp", "unmapped.exp: no EMG of biceps_long (channel 'EMG 2' of the mapping)"),
+]
+CASES += [("emg-process", ["emg", "process", "{d}/trial.exp", "--peak-over", raw, "--map",
+                           "{d}/map.toml", "--lowpass-hz", "4", "--out", "{out}"], text)
+          for raw, text in NORAXON]
+CASES.append(("emg-process", ["emg", "process", "{d}/trial.exp", "--map", "{d}/map.toml",
+                              "--out", "{out}"], "one of the arguments --mvc --peak-over"))
 
 CASES += [(command, _with_out(command, argv), text) for command, argv, text in (
     ("emg-synthetic", ["--co-contraction", "0.9"], "--co-contraction"),
@@ -378,6 +389,17 @@ def _write_inputs(d: Path) -> None:
     flat = ["time,EMG 1,EMG 2"] + [f"{a:.6f},0.5,{b:.8g}" for a, b in zip(tt, noise[:, 1])]
     (d / "flat_mvc.csv").write_text("\n".join(flat) + "\n")
     (d / "trial.emg").write_text("x\n")
+    header = "1000.000\t// Measurement rate\n\nFrame #\t{}\t\n"
+    for name, channels, samples in (("trial", "EMG 1\tEMG 2", rng.normal(size=(1000, 2))),
+                                    ("short", "EMG 1\tEMG 2", rng.normal(size=(100, 2))),
+                                    ("unmapped", "EMG 1\tEMG 3", rng.normal(size=(1000, 2)))):
+        rows = "".join(f"{k}\t{a:.6f}\t{b:.6f}\t\n" for k, (a, b) in enumerate(samples))
+        (d / f"{name}.exp").write_text(header.format(channels) + rows)
+        if name == "trial":
+            (d / "headerless.exp").write_text(rows)
+            samples[12:15, 1] = np.nan
+            (d / "nan_run.exp").write_text(header.format(channels) + "".join(
+                f"{k}\t{a:.6f}\t{b:.6f}\t\n" for k, (a, b) in enumerate(samples)))
     (d / "map.toml").write_text('[channels]\n"EMG 1" = "deltoid_acromial"\n'
                                 '"EMG 2" = "biceps_long"\n')
     (d / "map_unknown.toml").write_text('[channels]\n"EMG 1" = "deltoid_mid"\n')

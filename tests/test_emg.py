@@ -1,17 +1,27 @@
 """Tests of shoulder_mj.io.emg: EMG readers and processing to excitations (SPEC §4)."""
 
+from pathlib import Path
+
 import ezc3d
 import numpy as np
 import pytest
 
-from shoulder_mj.io.emg import (EmgRecording, envelope, process_emg, process_emg_files,
-                                read_channel_mapping, read_emg)
+from shoulder_mj.io.emg import (EmgRecording, NoraxonLayout, envelope, process_emg,
+                                process_emg_files, read_channel_mapping, read_emg)
 from shoulder_mj.errors import InputFileError, InvalidParameterError
 from shoulder_mj.io.storage import Storage, read_storage, write_storage
 
 RATE = 1500.0  # [Hz], as in the thesis (6.2.2)
 MAPPING = {"EMG 1": "deltoid_acromial", "EMG 2": "deltoid_clavicular"}
 EXPECTED_RECTIFIED_MEAN = np.sqrt(2 / np.pi)  # E|x| for x ~ N(0, 1)
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+SETH_CHANNELS = ("AD", "MD", "PD", "TS", "TM", "TI", "Infra", "SA", "LatD", "PM_Sternal",
+                 "PM_Clav", "TMajor", "Bic", "Tric")
+NORAXON_HEADER = ("\t// User name\n29-11-2018\t// Evaluation date\n"
+                  "AABD02\t13-1-2010\t18:29:36:062\t// Source file name and timestamp\n"
+                  "{rate}\t// Measurement rate\n8.460\t// Data capture period\n"
+                  "BUTTERWORTH FILTER\t// Smoothing function\n"
+                  "SET BAD DATA TO ZERO\t// Data repair function\n\n")
 
 
 def _modulation(t: np.ndarray) -> np.ndarray:
@@ -131,7 +141,8 @@ def test_processing_errors_name_file_and_channel():
     data = trial.data.copy()
     data[100, 0] = np.nan
     gappy = EmgRecording(trial.channels, trial.time, data, RATE, "t2.csv")
-    with pytest.raises(InvalidParameterError, match="t2.csv: channel 'EMG 1': 1 NaN.* index 100"):
+    with pytest.raises(InputFileError, match=r"t2.csv, sample 100 \(t = 0.06667 s\), channel "
+                                             "'EMG 1': 1 NaN/inf sample"):
         process_emg([gappy], mvc, MAPPING, lowpass_hz=4.0)
     with pytest.raises(InvalidParameterError, match="'EMG 1' and 'EMG 2' both map to 'brachialis'"):
         process_emg([trial], mvc, {"EMG 1": "brachialis", "EMG 2": "brachialis"})
@@ -198,12 +209,30 @@ def test_unknown_emg_file_type(tmp_path):
 
 
 def test_channel_mapping_validates_group_names(tmp_path):
-    (tmp_path / "map.toml").write_text('[channels]\n"EMG 1" = "deltoid_acromial"\n')
-    assert read_channel_mapping(tmp_path / "map.toml") == {"EMG 1": "deltoid_acromial"}
+    (tmp_path / "map.toml").write_text('[channels]\n"EMG 1" = "deltoid_acromial"\n'
+                                       'SA = ["serratus_anterior_middle", '
+                                       '"serratus_anterior_lower"]\n')
+    mapping = read_channel_mapping(tmp_path / "map.toml")
+    assert mapping.groups == {"EMG 1": ("deltoid_acromial",),
+                              "SA": ("serratus_anterior_middle", "serratus_anterior_lower")}
+    assert mapping.headerless is None
     (tmp_path / "bad.toml").write_text('[channels]\n"EMG 1" = "deltoid_mid"\n')
     with pytest.raises(InputFileError, match=r"bad.toml: \[channels\] 'EMG 1' maps to unknown "
                                              r"muscle group 'deltoid_mid'; known: subclavius"):
         read_channel_mapping(tmp_path / "bad.toml")
+    (tmp_path / "twice.toml").write_text('[channels]\nA = "teres_major"\nB = ["teres_major"]\n')
+    with pytest.raises(InputFileError, match="maps 'teres_major' twice \\(channels 'A' and 'B'"):
+        read_channel_mapping(tmp_path / "twice.toml")
+    (tmp_path / "layout.toml").write_text('[channels]\nA = "teres_major"\n'
+                                          '[headerless]\nchannels = ["A"]\nrate_hz = -1\n')
+    with pytest.raises(InputFileError, match=r"layout.toml: \[headerless\] must hold"):
+        read_channel_mapping(tmp_path / "layout.toml")
+
+
+def test_the_example_channel_map_names_the_14_channels_of_the_data_set():
+    mapping = read_channel_mapping(EXAMPLES / "emg_maps" / "seth2019_noraxon.toml")
+    assert tuple(mapping.groups) == SETH_CHANNELS
+    assert mapping.headerless == NoraxonLayout(SETH_CHANNELS, 1000.0)
 
 
 def test_process_emg_files_writes_excitations(tmp_path):
@@ -231,3 +260,82 @@ def test_process_emg_files_writes_excitations(tmp_path):
     assert means.min() >= 0.0 and means.max() <= 1.0
     np.testing.assert_allclose(written.column("deltoid_acromial"), 0.4 * _modulation(motion_time),
                                rtol=0.12)
+
+
+def _write_noraxon(path, recording: EmgRecording, header: bool = True) -> None:
+    """A Noraxon text export of `recording` (frame number first, trailing tab), with or
+    without its header lines."""
+    rows = "".join(f"{k}\t" + "".join(f"{v:.6f}\t" for v in row) + "\n"
+                   for k, row in enumerate(recording.data))
+    names = "Frame #\t" + "".join(f"{c}\t" for c in recording.channels) + "\n"
+    path.write_text((NORAXON_HEADER.format(rate=f"{recording.rate:.3f}") + names
+                     if header else "") + rows)
+
+
+def test_noraxon_export_with_and_without_header(tmp_path):
+    recording = _recording(np.random.default_rng(21), [0.5, 0.8], duration=0.2)
+    _write_noraxon(tmp_path / "a.exp", recording)
+    back = read_emg(tmp_path / "a.exp")
+    assert back.channels == recording.channels and back.rate == RATE
+    np.testing.assert_allclose(back.data, recording.data, atol=5e-7)
+    np.testing.assert_allclose(back.time, np.arange(recording.time.size) / RATE)
+    assert back.first_line == 10 and back.where(3).endswith("a.exp, line 13 (t = 0.002 s)")
+    _write_noraxon(tmp_path / "b.exp", recording, header=False)
+    with pytest.raises(InputFileError, match=r"b.exp, line 1: numbers without a Noraxon header"):
+        read_emg(tmp_path / "b.exp")
+    layout = NoraxonLayout(recording.channels, RATE)
+    headerless = read_emg(tmp_path / "b.exp", layout)
+    np.testing.assert_array_equal(headerless.data, back.data)
+    assert headerless.first_line == 1
+    with pytest.raises(InputFileError, match=r"b.exp, line 1: expected the frame number and 4 "):
+        read_emg(tmp_path / "b.exp", NoraxonLayout(("x", *recording.channels), RATE))
+
+
+@pytest.mark.parametrize(("edit", "message"), [
+    (lambda t: t.replace("Frame #", "Frames"), "a.exp: no 'Frame #' row of channel names"),
+    (lambda t: t.replace("// Measurement rate", "// rate"), "no '// Measurement rate' line"),
+    (lambda t: t.replace("1500.000\t", "fast\t"), "a.exp, line 4: measurement rate 'fast'"),
+    (lambda t: t.replace("\n7\t", "\n8\t"), "a.exp, line 17: frame 8 follows frame 6"),
+    (lambda t: t.replace("\n5\t", "\n5\tx"), "a.exp, line 15: expected the frame number"),
+])
+def test_noraxon_errors_name_file_and_line(tmp_path, edit, message):
+    _write_noraxon(tmp_path / "a.exp", _recording(np.random.default_rng(22), [0.5], 0.1))
+    (tmp_path / "a.exp").write_text(edit((tmp_path / "a.exp").read_text()))
+    with pytest.raises(InputFileError, match=message):
+        read_emg(tmp_path / "a.exp")
+
+
+def test_normalisation_without_mvc_by_the_peak_over_the_trials():
+    rng = np.random.default_rng(23)
+    trials = [_recording(rng, [scale, 2.0 * scale], source=f"trial{k}.exp")
+              for k, scale in enumerate((0.3, 0.6))]
+    louder = _recording(rng, [1.2, 2.4], source="louder.exp")
+    alone = process_emg(trials[:1], None, MAPPING, lowpass_hz=4.0, peak_over=[louder, trials[1]])
+    assert alone.normalisation == "peak envelope over 3 trials: trial0.exp, louder.exp, trial1.exp"
+    assert alone.to_storage().metadata["units"].startswith("fraction of the channel's peak")
+    # the envelope peaks near the modulation's maximum 1: trial 0 reaches 0.3 / 1.2 of the peak
+    np.testing.assert_allclose(alone.mean.max(axis=0), 0.25, rtol=0.08)
+    both = process_emg(trials, None, MAPPING, lowpass_hz=4.0, peak_over=trials)
+    assert both.normalisation.startswith("peak envelope over 2 trials")
+    np.testing.assert_allclose(max(both.peak_before_clipping), 1.0)
+    one_channel = _recording(rng, [1.2], source="one_channel.exp")
+    with pytest.raises(InputFileError, match=r"one_channel.exp: no EMG of deltoid_clavicular "
+                                             r"\(channel 'EMG 2' of the mapping\)"):
+        process_emg(trials, None, MAPPING, lowpass_hz=4.0, peak_over=[one_channel])
+
+
+def test_one_electrode_for_several_groups():
+    rng = np.random.default_rng(24)
+    trial = _recording(rng, [0.5, 0.8])
+    mapping = {"EMG 1": ("triceps_long", "triceps_lateral"), "EMG 2": "biceps_long"}
+    excitations = process_emg([trial], _mvc(rng, [1.0, 1.0]), mapping, lowpass_hz=4.0)
+    assert excitations.groups == ("triceps_long", "triceps_lateral", "biceps_long")
+    np.testing.assert_array_equal(excitations.mean[:, 0], excitations.mean[:, 1])
+
+
+def test_a_trial_shorter_than_the_filter_is_refused():
+    rng = np.random.default_rng(25)
+    short = _recording(rng, [0.5, 0.8], duration=0.1, source="short.exp")  # 150 samples
+    with pytest.raises(InputFileError, match=r"short.exp: 150 samples \(0.1 s\) is shorter than "
+                                             r"one period of the 4 Hz filter \(375 samples\)"):
+        process_emg([short], _mvc(rng, [1.0, 1.0]), MAPPING, lowpass_hz=4.0)

@@ -171,9 +171,12 @@ def cmd_demo(args) -> None:
 def cmd_emg_process(args) -> None:
     from shoulder_mj.io.emg import process_emg_files
 
-    process_emg_files([Path(p) for p in args.raw], Path(args.mvc), Path(args.map), Path(args.out),
-                      highpass_hz=args.highpass_hz, lowpass_hz=args.lowpass_hz)
-    print(f"wrote {args.out}")
+    storage = process_emg_files([Path(p) for p in args.raw],
+                                None if args.mvc is None else Path(args.mvc), Path(args.map),
+                                Path(args.out), highpass_hz=args.highpass_hz,
+                                lowpass_hz=args.lowpass_hz,
+                                peak_over=[Path(p) for p in args.peak_over or ()])
+    print(f"wrote {args.out} (normalised by the {storage.metadata['normalisation']})")
 
 
 def cmd_emg_synthetic(args) -> None:
@@ -253,8 +256,13 @@ def build_parser() -> argparse.ArgumentParser:
     emg = sub.add_parser("emg", help="EMG processing").add_subparsers(dest="emg_command",
                                                                         required=True)
     p = emg.add_parser("process", help="raw EMG -> normalised excitations (.sto)")
-    p.add_argument("raw", nargs="+", help="raw EMG trials (C3D, CSV or .sto)")
-    p.add_argument("--mvc", required=True)
+    p.add_argument("raw", nargs="+", help="raw EMG trials (C3D, CSV, .sto or Noraxon .exp)"
+                   "; several are averaged")
+    norm = p.add_mutually_exclusive_group(required=True)
+    norm.add_argument("--mvc", help="MVC trial: 1 is its envelope's maximum")
+    norm.add_argument("--peak-over", nargs="+", metavar="TRIAL",
+                      help="no MVC: 1 is each channel's peak envelope over these trials of the "
+                      "subject and the raw ones")
     p.add_argument("--map", required=True, help="TOML channel -> muscle group mapping")
     p.add_argument("--highpass-hz", type=number(low=0, open_low=True), default=30.0)
     p.add_argument("--lowpass-hz", type=number(low=0, open_low=True), default=None,
