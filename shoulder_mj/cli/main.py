@@ -4,6 +4,7 @@ demo) and `emg process` are here; each other area registers its own from `cli_<a
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import sys
 import time
@@ -12,14 +13,16 @@ from pathlib import Path
 
 import numpy as np
 
-from shoulder_mj.cli import (kinematics as cli_kinematics, loadsharing as cli_loadsharing,
-                             scaling as cli_scaling, simulate as cli_simulate, study as cli_study)
+from shoulder_mj.cli import (batch as cli_batch, kinematics as cli_kinematics,
+                             loadsharing as cli_loadsharing, scaling as cli_scaling,
+                             simulate as cli_simulate, study as cli_study)
 from shoulder_mj.cli.common import (OneLineParser, add_format_option, add_model_options,
                                     export_formats, model_from_args, motion_from_argument, number,
                                     strings_per_group)
 from shoulder_mj.errors import ShoulderModelError
 from shoulder_mj.names import COORDINATES, EMG_MUSCLES
 from shoulder_mj.io.run_files import Output, PathRewriter, StagedRun
+from shoulder_mj.workflows.runner import CaseError
 
 
 def _model(args):
@@ -282,7 +285,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="excitations .sto")
     p.set_defaults(func=cmd_emg_synthetic, outputs=(("out", "file"),))
 
-    for area in (cli_kinematics, cli_scaling, cli_loadsharing, cli_study, cli_simulate):
+    for area in (cli_kinematics, cli_scaling, cli_loadsharing, cli_study, cli_simulate,
+                 cli_batch):
         area.register(sub)
     return parser
 
@@ -301,7 +305,8 @@ def _staged_run(args, argv: list[str]):
 
 def main(argv: list[str] | None = None) -> int:
     """Run one command; a bad input ends with one line on stderr and exit code 2, Ctrl-C with
-    one line and 130, and neither leaves a new or truncated output file (io/run_files.py)."""
+    one line and 130, and neither leaves a new or truncated output file (run_files.py); a
+    command may return its own exit code (batch: 1 when a case failed)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
         args = build_parser().parse_args(argv)
@@ -312,7 +317,7 @@ def main(argv: list[str] | None = None) -> int:
         run = _staged_run(args, argv)
         with redirect_stdout(PathRewriter(sys.stdout, run)), \
                 redirect_stderr(PathRewriter(sys.stderr, run)):
-            args.func(args)
+            code = args.func(args) or 0
         run.commit()
     except ShoulderModelError as exc:
         message = run.final_text(str(exc)) if run else str(exc)
@@ -328,7 +333,38 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if run is not None:
             run.discard()
-    return 0
+    return code
+
+
+def run_commands(commands: list[tuple[str, list[str]]]) -> None:
+    """A batch case in its worker process (cli/batch.py): each step's command line in turn;
+    the first that fails raises CaseError naming its step with the command's one-line error."""
+    for step, argv in commands:
+        errors = io.StringIO()
+        with redirect_stderr(_Tee(sys.stderr, errors)):
+            code = main(argv)
+        if code == 130:
+            raise KeyboardInterrupt
+        if code:
+            lines = [line for line in errors.getvalue().splitlines() if line.strip()]
+            raise CaseError(f"{step}: {lines[-1].removeprefix('shoulder-mj: error: ')}"
+                            if lines else f"{step}: exit code {code}")
+
+
+class _Tee(io.TextIOBase):
+    """A text stream writing to each of `streams`."""
+
+    def __init__(self, *streams):
+        self.streams = streams
+
+    def write(self, text: str) -> int:
+        for stream in self.streams:
+            stream.write(text)
+        return len(text)
+
+    def flush(self) -> None:
+        for stream in self.streams:
+            stream.flush()
 
 
 if __name__ == "__main__":

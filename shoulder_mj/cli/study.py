@@ -15,7 +15,7 @@ def cmd_study(args: argparse.Namespace) -> None:
 
     study = run_study(args.parameter, args.values, args.samples, duration=args.duration,
                       strings=args.strings, model=load_model(args.model),
-                      progress=progress_bar("study"))
+                      progress=progress_bar("study"), jobs=args.jobs, dask=args.dask)
     print(study.format_table())
     for path in study.write(args.out).values():
         print(path)
@@ -38,5 +38,10 @@ def register(subparsers) -> None:
                    help="strings per muscle group (1..20; default: the "
                    "data file's)")
     p.add_argument("--model", help="model data file (default: the built-in generic model)")
+    p.add_argument("--jobs", type=number(int, low=1),
+                   help="variants at a time, each in its own process (default: every core)")
+    p.add_argument("--dask", metavar="ADDRESS",
+                   help="run the variants on a Dask scheduler, or 'local' (LocalCluster; the "
+                   "[cluster] extra)")
     p.add_argument("--out", required=True, help="folder for study_<parameter>.csv/.json/.png")
     p.set_defaults(func=cmd_study, outputs=(("out", "folder"),))

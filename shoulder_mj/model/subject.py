@@ -102,8 +102,14 @@ def generic_subject(model: ShoulderModel) -> Subject:
 def read_subject(path: str | Path, model: ShoulderModel | None = None) -> Subject:
     """Read and validate a subject TOML file; omitted keys take `model`'s subject values (the
     built-in generic model when None). Errors name the file and the field."""
+    return subject_from_table(read_toml(path, "subject file"), path, model)
+
+
+def subject_from_table(table: dict, path: str | Path, model: ShoulderModel | None = None
+                       ) -> Subject:
+    """A subject from the keys of a subject file (`path` names it in errors and anchors a
+    relative static_trial); omitted keys take `model`'s subject values."""
     path = Path(path)
-    table = read_toml(path, "subject file")
     unknown = [key for key in table if key not in SUBJECT_KEYS]
     if unknown:
         raise InputFileError(f"{path}: unknown key{'s' if len(unknown) > 1 else ''} "

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from shoulder_mj.errors import InvalidParameterError
+from shoulder_mj.errors import InvalidParameterError, SolverError
 from shoulder_mj.export import MJCF_FILE, export_model
 from shoulder_mj.dynamics.loadsharing import LoadSharing, LoadSharingResult
 from shoulder_mj.model.definition import ShoulderModel, load_model
@@ -32,6 +32,7 @@ from shoulder_mj.kinematics.rhythm import preset_motion
 from shoulder_mj.kinematics.scaling import glenoid_angles, scale_model
 from shoulder_mj.model.skeleton import Skeleton
 from shoulder_mj.model.subject import Subject, generic_subject
+from shoulder_mj.workflows.runner import Task, run_tasks
 
 MOTION = "scapular-abduction"
 REPORT_ELEVATIONS_DEG: tuple[float, ...] = (20.0, 60.0, 90.0, 120.0, 150.0)
@@ -268,11 +269,13 @@ def sls_abduction(model: ShoulderModel, samples: int, duration: float,
 def run_study(parameter: str, values: Sequence[float | str] | None = None, samples: int = 151,
               *, duration: float = 5.0, strings: dict[str, int] | int | None = None,
               model: ShoulderModel | None = None,
-              progress: Callable[[int, int], None] | None = None) -> StudyResult:
+              progress: Callable[[int, int], None] | None = None, jobs: int | None = None,
+              dask: str | None = None) -> StudyResult:
     """Vary one subject `parameter` (PARAMETERS) of the generic `model` over `values` (default:
-    the thesis's variants) and run the scapular-plane abduction with SLS for each (Fig 2.5).
-    Every value is validated before any variant runs; `progress(done, total)` before the
-    first and after each."""
+    the thesis's variants) and run the scapular-plane abduction with SLS for each (Fig 2.5),
+    each variant in its own worker process, `jobs` at a time (default: every core) or on the
+    Dask scheduler `dask` (runner.py). Every value is validated before any variant runs;
+    `progress(done, total)` before the first and after each."""
     spec = study_parameter(parameter)
     model = model or load_model()
     chosen = [parse_value(spec, v) for v in (spec.values if values is None else values)]
@@ -283,15 +286,18 @@ def run_study(parameter: str, values: Sequence[float | str] | None = None, sampl
         raise InvalidParameterError(f"study {spec.name}: value{'s' if len(repeated) > 1 else ''}"
                                     f" {', '.join(repeated)} given more than once")
     subjects = [variant_subject(model, spec, v) for v in chosen]
-    variants: list[StudyVariant] = []
-    if progress is not None:
-        progress(0, len(chosen))
-    for value, subject in zip(chosen, subjects):
-        elevation, result = sls_abduction(scale_model(model, subject), samples, duration, strings)
-        variants.append(StudyVariant(spec.label(value), value, value == spec.base_value(model),
-                                     subject, elevation, result))
-        if progress is not None:
-            progress(len(variants), len(chosen))
+    tasks = [Task(spec.label(v), "shoulder_mj.workflows.study:sls_abduction",
+                  (scale_model(model, subject), samples, duration, strings))
+             for v, subject in zip(chosen, subjects)]
+    outcomes = run_tasks(tasks, jobs, dask, progress)
+    if any(o.status in ("interrupted", "not run") for o in outcomes):
+        raise KeyboardInterrupt
+    failed = next((o for o in outcomes if o.status == "failed"), None)
+    if failed is not None:
+        raise SolverError(f"study {spec.name} {failed.task.name}: {failed.error}")
+    variants = [StudyVariant(spec.label(v), v, v == spec.base_value(model), subject,
+                             *outcome.value)
+                for v, subject, outcome in zip(chosen, subjects, outcomes)]
     return StudyResult(spec, tuple(variants), float(duration), samples,
                        len(variants[0].result.string_names))
 
