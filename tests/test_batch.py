@@ -17,7 +17,7 @@ import pytest
 
 from shoulder_mj.cli.batch_plan import PlanError, read_plan
 from shoulder_mj.cli.main import main
-from shoulder_mj.workflows.runner import RECORD_FILE
+from shoulder_mj.workflows.runner import RECORD_FILE, WORKER
 
 SAMPLES = 11  # frames of the test motion
 
@@ -201,3 +201,55 @@ def test_bad_plan_is_one_line_naming_its_line_before_any_case(text, line, words,
     error = capsys.readouterr().err
     assert error.count("\n") == 1 and f"plan.toml:{line}:" in error
     assert not (tmp_path / "out").exists()
+
+
+def _children(pid: int) -> list[int]:
+    return [int(c) for task in Path(f"/proc/{pid}/task").iterdir()
+            for c in (task / "children").read_text().split()]
+
+
+def _command_line(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_text(errors="replace")
+    except OSError:  # ended meanwhile
+        return ""
+
+
+def two_trial_plan(folder: Path, motion: Path) -> Path:
+    plan = folder / "plan.toml"
+    plan.write_text(f"""strings = 1
+[steps.analyze]
+no_plots = true
+[[trial]]
+name = "first"
+motion = "{motion}"
+[[trial]]
+name = "second"
+motion = "{motion}"
+""", encoding="utf-8")
+    return plan
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs /proc to find workers")
+def test_lost_worker_fails_its_case_only_and_the_rerun_redoes_it(motion, tmp_path):
+    plan, out = two_trial_plan(tmp_path, motion), tmp_path / "out"
+    batch_process = subprocess.Popen([sys.executable, "-m", "shoulder_mj.cli.main", "batch",
+                                      str(plan), "--out", str(out), "--jobs", "1"],
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    while True:  # the first case's worker process
+        workers = [c for c in _children(batch_process.pid) if WORKER in _command_line(c)]
+        if workers:
+            break
+        assert batch_process.poll() is None and time.monotonic() < deadline
+        time.sleep(0.05)
+    os.kill(workers[0], signal.SIGKILL)
+    stdout, stderr = batch_process.communicate(timeout=300)
+    assert batch_process.returncode == 1, stdout + stderr
+    assert "failed: first: worker process ended by SIGKILL" in stdout
+    rows = {r["case"]: r["status"] for r in read_summary(out)}
+    assert rows == {"first": "failed", "second": "done"}
+    again = batch(str(plan), "--out", str(out))
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert {r["case"]: r["status"] for r in read_summary(out)} == {"first": "done",
+                                                                   "second": "skipped"}
