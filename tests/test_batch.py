@@ -77,6 +77,14 @@ def check_population_summary(out: Path) -> list[dict]:
     for unloaded, loaded in zip(rows[:2], rows[2:]):
         assert float(loaded["jrf_peak_n"]) > float(unloaded["jrf_peak_n"]) + 100
     assert (out / "population.png").stat().st_size > 10_000
+    try:
+        import pyarrow.parquet as pq
+    except ImportError:  # summary.parquet is written where pyarrow is installed
+        assert not (out / "summary.parquet").exists()
+    else:
+        table = pq.read_table(out / "summary.parquet").to_pylist()
+        assert [r["jrf_peak_n"] for r in table] == pytest.approx(
+            [float(r["jrf_peak_n"]) for r in rows], rel=1e-9)
     return rows
 
 
