@@ -15,9 +15,10 @@ from pathlib import Path
 
 import pytest
 
-from shoulder_mj.cli.batch_plan import PlanError, read_plan
+from shoulder_mj.cli.batch import step_statuses
+from shoulder_mj.cli.batch_plan import Case, PlanError, read_plan
 from shoulder_mj.cli.main import main
-from shoulder_mj.workflows.runner import RECORD_FILE, WORKER
+from shoulder_mj.workflows.runner import RECORD_FILE, WORKER, Outcome, Task
 
 SAMPLES = 11  # frames of the test motion
 
@@ -261,3 +262,14 @@ def test_lost_worker_fails_its_case_only_and_the_rerun_redoes_it(motion, tmp_pat
     assert again.returncode == 0, again.stdout + again.stderr
     assert {r["case"]: r["status"] for r in read_summary(out)} == {"first": "done",
                                                                    "second": "skipped"}
+
+
+def test_a_failed_step_marks_the_steps_after_it_not_run():
+    case = Case("c", (("ik", (), Path("ik/c.mot")), ("analyze", (), Path("analyze"))), ())
+    task = Task("c", "module:function")
+    assert step_statuses(case, Outcome(task, "failed", "ik: no markers")) == [
+        ("failed", "ik: no markers"), ("not run", "")]
+    assert step_statuses(case, Outcome(task, "failed", "analyze: 3 frames failed")) == [
+        ("done", ""), ("failed", "analyze: 3 frames failed")]
+    lost = Outcome(task, "failed", "worker process ended by SIGKILL")  # no step to blame
+    assert step_statuses(case, lost) == [("failed", lost.error)] * 2

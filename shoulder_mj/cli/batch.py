@@ -88,14 +88,27 @@ def step_figures(step: str, target: Path) -> dict:
     return _flat(json.loads(summary.read_text(encoding="utf-8")))
 
 
+def step_statuses(case: Case, outcome: Outcome) -> list[tuple[str, str]]:
+    """(status, error) of each step: a failed case's error names its step ("analyze: ..."); the
+    steps before it are done, those after it not run. Otherwise every step has the case's."""
+    steps = [step for step, _, _ in case.commands]
+    failing = next((k for k, step in enumerate(steps) if outcome.status == "failed"
+                    and outcome.error.startswith(f"{step}: ")), None)
+    if failing is None:
+        return [(outcome.status, outcome.error)] * len(steps)
+    return [("done", "")] * failing + [("failed", outcome.error)] \
+        + [("not run", "")] * (len(steps) - failing - 1)
+
+
 def summary_rows(plan: Plan, outcomes: list[Outcome]) -> list[dict]:
-    """One row per case and step: the case's values, its status and error, its worker's wall
-    and CPU time [s] and peak memory [MB], and the step's figures."""
+    """One row per case and step: the case's values, the step's status and error, its case's
+    worker wall and CPU time [s] and peak memory [MB], and the step's figures."""
     rows = []
     for case, outcome in zip(plan.cases, outcomes):
-        for step, _, target in case.commands:
+        for (step, _, target), (status, error) in zip(case.commands,
+                                                      step_statuses(case, outcome)):
             rows.append({"case": case.name, "step": step, **case.values,
-                         "status": outcome.status, "error": outcome.error,
+                         "status": status, "error": error,
                          "case_wall_s": outcome.wall_s, "case_cpu_s": outcome.cpu_s,
                          "case_peak_rss_mb": outcome.peak_rss_mb,
                          **step_figures(step, target)})
