@@ -273,3 +273,16 @@ def test_a_failed_step_marks_the_steps_after_it_not_run():
         ("done", ""), ("failed", "analyze: 3 frames failed")]
     lost = Outcome(task, "failed", "worker process ended by SIGKILL")  # no step to blame
     assert step_statuses(case, lost) == [("failed", lost.error)] * 2
+
+
+def test_unreachable_dask_scheduler_is_one_line_and_writes_nothing(motion, tmp_path):
+    pytest.importorskip("distributed", reason="the [cluster] extra (dask distributed) is not "
+                        "installed")
+    out = tmp_path / "out"
+    result = subprocess.run([sys.executable, "-m", "shoulder_mj.cli.main", "batch",
+                             str(population_plan(tmp_path, motion)), "--out", str(out),
+                             "--dask", "tcp://127.0.0.1:9"], capture_output=True, text=True,
+                            env={**os.environ, "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "2s"})
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert "cannot reach the scheduler" in result.stderr.splitlines()[-1]
+    assert not out.exists()

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import hashlib
 import json
 import math
 import os
@@ -29,26 +30,25 @@ EXIT_INTERRUPTED = 130
 
 def case_task(case: Case, out: Path) -> Task:
     """The runner's task for a case: its command lines run by cli.main.run_commands in one
-    worker process; its record (the command lines and the inputs' sha256) is what a later run
-    compares to skip it."""
+    worker process, which first writes a population case's subject.toml; its record (the
+    command lines and the inputs' sha256) is what a later run compares to skip it."""
     folder = out / case.name
-    if case.subject is not None:  # a population case's subject, an input of its commands
-        path = folder / "subject.toml"
-        text = subject_text(case.subject)
-        if not path.is_file() or path.read_text(encoding="utf-8") != text:
-            folder.mkdir(parents=True, exist_ok=True)
-            path.write_text(text, encoding="utf-8")
+    written = {} if case.subject is None else {
+        str(folder / "subject.toml"): subject_text(case.subject)}
+    inputs = {str(p): digest(p) for p in case.inputs if str(p) not in written}
+    inputs.update({p: hashlib.sha256(text.encode("utf-8")).hexdigest()
+                   for p, text in written.items()})
     commands = [(step, list(argv)) for step, argv, _ in case.commands]
-    record = {"commands": [argv for _, argv in commands],
-              "inputs": {str(p): digest(p) for p in case.inputs}}
+    record = {"commands": [argv for _, argv in commands], "inputs": inputs}
     # named, not imported: cli.main registers this command
-    return Task(case.name, "shoulder_mj.cli.main:run_commands", (commands,), folder, record)
+    return Task(case.name, "shoulder_mj.cli.main:run_commands", (commands, written), folder,
+                record)
 
 
 def run_batch(plan: Plan, out: Path, jobs: int | None = None, dask: str | None = None,
               progress=None) -> list[Outcome]:
-    """Run the plan's cases not finished before; one Outcome per case."""
-    out.mkdir(parents=True, exist_ok=True)
+    """Run the plan's cases not finished before; one Outcome per case. Nothing is written
+    before the runner starts (a --dask scheduler that cannot be reached leaves no folder)."""
     return run_tasks([case_task(c, out) for c in plan.cases], jobs, dask, progress)
 
 
@@ -119,6 +119,7 @@ def write_summary(plan: Plan, rows: list[dict], out: Path) -> list[Path]:
     """summary.csv, summary.parquet (when pyarrow is installed) and, for a population,
     population.png; returns their paths."""
     columns = list(dict.fromkeys(k for row in rows for k in row))
+    out.mkdir(parents=True, exist_ok=True)
     paths = [out / SUMMARY_CSV]
     temporary = out / f".{SUMMARY_CSV}.{os.getpid()}"
     with temporary.open("w", newline="", encoding="utf-8") as handle:

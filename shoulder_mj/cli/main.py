@@ -336,9 +336,13 @@ def main(argv: list[str] | None = None) -> int:
     return code
 
 
-def run_commands(commands: list[tuple[str, list[str]]]) -> None:
-    """A batch case in its worker process (cli/batch.py): each step's command line in turn;
-    the first that fails raises CaseError naming its step with the command's one-line error."""
+def run_commands(commands: list[tuple[str, list[str]]], written: dict[str, str]) -> None:
+    """A batch case in its worker process (cli/batch.py): the `written` input files (path:
+    text) first, then each step's command line in turn; the first that fails raises CaseError
+    naming its step with the command's one-line error."""
+    for path, text in written.items():
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        Path(path).write_text(text, encoding="utf-8")
     for step, argv in commands:
         errors = io.StringIO()
         with redirect_stderr(_Tee(sys.stderr, errors)):
