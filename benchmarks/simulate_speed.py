@@ -1,12 +1,15 @@
 """Speed and robustness of the muscle-driven six-DOF scenario (SPEC §6; forward.simulate):
-the 7.2 s scapular abduction end to end, its real-time factor on one core per control period
-and where a step's time goes; with --control-periods the results against the control period;
-with --sweep, the controller's feedback rate λ and the stability margin against
-completion, tracking, head translations and the peak contact force. Prints the tables of
-benchmarks/README_simulate.md.
+the 7.2 s scapular abduction's simulation loop on one core beside a reference implementation
+(the package at git revision --reference, by default main before issue 26) in the same run,
+alternating, with the largest differences of their results; where a step's time goes; the
+`shoulder-mj simulate` command end to end (with --no-plots and with its figures and pages) and
+its view.html size; its real-time factor per control period; with --control-periods the
+results against the control period; with --sweep, the controller's feedback rate λ and the
+stability margin against completion, tracking, head translations and the peak contact force.
+Prints the tables of benchmarks/README_simulate.md.
 
-Run: python benchmarks/simulate_speed.py [--control-periods] [--sweep]
-(about 2 min; --control-periods 2 min more, --sweep 3 min more)
+Run: python benchmarks/simulate_speed.py [--reference REV] [--control-periods] [--sweep]
+(about 5 min; --control-periods 2 min more, --sweep 3 min more; needs git for the reference)
 """
 
 import os
@@ -14,9 +17,13 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one core: no BLAS threads
 
 import argparse  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
 import time as clock  # noqa: E402
 from collections import defaultdict  # noqa: E402
 from contextlib import contextmanager  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -28,19 +35,120 @@ from shoulder_mj.forward.simulate import REPORT_DEG, ScenarioOptions, at_elevati
 
 PARTS = (  # (class or module, function, label): nested, so the rows overlap
     (forward.ForwardSimulation, "_forward", "step start: mj_step1, contact, accelerations"),
-    (forward.ContactForce, "apply", "  contact (glenoid state, evaluate, mj_applyFT)"),
+    (forward.ContactForce, "apply", "  contact (glenoid state, evaluate, generalized force)"),
     (forward, "contact_wrench", "    contact_wrench (compiled: state, cap, elements, capsule)"),
     (forward.ForwardSimulation, "_drive", "drive: controller + prescribed computed torque"),
     (tracking.MuscleTracking, "tensions", "  MuscleTracking.tensions (held ones included)"),
-    (tracking.MuscleTracking, "_accelerations", "    Eq 3.12 feedback accelerations"),
-    (tracking.MuscleTracking, "_equality", "    equations of motion: W_g, M11 v + L_r"),
+    (tracking.MuscleTracking, "_problem", "    Eq 3.12 accelerations, W_g, M11 v + L_r (compiled)"),
     (tracking.MuscleTracking, "_arm_load", "    arm load F_arm (cone only)"),
     (tracking.MuscleTracking, "strings_on_arm", "    strings on the arm U (cone only)"),
     (joint_reaction.ArmStringForces, "__call__", "      ArmStringForces (3-DOF only)"),
-    (tracking.MuscleTracking, "_solve", "    row transform + ProxSuite update/solve"),
+    (tracking.MuscleTracking, "_solve", "    tension QP: active set (compiled) or ProxSuite"),
     (forward.ForwardSimulation, "_step", "mj_step2 (integration)"),
     (forward.ForwardSimulation, "_record", "record (every 10th step)"),
 )
+
+REFERENCE = "45beea3"
+"""main before issue 26: ProxSuite every step, the step as issue 16 left it."""
+
+CHILD = """
+import os, sys
+import numpy as np
+from shoulder_mj.model.definition import load_model
+from shoulder_mj.forward.simulate import ScenarioOptions, simulate
+gh, margin, out = sys.argv[1], None if sys.argv[2] == "none" else float(sys.argv[2]), sys.argv[3]
+model = load_model()
+simulate(ScenarioOptions(gh=gh, stability_margin=margin, window=(0.0, 0.05)), model)  # compile
+run = simulate(ScenarioOptions(gh=gh, stability_margin=margin), model)[gh]
+np.savez(out, time=run.result.time, tensions=run.result.tensions,
+         hht=run.result.gh_translation, force=run.joint_force, cpu=run.cpu_time, wall=run.wall_time)
+"""
+"""One scenario run in a fresh process (argv: gh, margin or "none", output .npz), the same code
+for the reference tree and this one: only the API both have."""
+
+
+def reference_tree(revision: str, folder: Path) -> Path:
+    """The package at git `revision` of this repository, extracted into `folder`."""
+    root = Path(__file__).resolve().parent.parent
+    archive = subprocess.run(["git", "-C", str(root), "archive", revision, "shoulder_mj"],
+                             check=True, capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive, check=True)
+    return folder
+
+
+def child(tree: Path, gh: str, margin, out: Path, core: int, argv=None) -> float:
+    """Run CHILD (or the command `argv`) with `tree` first on the path, pinned to `core` with
+    one BLAS thread; returns the wall time [s] of the whole process."""
+    env = dict(os.environ, PYTHONPATH=str(tree), OPENBLAS_NUM_THREADS="1")
+    command = argv or [sys.executable, "-c", CHILD, gh, str(margin or "none"), str(out)]
+    started = clock.perf_counter()
+    subprocess.run(["taskset", "-c", str(core), *command], env=env, check=True,
+                   capture_output=True)
+    return clock.perf_counter() - started
+
+
+def same_run(revision: str, core: int, repeats: int = 2) -> None:
+    """The simulation loop of each case, this tree and the reference alternating in fresh
+    processes on one core (best of `repeats` by CPU time), and the largest differences of the
+    results over the whole scenario."""
+    this = Path(__file__).resolve().parent.parent
+    load = os.getloadavg()
+    print(f"## Same run: this tree beside {revision} (7.2 s scapular abduction, 1 ms steps, "
+          f"core {core})\n")
+    print(f"Load average before: {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} (2 cores, "
+          f"shared); best of {repeats}, alternating; µs per step = the loop's CPU time "
+          "(`GHRun.cpu_time`) / 7200.\n")
+    print("| model | margin | reference µs/step | this µs/step | ratio | this real-time factor "
+          "(CPU) | (wall) | largest tension difference / largest tension | head translation "
+          "[µm] | contact force [N] |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as folder:
+        folder = Path(folder)
+        reference = reference_tree(revision, folder / "reference")
+        for gh, margin, _ in SPEED_CASES:
+            best = {}
+            for _ in range(repeats):
+                for name, tree in (("reference", reference), ("this", this)):
+                    out = folder / f"{name}.npz"
+                    child(tree, gh, margin, out, core)
+                    run = dict(np.load(out))
+                    if name not in best or run["cpu"] < best[name]["cpu"]:
+                        best[name] = run
+            ref, new = best["reference"], best["this"]
+            steps = round((new["time"][-1] - new["time"][0]) / 1e-3)
+            tension = np.abs(new["tensions"] - ref["tensions"]).max() / np.abs(
+                ref["tensions"]).max()
+            hht = 1e6 * np.abs(new["hht"] - ref["hht"]).max()
+            force = np.abs(np.linalg.norm(new["force"], axis=1)
+                           - np.linalg.norm(ref["force"], axis=1)).max()
+            print(f"| {gh} | {margin or 'none'} | {1e6 * ref['cpu'] / steps:.0f} | "
+                  f"{1e6 * new['cpu'] / steps:.0f} | {ref['cpu'] / new['cpu']:.2f} | "
+                  f"{steps * 1e-3 / new['cpu']:.1f} | {steps * 1e-3 / new['wall']:.1f} | "
+                  f"{tension:.1e} | {hht:.3f} | {force:.4f} |")
+        load = os.getloadavg()
+        print(f"\nLoad average after: {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f}\n")
+        end_to_end(reference, this, folder, core)
+
+
+def end_to_end(reference: Path, this: Path, folder: Path, core: int) -> None:
+    """`shoulder-mj simulate` (both models, 7.2 s) as a user runs it, wall time of the whole
+    process on one core: this tree with --no-plots and with its figures and pages, the
+    reference with its figures and pages (it has no --no-plots)."""
+    print("### `shoulder-mj simulate` end to end (wall time of the process, one core)\n")
+    print("| command | wall time [s] | real-time factor | view.html [MB] |")
+    print("|---|---|---|---|")
+    runs = (("this tree, --no-plots", this, ["--no-plots"]), ("this tree, figures and pages",
+                                                                this, []),
+            ("reference, figures and pages", reference, []))
+    for label, tree, extra in runs:
+        out = folder / label.replace(" ", "_").replace(",", "")
+        argv = [sys.executable, "-m", "shoulder_mj.cli.main", "simulate", "--out", str(out),
+                *extra]
+        wall = child(tree, "", None, out, core, argv)
+        view = out / "view.html"
+        size = f"{view.stat().st_size / 1e6:.1f}" if view.exists() else "–"
+        print(f"| {label} | {wall:.1f} | {7.2 / wall:.2f} | {size} |")
+    print()
 
 
 @contextmanager
@@ -181,10 +289,14 @@ def control_periods(model, periods=(1e-3, 2e-3, 5e-3, 10e-3)) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--reference", default=REFERENCE,
+                        help=f"git revision of the reference implementation ({REFERENCE})")
+    parser.add_argument("--core", type=int, default=0, help="the core to pin runs to")
     parser.add_argument("--sweep", action="store_true", help="also sweep λ and the margin")
     parser.add_argument("--control-periods", action="store_true",
                         help="also the results against the control period (about 2 min)")
     args = parser.parse_args()
+    same_run(args.reference, args.core)
     model = load_model()
     speed(model)
     if args.control_periods:

@@ -7,7 +7,9 @@ numpy, the controller assembled in numpy every step): 300 six-DOF steps without 
 compiled MJCF strings, the motion's knots, the glenoid, PCSAs, specific tension, the contact
 and capsule parameters), so the comparison checks the simulation code alone, whatever later
 changes to the model data. Every recorded quantity must agree to 1e-9 (absolute, in SI units,
-relative for forces above 1 N).
+relative for forces above 1 N) with the tension QP solved by ProxSuite, as the reference did;
+the exact active-set solver (issue 26, the default) agrees with that within ProxSuite's own
+tolerance.
 
 Regenerate (only with the code path of the reference, on purpose):
     PYTHONPATH=<checkout> python tests/test_forward_reference.py --write
@@ -79,7 +81,8 @@ def _scenario_xml(model, six_dof: bool) -> str:
 
 def run_case(stored, gh: str, margin: float | None, steps: int, **controller) -> tuple:
     """Seat the head at the window's start and run `steps` 1 ms steps, recording each; the
-    controller keyword arguments go to MuscleTracking (none for the reference)."""
+    controller keyword arguments go to MuscleTracking (qp_solver "proxsuite" for the
+    reference)."""
     model = load_model()
     glenoid = Glenoid(**{k: np.asarray(stored[f"glenoid_{k}"]) for k in GLENOID_VECTORS},
                       **dict(zip(GLENOID_SCALARS, map(float, stored["glenoid_scalars"]))))
@@ -130,7 +133,7 @@ def stored():
 @pytest.mark.parametrize("name", CASES)
 def test_runs_reproduce_the_reference_to_1e_9(stored, name):
     gh, margin, steps = CASES[name]
-    result, statistics = run_case(stored, gh, margin, steps)
+    result, statistics = run_case(stored, gh, margin, steps, qp_solver="proxsuite")
     for field in FIELDS:
         reference, value = stored[f"{name}_{field}"], getattr(result, field)
         assert value.shape == reference.shape, field
@@ -141,6 +144,24 @@ def test_runs_reproduce_the_reference_to_1e_9(stored, name):
     assert statistics.solves == stored[f"{name}_iterations"][0]
 
 
+@pytest.mark.parametrize("gh", ["6dof", "3dof"])
+def test_the_active_set_solver_is_proxsuite_within_its_tolerance(stored, gh):
+    """Issue 26: the default exact active-set solver against the ProxSuite reference over
+    300 steps (0.3 s) of the scenario: tensions within 1e-6 of the largest tension, head
+    translation within 1 µm, contact force within 0.1 N (measured 6.5e-8 and 4.5e-8, 1e-5 µm,
+    3e-6 N: ProxSuite's eps_abs). The active set converged at every step, warm in 1-3
+    iterations."""
+    fast, statistics = run_case(stored, gh, None, 300)
+    reference, _ = run_case(stored, gh, None, 300, qp_solver="proxsuite")
+    largest = np.abs(reference.tensions).max()
+    assert np.abs(fast.tensions - reference.tensions).max() <= 1e-6 * largest
+    assert np.abs(fast.gh_translation - reference.gh_translation).max() <= 1e-6
+    force = np.linalg.norm(fast.joint_reaction, axis=1)
+    assert np.abs(force - np.linalg.norm(reference.joint_reaction, axis=1)).max() <= 0.1
+    assert statistics.cold_restarts == 0 and statistics.solves == 300 + 1 + 2 * (gh == "6dof")
+    assert np.abs(fast.tensions - reference.tensions).max() > 0.0  # two solvers indeed
+
+
 if __name__ == "__main__" and "--write" in sys.argv:
     _write()
 
@@ -148,7 +169,7 @@ if __name__ == "__main__" and "--write" in sys.argv:
 def test_a_control_period_of_one_step_is_the_reference(stored):
     """The zero-order hold with control_period = the 1 ms physics step solves at every step:
     the reference to 1e-9, as without the option."""
-    result, _ = run_case(stored, "6dof", None, 100, control_period=1e-3)
+    result, _ = run_case(stored, "6dof", None, 100, control_period=1e-3, qp_solver="proxsuite")
     for field in ("positions", "tensions", "contact_force"):
         reference = stored[f"six_dof_{field}"][:101]
         scale = np.maximum(1.0, np.abs(reference))

@@ -83,27 +83,32 @@ def test_one_step_gives_the_commanded_rotation_acceleration(models, generic_mode
     assert rotation == pytest.approx(command, rel=1e-5, abs=5e-6)
 
 
-def test_tensions_minimise_the_stress_cost(models, generic_model, abduction):
+@pytest.mark.parametrize("qp_solver, margin, gap_bound", [
+    ("proxsuite", STABILITY_MARGIN, 1e-5), ("proxsuite", None, 1e-5), ("active-set", None, 1e-12)])
+def test_tensions_minimise_the_stress_cost(models, generic_model, abduction, qp_solver, margin,
+                                           gap_bound):
     """The QP's tensions are the optimum of the same problem (the equality rows, the cone rows
-    and the bounds), certified by a zero duality gap to 1e-5 of the cost (measured 4e-6 of 55.4;
-    tensions 0.1 % off give 40; constraints taken as active within ProxSuite's eps_abs; no
-    second solver: scipy's SLSQP, used before, stopped without converging under another
-    OpenBLAS kernel), and zero on the uncontrolled actuators."""
+    and the bounds), certified by a zero duality gap: with ProxSuite to 1e-5 of the cost
+    (measured 4e-6 of 55.4; tensions 0.1 % off give 40; constraints taken as active within
+    ProxSuite's eps_abs; no second solver: scipy's SLSQP, used before, stopped without
+    converging under another OpenBLAS kernel), with the exact active-set solver (no cone) to
+    rounding; zero on the uncontrolled actuators."""
     controller, simulation = tracked(models, generic_model, window(abduction, 2.0, 2.2), "3dof",
-                                     stability_margin=STABILITY_MARGIN)
+                                     stability_margin=margin, qp_solver=qp_solver)
     m, d = models["3dof"], simulation.data
     mujoco.mj_forward(m, d)
+    v, a_p, rows, rhs = controller._problem(d.time, d)  # before the solve sets the rotor torque
     ctrl = controller.tensions(d.time, m, d)
-    v, a_p = controller._accelerations(d.time, d)
-    rows, rhs = controller._equality(d, v, a_p)
+    f = ctrl[controller.actuators]
     cone, bound = controller._cone_rows(d, controller._arm_load(d, v, a_p),
                                         controller.strings_on_arm(d))
-    f = ctrl[controller.actuators]
+    if cone is None:
+        cone, bound = np.zeros((0, len(f))), np.zeros(0)
     weight = controller._stress_weight
     problem = FrameQP(weight, rows, rhs, -cone, -bound, controller.min_tension,
                       controller.max_tension, np.zeros((3, len(f))), np.zeros(3))
     cost, gap = duality_gap(problem, f, tolerance=controller.tolerance)
-    assert gap == pytest.approx(0.0, abs=1e-5 * cost)
+    assert gap == pytest.approx(0.0, abs=gap_bound * cost)
     assert np.abs(rows @ f - rhs).max() < 1e-6  # N m, after clipping the eps_abs box slack
     assert np.all(cone @ f - bound > -1e-6)
     others = np.setdiff1d(np.arange(m.nu), controller.actuators)

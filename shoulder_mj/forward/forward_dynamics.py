@@ -347,11 +347,15 @@ def spline_feedback(pieces: np.ndarray, breaks: np.ndarray, t: float, position: 
 
 
 @njit(cache=True, error_model="numpy")
-def computed_torque(inverse_rows: np.ndarray, dofs: np.ndarray, target: np.ndarray,
-                    acceleration: np.ndarray) -> np.ndarray:
-    """The generalized force on `dofs` that changes their acceleration from `acceleration`
-    (all dofs) to `target`: ((M⁻¹)_pp)⁻¹ (target - q̈_p), with inverse_rows = the rows `dofs`
-    of M⁻¹."""
+def computed_torque(inverse_rows: np.ndarray, dofs: np.ndarray, qpos: np.ndarray,
+                    qvel: np.ndarray, qpos_index: np.ndarray, acceleration: np.ndarray,
+                    pieces: np.ndarray, breaks: np.ndarray, t: float, rate: float,
+                    timestep: float) -> np.ndarray:
+    """The generalized force on `dofs` (their positions at `qpos_index`) that changes their
+    acceleration from `acceleration` (all dofs) to the spline's feedback acceleration
+    (`spline_feedback`): ((M⁻¹)_pp)⁻¹ (target - q̈_p), with inverse_rows = the rows `dofs` of
+    M⁻¹."""
+    target = spline_feedback(pieces, breaks, t, qpos[qpos_index], qvel[dofs], rate, timestep)
     mobility = np.empty((dofs.size, dofs.size))
     for i in range(dofs.size):
         for j in range(dofs.size):
@@ -540,7 +544,8 @@ class ForwardSimulation:
 
     def _drive(self) -> None:
         """Controller tensions, then the computed torque of the prescribed joints (the
-        acceleration is recomputed in between), leaving d.qacc the step's acceleration."""
+        acceleration is recomputed in between). mj_step2 recomputes the step's acceleration
+        from these forces; `_record` does it for the record."""
         m, d = self.mj_model, self.data
         if self.controller is not None:
             tensions = np.asarray(self.controller.tensions(d.time, m, d), dtype=float)
@@ -549,20 +554,20 @@ class ForwardSimulation:
                     f"controller at t = {d.time:.6g} s: need {m.nu} finite tensions [N] (one "
                     f"per actuator), got shape {tensions.shape}")
             d.ctrl[:] = tensions
-            self._accelerate()
+            if self.motion is not None:
+                self._accelerate()
         if self.motion is None:
             return
-        target = self.motion.feedback_acceleration(  # SPEC §6, Eq 3.12 form
-            d.time, d.qpos[self.prescribed_qpos], d.qvel[self.prescribed_dof],
-            self.tracking_rate, m.opt.timestep)
+        motion = self.motion
         mujoco.mj_solveM(m, d, self._inverse_rows, self._unit_rows)
-        d.qfrc_applied[self.prescribed_dof] = computed_torque(
-            self._inverse_rows, self.prescribed_dof, target, d.qacc)
-        self._accelerate()
+        d.qfrc_applied[self.prescribed_dof] = computed_torque(  # SPEC §6, Eq 3.12 form
+            self._inverse_rows, self.prescribed_dof, d.qpos, d.qvel, self.prescribed_qpos,
+            d.qacc, motion._pieces, motion.time, d.time, self.tracking_rate, m.opt.timestep)
 
     def _record(self) -> tuple:
         m, d = self.mj_model, self.data
         contact = NO_CONTACT if self.contact_force is None else self.contact_force.last
+        self._accelerate()  # the step's acceleration, as mj_step2 (or mj_step) computes it
         mujoco.mj_rnePostConstraint(m, d)  # with the step's forces and acceleration
         mujoco.mj_energyPos(m, d)
         mujoco.mj_energyVel(m, d)

@@ -82,6 +82,7 @@ class ScenarioOptions:
     contact: ContactParameters = field(default_factory=lambda: SCENARIO_CONTACT)
     record_every: int = 10
     window: tuple[float, float] | None = None
+    qp_solver: str = "active-set"
 
     def __post_init__(self):
         if self.motion not in PRESETS:
@@ -183,7 +184,8 @@ def run_model(mj_model: mujoco.MjModel, model: ShoulderModel, motion: Motion,
     """Simulate `motion` with the tracking controller on one model (gh: "6dof" or "3dof")."""
     controller = MuscleTracking(mj_model, model, motion, options.muscles, options.tracking_rate,
                                 stability_margin=options.stability_margin,
-                                control_period=options.control_period)
+                                control_period=options.control_period,
+                                qp_solver=options.qp_solver)
     contact = HumeralHeadContact(model.glenoid, options.contact) if gh == "6dof" else None
     simulation = controller.simulation(contact)
     controller.start(simulation)

@@ -59,7 +59,8 @@ from scipy.spatial.transform import Rotation
 from shoulder_mj.forward.contact import HumeralHeadContact
 from shoulder_mj.errors import InvalidParameterError, SolverError
 from shoulder_mj.forward.forward_dynamics import (GH_TRANSLATIONS, ForwardSimulation,
-                                                  PrescribedMotion)
+                                                  PrescribedMotion, spline_feedback)
+from shoulder_mj.forward.tension_qp import FREE, solve_tension_qp
 from shoulder_mj.dynamics.joint_reaction import ArmStringForces, StabilityCone
 from shoulder_mj.kinematics.motion import Motion
 from shoulder_mj.model.definition import ShoulderModel
@@ -101,6 +102,11 @@ at 5 ms) but let the rotations drift: largest orientation error over the 7.2 s a
 1.5e-3 rad at 1 ms, 2.2e-2 at 5 ms, 5.1e-2 at 10 ms, the contact force within 1 %
 (benchmarks/README_simulate.md)."""
 
+QP_SOLVERS = ("active-set", "proxsuite")
+"""The tension QP's solvers: the exact compiled active-set method without the cone
+(`tension_qp`; ProxSuite with the cone and where it does not converge) and ProxSuite alone (the
+reference, to its eps_abs `tolerance`)."""
+
 _CONE_FACETS = 16
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 _WARM_START = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
@@ -139,7 +145,11 @@ class MuscleTracking:
                  muscles: Sequence[str] = GH_MUSCLES, tracking_rate: float = TRACKING_RATE,
                  prescribed_rate: float = 100.0, stability_margin: float | None = None,
                  min_activation: float = 0.0, tolerance: float = 1e-6,
-                 control_period: float | None = None):
+                 control_period: float | None = None, qp_solver: str = "active-set"):
+        if qp_solver not in QP_SOLVERS:
+            raise InvalidParameterError(f"unknown qp_solver {qp_solver!r}; choose one of "
+                                        + ", ".join(QP_SOLVERS))
+        self.qp_solver = qp_solver
         self.muscles = _checked_muscles(muscles, mj_model)
         for name, value in (("tracking_rate", tracking_rate), ("prescribed_rate",
                                                                 prescribed_rate),
@@ -196,6 +206,7 @@ class MuscleTracking:
         self._jacobian = np.zeros((mj_model.ntendon, mj_model.nv))
         self._mass = np.zeros((mj_model.nv, mj_model.nv))
         self._qp: proxsuite.proxqp.dense.QP | None = None
+        self._bounds_state = np.full(len(self.actuators), FREE)  # the active set, warm
         self._stats = [0, 0, 0, 0, 0.0]
         self._hold = control_period - 0.5 * step  # hold while t < last update + this
         self._held: np.ndarray | None = None  # the actuator commands of the last update
@@ -217,7 +228,8 @@ class MuscleTracking:
         a contact model, the head seated where the cartilage carries the predicted joint load
         (`seat_head`) at rest relative to the glenoid."""
         simulation.reset()
-        self._held = None  # the first step solves afresh
+        self._held = None  # the first step solves afresh, from no active set
+        self._bounds_state[:] = FREE
         m, d = self.mj_model, simulation.data
         t0 = float(self.desired.time[0])
         d.qpos[self._rotation_qpos] = self.desired.sample(t0)[0]
@@ -250,15 +262,11 @@ class MuscleTracking:
                          ) -> np.ndarray:
         """The tension QP solved at the current state: actuator commands, and the hinges' rotor
         torques set in data.qfrc_applied."""
-        v, a_p = self._accelerations(time, data)
-        moment_arms, required = self._equality(data, v, a_p)
+        v, a_p, moment_arms, required = self._problem(time, data)
         cone, cone_bound = (None, None) if self._cone is None else self._cone_rows(
             data, self._arm_load(data, v, a_p), self.strings_on_arm(data))
-        tensions = self._solve(time, moment_arms, required, cone, cone_bound)
         data.qfrc_applied[self._rotation_dof] = self._armature * v  # the hinges' own rotors
-        ctrl = np.zeros(mj_model.nu)
-        ctrl[self.actuators] = tensions
-        return ctrl
+        return self._solve(time, moment_arms, required, cone, cone_bound)
 
     def predicted_joint_load(self, time: float, data: mujoco.MjData, tensions: np.ndarray
                              ) -> np.ndarray:
@@ -270,26 +278,20 @@ class MuscleTracking:
 
     def _accelerations(self, time: float, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         """v of Eq 3.12 (GH rotations) and the prescribed joints' feedback accelerations."""
-        h = self.mj_model.opt.timestep
-        v = self.desired.feedback_acceleration(  # SPEC §6, Eq 3.12
-            time, data.qpos[self._rotation_qpos], data.qvel[self._rotation_dof],
-            self.tracking_rate, h)
-        a_p = self.prescribed.feedback_acceleration(
-            time, data.qpos[self._prescribed_qpos], data.qvel[self._prescribed_dof],
-            self.prescribed_rate, h)
-        return v, a_p
+        return self._problem(time, data)[:2]
 
-    def _equality(self, data: mujoco.MjData, v: np.ndarray, a_p: np.ndarray
-                  ) -> tuple[np.ndarray, np.ndarray]:
-        """W_g and the right-hand side M11 v + M_rp a_p - F_r of M11 v + L_r = W_g f (module
-        docstring)."""
+    def _problem(self, time: float, data: mujoco.MjData) -> tuple[np.ndarray, ...]:
+        """v, a_p (`_accelerations`), W_g and the right-hand side M11 v + M_rp a_p - F_r of
+        M11 v + L_r = W_g f (module docstring) at the current state (`tension_problem`)."""
         m, d = self.mj_model, data
         mujoco.mj_fullM(m, d, self._mass)
-        mujoco.mju_sparse2dense(self._jacobian, d.ten_J, m.ten_J_rownnz, m.ten_J_rowadr,
-                                m.ten_J_colind)
-        return equality_rows(self._mass, self._jacobian, d.qfrc_smooth, d.qfrc_actuator,
-                             d.qfrc_constraint, d.qfrc_applied, self._tendons,
-                             self._rotation_dof, self._prescribed_dof, self._armature, v, a_p)
+        desired, prescribed = self.desired, self.prescribed
+        return tension_problem(
+            self._mass, d.ten_J, m.ten_J_rownnz, m.ten_J_rowadr, m.ten_J_colind, d.qpos, d.qvel,
+            d.qfrc_smooth, d.qfrc_actuator, d.qfrc_constraint, d.qfrc_applied, time,
+            m.opt.timestep, desired._pieces, desired.time, prescribed._pieces, prescribed.time,
+            self.tracking_rate, self.prescribed_rate, self._tendons, self._rotation_qpos,
+            self._rotation_dof, self._prescribed_qpos, self._prescribed_dof, self._armature)
 
     def strings_on_arm(self, data: mujoco.MjData) -> np.ndarray:
         """Net force [N] of each controlled string on the arm per newton of tension (n, 3),
@@ -324,6 +326,31 @@ class MuscleTracking:
 
     def _solve(self, time: float, moment_arms: np.ndarray, required: np.ndarray,
                cone: np.ndarray | None, cone_bound: np.ndarray | None) -> np.ndarray:
+        """The actuator commands of the tension QP's solution: without the cone the exact
+        active-set solver (`tension_qp`, warm-started from the previous step's active set, once
+        more from no active set if that does not converge), ProxSuite where it still does not,
+        with the cone, or with qp_solver "proxsuite" (the reference)."""
+        if self.qp_solver == "active-set" and cone is None:
+            stats = self._stats
+            for _ in range(2):
+                commands, iterations, converged, residual = active_set_commands(
+                    self._stress_weight, moment_arms, required, self.min_tension,
+                    self.max_tension, self._bounds_state, self.actuators, self.mj_model.nu)
+                stats[1] += iterations
+                if converged:
+                    stats[0] += 1
+                    stats[2] = max(stats[2], iterations)
+                    stats[4] = max(stats[4], residual)
+                    return commands
+                stats[3] += 1
+                self._bounds_state[:] = FREE
+        commands = np.zeros(self.mj_model.nu)
+        commands[self.actuators] = self._proxsuite(time, moment_arms, required, cone,
+                                                   cone_bound)
+        return commands
+
+    def _proxsuite(self, time: float, moment_arms: np.ndarray, required: np.ndarray,
+                   cone: np.ndarray | None, cone_bound: np.ndarray | None) -> np.ndarray:
         """ProxSuite dense QP, warm-started from the previous step; the status is checked
         every step and a failed warm start repeated cold once before giving up. The equality
         rows enter orthonormalised (S⁻¹ Uᵀ of A = U S Vᵀ, an invertible row transform): near
@@ -393,20 +420,35 @@ class MuscleTracking:
 
 
 @njit(cache=True, error_model="numpy")
-def equality_rows(mass: np.ndarray, jacobian: np.ndarray, smooth: np.ndarray,
-                  actuator: np.ndarray, constraint: np.ndarray, applied: np.ndarray,
-                  tendons: np.ndarray, rotation: np.ndarray, prescribed: np.ndarray,
-                  armature: np.ndarray, v: np.ndarray, a_p: np.ndarray
-                  ) -> tuple[np.ndarray, np.ndarray]:
-    """W_g = -∂L/∂q_r of the `tendons` (rows of the dense tendon Jacobian) and the right-hand
-    side M11 v + M_rp a_p - F_r (module docstring): mass = M (mj_fullM), M11 = M_rr less the
-    hinge armature; F_r from MuJoCo's qfrc_smooth, qfrc_actuator, qfrc_constraint and
-    qfrc_applied: everything but the muscles and the hinge rotors' own torque."""
+def tension_problem(mass: np.ndarray, tendon_jacobian: np.ndarray, rownnz: np.ndarray,
+                    rowadr: np.ndarray, colind: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
+                    smooth: np.ndarray, actuator: np.ndarray, constraint: np.ndarray,
+                    applied: np.ndarray, time: float, timestep: float,
+                    desired_pieces: np.ndarray, desired_breaks: np.ndarray,
+                    prescribed_pieces: np.ndarray, prescribed_breaks: np.ndarray,
+                    tracking_rate: float, prescribed_rate: float, tendons: np.ndarray,
+                    rotation_qpos: np.ndarray, rotation: np.ndarray,
+                    prescribed_qpos: np.ndarray, prescribed: np.ndarray, armature: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """v of Eq 3.12 and a_p (`PrescribedMotion.feedback_acceleration` on the splines' pieces and
+    breaks), W_g = -∂L/∂q_r of the `tendons` (MuJoCo's sparse ten_J: values, rownnz, rowadr,
+    colind) and the right-hand side M11 v + M_rp a_p - F_r (module docstring): mass = M
+    (mj_fullM), M11 = M_rr less the hinge armature; F_r from MuJoCo's qfrc_smooth,
+    qfrc_actuator, qfrc_constraint and qfrc_applied: everything but the muscles and the hinge
+    rotors' own torque."""
+    v = spline_feedback(desired_pieces, desired_breaks, time, qpos[rotation_qpos],
+                        qvel[rotation], tracking_rate, timestep)
+    a_p = spline_feedback(prescribed_pieces, prescribed_breaks, time, qpos[prescribed_qpos],
+                          qvel[prescribed], prescribed_rate, timestep)
     k, n = rotation.size, tendons.size
-    moment_arms, required = np.empty((k, n)), np.empty(k)
+    moment_arms, required = np.zeros((k, n)), np.empty(k)
+    for j in range(n):
+        start = rowadr[tendons[j]]
+        for entry in range(start, start + rownnz[tendons[j]]):
+            for r in range(k):
+                if colind[entry] == rotation[r]:
+                    moment_arms[r, j] = -tendon_jacobian[entry]
     for r in range(k):
-        for j in range(n):
-            moment_arms[r, j] = -jacobian[tendons[j], rotation[r]]
         total = 0.0
         for c in range(k):
             rigid = mass[rotation[r], rotation[c]] - (armature[r] if r == c else 0.0)
@@ -417,7 +459,48 @@ def equality_rows(mass: np.ndarray, jacobian: np.ndarray, smooth: np.ndarray,
         dof = rotation[r]
         others = smooth[dof] - actuator[dof] + constraint[dof] - applied[dof]
         required[r] = total + coupling - others
-    return moment_arms, required
+    return v, a_p, moment_arms, required
+
+
+@njit(cache=True, error_model="numpy")
+def gram_schmidt_rows(rows: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The equality rows A f = b orthonormalised by an invertible lower-triangular row
+    transform (modified Gram–Schmidt, each row orthogonalised twice against the previous
+    ones: stable at the Z-Y-Z singularity's nearly equal rows): (T A, T b). Rows dependent on
+    the previous ones (norm below 1e-14 of the original) are returned as they are."""
+    k = rhs.size
+    out, out_rhs = rows.copy(), rhs.copy()
+    for r in range(k):
+        size = np.sqrt(np.sum(rows[r] ** 2))
+        for _ in range(2):
+            for p in range(r):
+                projection = np.dot(out[p], out[r])
+                out[r] -= projection * out[p]
+                out_rhs[r] -= projection * out_rhs[p]
+        norm = np.sqrt(np.sum(out[r] ** 2))
+        if not norm > 1e-14 * size:
+            return rows.copy(), rhs.copy()
+        out[r] /= norm
+        out_rhs[r] /= norm
+    return out, out_rhs
+
+
+@njit(cache=True, error_model="numpy")
+def active_set_commands(weight: np.ndarray, moment_arms: np.ndarray, required: np.ndarray,
+                        lower: np.ndarray, upper: np.ndarray, state: np.ndarray,
+                        actuators: np.ndarray, n_actuators: int
+                        ) -> tuple[np.ndarray, int, bool, float]:
+    """The tension QP without the cone (weights `weight`, W_g f = required, bounds) by
+    `tension_qp.solve_tension_qp` on the Gram–Schmidt rows, warm from (and updating) the
+    active set `state`: the actuator commands (n_actuators,; the tensions on `actuators`),
+    iterations, convergence and the largest equality residual [N m] of the clipped tensions."""
+    rows, rhs = gram_schmidt_rows(moment_arms, required)
+    tensions, iterations, converged = solve_tension_qp(weight, rows, rhs, lower, upper, state,
+                                                       50)
+    tensions, residual = within_bounds(tensions, lower, upper, moment_arms, required)
+    commands = np.zeros(n_actuators)
+    commands[actuators] = tensions
+    return commands, iterations, converged, residual
 
 
 @njit(cache=True, error_model="numpy")
