@@ -145,6 +145,14 @@ def test_command_writes_the_files(tmp_path, capsys):
     assert not (tmp_path / "hht.sto").exists()  # no translations in the ball joint
 
 
+def test_no_plots_writes_no_figure_or_page(tmp_path, capsys):
+    command("--gh", "6dof", "--window", "2.0", "2.05", "--no-plots", "--out", str(tmp_path))
+    printed = capsys.readouterr().out
+    for name in ("hht.sto", "contact.sto", "muscle_forces.sto", "summary.json"):
+        assert (tmp_path / name).exists() and str(tmp_path / name) in printed
+    assert not list(tmp_path.glob("*.png")) and not list(tmp_path.glob("*.html"))
+
+
 @pytest.mark.parametrize("argv, error", [  # refused by the parser (cli_common.number)
     (("--strings", "0"), "argument --strings: '0': need a finite number in 1..20"),
     (("--duration", "-1"), "argument --duration: '-1': need a finite number > 0"),

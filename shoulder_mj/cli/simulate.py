@@ -32,35 +32,35 @@ def cmd_simulate(args: argparse.Namespace) -> None:
                                  elements=args.elements, stability_margin=args.stability_margin,
                                  control_period=args.control_period, window=args.window,
                                  progress=_progress())
-    files = simulation.save(args.out)
-    files.update(_pages(simulation.runs, simulation.summary, files, simulation.model,
-                        simulation.options, args))
+    files = simulation.save(args.out, plots=False)
+    if not args.no_plots:
+        files.update(_pages(simulation, files, args))
     for path in files.values():
         print(path)
 
 
-def _pages(runs, summary, files, model, options, args) -> dict:
-    """view.html of the first simulated model (head translation ×HHT_MAGNIFY) and report.html."""
+def _pages(simulation, files, args) -> dict:
+    """The figures, drawn in a forked process while view.html of the first simulated model
+    (head translation ×HHT_MAGNIFY) is written here, then report.html."""
     import tempfile
     from pathlib import Path
 
-    from shoulder_mj.view.animation import animate
+    from shoulder_mj.forward.simulate import plot_outputs
     from shoulder_mj.model.mjcf import mjcf_string
-    from shoulder_mj.view.report import write_report
-    from shoulder_mj.view.viz import scene_of_simulation
+    from shoulder_mj.view.viz import scene_of_simulation, write_run_pages
 
-    gh, run = next(iter(runs.items()))
+    model, options = simulation.model, simulation.options
+    gh, run = next(iter(simulation.runs.items()))
     counts = model.string_counts(options.strings)
     title = f"{options.motion} in {options.duration:g} s, {gh} GH, muscle-driven"
+    settings = {k: v for k, v in vars(args).items() if k not in ("func", "command")}
     with tempfile.TemporaryDirectory() as folder:
         mjcf = Path(folder) / "model.xml"
         mjcf.write_text(mjcf_string(model, counts, gh_translations=gh == "6dof"))
         scene = scene_of_simulation(run, mjcf, model, counts, title)
-        pages = {"view": animate(mjcf, scene, magnify=HHT_MAGNIFY).save_html(
-            Path(args.out) / "view.html")}
-    settings = {k: v for k, v in vars(args).items() if k not in ("func", "command")}
-    pages["report"] = write_report(args.out, title, settings, summary, {**files, **pages})
-    return pages
+        return write_run_pages(args.out, mjcf, scene, title, settings, simulation.summary,
+                               files, lambda: plot_outputs(simulation.runs, model, args.out),
+                               magnify=HHT_MAGNIFY)
 
 
 def register(subparsers) -> None:
@@ -89,6 +89,8 @@ def register(subparsers) -> None:
                    f"{CONTROL_PERIOD:g})")
     p.add_argument("--window", type=number(low=0), nargs=2, metavar=("START", "END"),
                    help="simulate only this part of the motion [s] (head seated at START)")
+    p.add_argument("--no-plots", action="store_true",
+                   help="no figures, no animated view.html, no report.html")
     add_model_options(p)
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=cmd_simulate, outputs=(("out", "folder"),))

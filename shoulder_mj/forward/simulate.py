@@ -435,12 +435,21 @@ def write_outputs(runs: dict[str, GHRun], summary: dict, out: str | Path,
     files["summary"] = out / "summary.json"
     files["summary"].write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     if plots:
-        files["hht_plot"] = plot_hht(runs, out / "hht.png") if "6dof" in runs else None
-        files["force_plot"] = plot_joint_force(runs, model, out / "contact_force.png")
-        if "6dof" in runs:
-            files["pressure_plot"] = plot_pressure_maps(runs["6dof"], model,
-                                                        out / "pressure_map.png")
-    return {k: v for k, v in files.items() if v is not None}
+        files.update(plot_outputs(runs, model, out))
+    return files
+
+
+def plot_outputs(runs: dict[str, GHRun], model: ShoulderModel, out: str | Path
+                 ) -> dict[str, Path]:
+    """The figures into `out`: head translation (six-DOF), joint force, pressure maps
+    (six-DOF)."""
+    out = Path(out)
+    files = {"force_plot": plot_joint_force(runs, model, out / "contact_force.png")}
+    if "6dof" in runs:
+        files["hht_plot"] = plot_hht(runs, out / "hht.png")
+        files["pressure_plot"] = plot_pressure_maps(runs["6dof"], model,
+                                                    out / "pressure_map.png")
+    return files
 
 
 def _figure(rows: int, columns: int, size: tuple[float, float]):

@@ -10,8 +10,8 @@ What the scene shows, all taken from an exported MJCF (so a scaled subject looks
 - the humeral head translation of a six-DOF GH model, magnified on request.
 
 A motion becomes a meshcat animation (time slider, play, pause in the page's "Animations"
-controls): one keyframe per sample, the body poses, the string segments and their colours as
-tracks. ``AnimatedView.save_html`` writes one self-contained file that opens offline.
+controls): the body poses, the string segments and their colours as tracks, keyed at the
+samples, less those the page's linear interpolation reproduces (`kept_keys`). ``AnimatedView.save_html`` writes one self-contained file that opens offline.
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ import mujoco
 import numpy as np
 import umsgpack
 from meshcat.animation import Animation, AnimationClip, AnimationTrack
+from numba import njit
 
 from shoulder_mj.errors import InvalidParameterError
 from shoulder_mj.names import COORDINATES
@@ -40,6 +41,11 @@ IDLE_STRING = (0.55, 0.55, 0.6)  # strings without forces
 GH_TRANSLATIONS = ("gh_tx", "gh_ty", "gh_tz")
 BONE_STYLES = ("auto", "mesh", "stick")
 KEYFRAMES_PER_SECOND = 30  # at least, and at most twice that: the page interpolates between
+KEY_TOLERANCE = {"position": 1e-4, "quaternion": 1e-4, "scale": 1e-4, "material.color": 1 / 512}
+"""How far [m; quaternion components; colour components in 0..1] the page's linear
+interpolation may leave a sample when a track's keyframes are thinned (`kept_keys`): 0.1 mm
+is a fifth of a pixel across a 1000-pixel view of the 0.6 m scene, 1/512 half a colour level."""
+LONGEST_GAP = 64  # at most this many samples between kept keyframes (bounds kept_keys' cost)
 BONE = 0xE6DDC6
 
 
@@ -77,7 +83,8 @@ class PageRecorder:
     """A meshcat window without a server: it keeps the last command of each kind for each scene
     node and writes them into one self-contained page (the viewer script of the meshcat wheel,
     then the commands through its public `handle_command_bytearray`). Packing uses the C
-    msgpack (25× faster than meshcat's pure-Python packer on an animation, same bytes)."""
+    msgpack (25× faster than meshcat's pure-Python packer on an animation), numbers as single
+    floats (the viewer draws in single precision)."""
 
     def __init__(self):
         self.commands: dict[tuple, bytes] = {}
@@ -86,7 +93,7 @@ class PageRecorder:
         data = command.lower()
         key = (data["type"], data["path"], data.get("property"))
         self.commands.pop(key, None)
-        self.commands[key] = msgpack.packb(data, default=_ext)
+        self.commands[key] = msgpack.packb(data, default=_ext, use_single_float=True)
 
     def get_scene(self) -> str:
         viewer = (Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js").read_text(
@@ -165,7 +172,7 @@ def animate(mjcf_path: str | Path, scene: MotionScene, *, magnify: float = 1.0,
     colours, top = _string_colours(scene, columns)
     n = scene.time.size
     animation = Animation()
-    keys = (scene.time - scene.time[0]).tolist()  # [s]; the clips run at 1 key unit per second
+    times = scene.time - scene.time[0]  # [s]; the clips run at 1 key unit per second
 
     def place(path: str, positions, quaternions, lengths=None, rgb=None) -> None:
         """Keyframes (or, for a still, the transform) of one scene node."""
@@ -177,17 +184,22 @@ def animate(mjcf_path: str | Path, scene: MotionScene, *, magnify: float = 1.0,
                 pose = pose @ np.diag([1.0, lengths[0], 1.0, 1.0])
             node.set_transform(pose)
             return
-        tracks = {"position": AnimationTrack("position", "vector3", keys, positions.tolist()),
-                  "quaternion": AnimationTrack("quaternion", "quaternion", keys,
-                                               quaternions[:, [1, 2, 3, 0]].tolist())}
+        tracks = {"position": track("position", "vector3", positions),
+                  "quaternion": track("quaternion", "quaternion", quaternions[:, [1, 2, 3, 0]])}
         if lengths is not None:
             scales = np.column_stack([np.ones(n), lengths, np.ones(n)])
-            tracks["scale"] = AnimationTrack("scale", "vector3", keys, scales.tolist())
+            tracks["scale"] = track("scale", "vector3", scales)
         animation.clips[node.path] = AnimationClip(tracks, fps=1)
         if rgb is not None:
-            colour = AnimationTrack("material.color", "color", keys, rgb.tolist())
+            colour = track("material.color", "color", rgb)
             animation.clips[node["<object>"].path] = AnimationClip({"material.color": colour},
                                                                     fps=1)
+
+    def track(name: str, kind: str, values: np.ndarray) -> AnimationTrack:
+        """A track of the keyframes that linear interpolation cannot skip (`kept_keys`)."""
+        values = np.ascontiguousarray(values, dtype=float)
+        kept = kept_keys(times, values, KEY_TOLERANCE[name], LONGEST_GAP)
+        return AnimationTrack(name, kind, times[kept].tolist(), values[kept].tolist())
 
     for body, (positions, quaternions) in frames.bodies.items():
         place(f"shoulder/bodies/{body}", positions, quaternions)
@@ -211,6 +223,36 @@ def animate(mjcf_path: str | Path, scene: MotionScene, *, magnify: float = 1.0,
     if n > 1:
         vis.set_animation(animation, play=True, repetitions=0)
     return AnimatedView(vis, n, scene.title, _legend(scene, magnify, top))
+
+
+@njit(cache=True)
+def kept_keys(times: np.ndarray, values: np.ndarray, tolerance: float, longest: int
+              ) -> np.ndarray:
+    """Indices of the samples (n, components) at `times` to keep as keyframes, the first and
+    the last among them, so that linear interpolation between kept ones reproduces every sample
+    within `tolerance` in each component, with fewer than `longest` samples between kept ones:
+    greedy, each kept key reaching as far as it can."""
+    n, k = values.shape
+    keep = np.zeros(n, np.bool_)
+    keep[0] = keep[n - 1] = True
+    start, end = 0, 2
+    while end < n:
+        fits = end - start <= longest
+        for m in range(start + 1, end):
+            if not fits:
+                break
+            w = (times[m] - times[start]) / (times[end] - times[start])
+            for c in range(k):
+                line = values[start, c] + w * (values[end, c] - values[start, c])
+                if abs(line - values[m, c]) > tolerance:
+                    fits = False
+                    break
+        if fits:
+            end += 1
+        else:
+            keep[end - 1] = True
+            start, end = end - 1, end + 1
+    return np.flatnonzero(keep)
 
 
 def keyframes(scene: MotionScene) -> MotionScene:
