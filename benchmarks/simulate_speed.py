@@ -35,7 +35,7 @@ from shoulder_mj.forward.simulate import REPORT_DEG, ScenarioOptions, at_elevati
 
 PARTS = (  # (class or module, function, label): nested, so the rows overlap
     (forward.ForwardSimulation, "_forward", "step start: mj_step1, contact, accelerations"),
-    (forward.ContactForce, "apply", "  contact (glenoid state, evaluate, generalized force)"),
+    (forward.ContactForce, "apply", "  contact (glenoid state, evaluate, mj_applyFT)"),
     (forward, "contact_wrench", "    contact_wrench (compiled: state, cap, elements, capsule)"),
     (forward.ForwardSimulation, "_drive", "drive: controller + prescribed computed torque"),
     (tracking.MuscleTracking, "tensions", "  MuscleTracking.tensions (held ones included)"),
