@@ -3,13 +3,15 @@ the 7.2 s scapular abduction's simulation loop on one core beside a reference im
 (the package at git revision --reference, by default main before issue 26) in the same run,
 alternating, with the largest differences of their results; where a step's time goes; the
 `shoulder-mj simulate` command end to end (with --no-plots and with its figures and pages) and
-its view.html size; its real-time factor per control period; with --control-periods the
+its view.html size; with --periods its real-time factor per control period; with
+--control-periods the
 results against the control period; with --sweep, the controller's feedback rate λ and the
 stability margin against completion, tracking, head translations and the peak contact force.
 Prints the tables of benchmarks/README_simulate.md.
 
-Run: python benchmarks/simulate_speed.py [--reference REV] [--control-periods] [--sweep]
-(about 5 min; --control-periods 2 min more, --sweep 3 min more; needs git for the reference)
+Run: python benchmarks/simulate_speed.py [--reference REV] [--periods] [--control-periods]
+[--sweep] (about 4 min idle; --periods 3 min more, --control-periods 2 min, --sweep 3 min; needs
+git for the reference)
 """
 
 import os
@@ -70,6 +72,7 @@ for the reference tree and this one: only the API both have."""
 def reference_tree(revision: str, folder: Path) -> Path:
     """The package at git `revision` of this repository, extracted into `folder`."""
     root = Path(__file__).resolve().parent.parent
+    folder.mkdir(parents=True, exist_ok=True)
     archive = subprocess.run(["git", "-C", str(root), "archive", revision, "shoulder_mj"],
                              check=True, capture_output=True).stdout
     subprocess.run(["tar", "-x", "-C", str(folder)], input=archive, check=True)
@@ -83,7 +86,7 @@ def child(tree: Path, gh: str, margin, out: Path, core: int, argv=None) -> float
     command = argv or [sys.executable, "-c", CHILD, gh, str(margin or "none"), str(out)]
     started = clock.perf_counter()
     subprocess.run(["taskset", "-c", str(core), *command], env=env, check=True,
-                   capture_output=True)
+                   capture_output=True, cwd=tree)  # not the caller's folder first on the path
     return clock.perf_counter() - started
 
 
@@ -148,7 +151,45 @@ def end_to_end(reference: Path, this: Path, folder: Path, core: int) -> None:
         view = out / "view.html"
         size = f"{view.stat().st_size / 1e6:.1f}" if view.exists() else "–"
         print(f"| {label} | {wall:.1f} | {7.2 / wall:.2f} | {size} |")
+    pages = [folder / label.replace(" ", "_").replace(",", "") / "view.html"
+             for label, _, extra in runs if not extra]
+    old, new = (animation_tracks(page) for page in reversed(pages))
+    print(f"\nview.html keyframes: {sum(t.size for t, _ in old.values())} (reference) → "
+          f"{sum(t.size for t, _ in new.values())}; largest difference of the new tracks' "
+          "interpolation from the reference's keyframes: " + ", ".join(
+              f"{name} {error:.1e}" for name, error in page_differences(old, new).items()))
     print()
+
+
+def animation_tracks(page: Path) -> dict:
+    """(clip path, track name) -> (key times, values) of the animation in a view.html."""
+    import base64
+    import re
+
+    import msgpack
+
+    tracks = {}
+    for packed in re.findall(r'base64,([A-Za-z0-9+/=]+)"', page.read_text()):
+        command = msgpack.unpackb(base64.b64decode(packed), strict_map_key=False)
+        if isinstance(command, dict) and command.get("type") == "set_animation":
+            for clip in command["animations"]:
+                for track in clip["clip"]["tracks"]:
+                    tracks[clip["path"], track["name"]] = (
+                        np.array([k["time"] for k in track["keys"]], dtype=float),
+                        np.array([k["value"] for k in track["keys"]], dtype=float))
+    return tracks
+
+
+def page_differences(old: dict, new: dict) -> dict[str, float]:
+    """Per track kind: the largest deviation of `new`'s linear interpolation from `old`'s
+    keyframes (the same tracks of the same scene)."""
+    worst: dict[str, float] = {}
+    for key, (times, values) in old.items():
+        new_times, new_values = new[key]
+        drawn = np.column_stack([np.interp(times, new_times, column)
+                                 for column in new_values.T])
+        worst[key[1]] = max(worst.get(key[1], 0.0), float(np.abs(drawn - values).max()))
+    return worst
 
 
 @contextmanager
@@ -185,7 +226,7 @@ SPEED_CASES = (  # (model, stability margin, window [s] or None: the whole 7.2 s
 def speed(model, repeats: int = 2, periods=(1e-3, 5e-3, 10e-3)) -> None:
     """Best of `repeats` runs per case: the integration's process CPU time (GHRun.cpu_time;
     other jobs on a shared machine inflate it less than the wall time) and wall time, per
-    control period; then where a step goes at the default control period."""
+    control period."""
     load = os.getloadavg()
     print("## End to end, 7.2 s scapular abduction, 1 ms steps, one core\n")
     print(f"Load average before: {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} (2 cores); best "
@@ -212,6 +253,10 @@ def speed(model, repeats: int = 2, periods=(1e-3, 5e-3, 10e-3)) -> None:
                   f"{stats.max_iterations} |")
     load = os.getloadavg()
     print(f"\nLoad average after: {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f}\n")
+
+
+def breakdown(model) -> None:
+    """Where a step goes at the default control period (CPU time per wrapped part)."""
     for gh, margin, window in SPEED_CASES:
         totals: dict = defaultdict(float)
         options = ScenarioOptions(gh=gh, stability_margin=margin, window=window)
@@ -292,13 +337,17 @@ def main() -> None:
     parser.add_argument("--reference", default=REFERENCE,
                         help=f"git revision of the reference implementation ({REFERENCE})")
     parser.add_argument("--core", type=int, default=0, help="the core to pin runs to")
+    parser.add_argument("--periods", action="store_true",
+                        help="also the real-time factor per control period (about 3 min)")
     parser.add_argument("--sweep", action="store_true", help="also sweep λ and the margin")
     parser.add_argument("--control-periods", action="store_true",
                         help="also the results against the control period (about 2 min)")
     args = parser.parse_args()
     same_run(args.reference, args.core)
     model = load_model()
-    speed(model)
+    breakdown(model)
+    if args.periods:
+        speed(model)
     if args.control_periods:
         control_periods(model)
     if args.sweep:
