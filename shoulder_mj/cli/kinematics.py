@@ -89,17 +89,6 @@ def cmd_ik(args: argparse.Namespace) -> None:
             print(f"gaps: {name} missing in frames {runs} "
                   f"({sum(g.n_frames for g in gaps)} frames)", file=sys.stderr)
     report = [f"shoulder_mj ik report: {args.markers}", ""]
-    if args.scale == "auto":
-        from shoulder_mj.kinematics.scaling import scale_to_markers
-
-        scaling = scale_to_markers(model, markers, marker_definitions(markers.names, mapping),
-                                   source=str(args.markers))
-        model = scaling.model
-        print(f"scaling: {scaling.method}")
-        report += ["scaling: " + scaling.method, *(
-            f"  {body:8s} " + " ".join(f"{f:.4f}" for f in b.factors)
-            for body, b in scaling.body_scalings.items()), ""]
-    skeleton = Skeleton(model)
     weights = None
     if args.weights:
         from shoulder_mj.kinematics.multisegment_ik import IK_LANDMARKS
@@ -107,6 +96,22 @@ def cmd_ik(args: argparse.Namespace) -> None:
 
         weights = read_weights(args.weights, (*IK_LANDMARKS, *marker_definitions(markers.names,
                                                                                  mapping)))
+    out = Path(args.out)
+    fit = None
+    if args.scale == "auto":
+        from shoulder_mj.kinematics.subject_fit import fit_subject
+
+        if args.subject:
+            raise InvalidParameterError("--scale auto fits the subject to the markers; "
+                                        "--subject gives one: use one of them")
+        fit = fit_subject(model, markers, mapping, weights, source=str(args.markers))
+        model = fit.scaling.model
+        for line in fit.summary():
+            print(f"scaling: {line.strip()}")
+        report += ["scaling: per-segment factors from the marker distances, the clavicle, "
+                   "scapula and ribcage fitted to the trial (shoulder_mj.kinematics.subject_fit)",
+                   *fit.summary(), ""]
+    skeleton = Skeleton(model)
     prepared = prepare_markers(markers, skeleton, mapping=mapping, cutoff=_cutoff(args.filter),
                                max_gap_frames=args.max_gap,
                                gh_estimator=args.gh_estimator)
@@ -140,10 +145,17 @@ def cmd_ik(args: argparse.Namespace) -> None:
     result, bands = reconstruction.result, reconstruction.bands
     for name, value in reconstruction.held.items():
         report.append(f"held (no marker sees it): {name} = {np.degrees(value):g}°")
-    out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     motion = result.motion(skeleton, args.smooth)
     write_motion(out, motion, name="shoulder_mj ik")
+    if fit is not None:
+        from shoulder_mj.model.subject import write_subject
+
+        subject_path = write_subject(out.with_name(out.stem + "_subject.toml"), fit.subject, (
+            f"The subject of {args.markers}, fitted by `shoulder-mj ik --scale auto`\n"
+            f"(scales {'the model ' + args.model if args.model else 'the generic model'}): give "
+            f"it to every command as --subject {out.stem}_subject.toml"))
+        report.append(f"subject model: {subject_path.name} (--subject of every command)")
     labels = (*prepared.pose.markers, *result.markers)
     residuals = out.with_name(out.stem + "_residuals.sto")
     write_storage(residuals, Storage(("time", *labels), np.column_stack(
@@ -156,6 +168,14 @@ def cmd_ik(args: argparse.Namespace) -> None:
         f"  {name:10s} {1e3 * np.sqrt(np.mean(r**2)):7.2f} {1e3 * r.max():7.2f}"
         for name, r in zip(labels, np.column_stack([prepared.pose.residuals,
                                                     result.residuals]).T))]
+    measured = [c for c in ("AA", "TS", "AI") if c in prepared.landmarks
+                and c not in prepared.estimated]
+    if len(measured) == 3:
+        from shoulder_mj.kinematics.reconstruction import scapula_turn_error
+
+        turn = np.degrees(scapula_turn_error(skeleton, result.q, prepared.landmarks))
+        report.append(f"scapula turn from the measured AA-TS-AI triangle [deg]: rms "
+                      f"{np.sqrt(np.mean(turn**2)):.2f}, max {turn.max():.2f}")
     warnings = reconstruction_warnings(prepared, reconstruction, skeleton)
     report += ["", f"warnings: {len(warnings)}", *(f"  {w}" for w in warnings)]
     for line in warnings:
@@ -169,6 +189,9 @@ def cmd_ik(args: argparse.Namespace) -> None:
           f"max |Φ| {result.constraint.max():.1e}; {result.iterations.mean():.1f} iterations "
           "per frame")
     print(f"wrote {report_path} ({len(warnings)} warnings)")
+    if fit is not None:
+        print(f"wrote {subject_path}: the fitted subject (--subject {subject_path} for analyze, "
+              "simulate, view, export, ik)")
     if args.landmarks_out:
         write_landmarks(args.landmarks_out, skeleton, result.q, prepared, markers.units)
         print(f"wrote {args.landmarks_out} (the model's {len(skeleton.model.landmarks)} "
@@ -229,8 +252,9 @@ def register(subparsers) -> None:
     p.add_argument("--mapping", help="TOML [markers]: lab label = landmark code, or = { CODE = "
                    "weight, ... } for a weighted combination (examples/marker_sets/)")
     p.add_argument("--scale", choices=("none", "auto"), default="none",
-                   help="auto: scale the model per segment from the markers' landmark "
-                   "distances first (docs/scaling.md)")
+                   help="auto: fit the subject to the markers first (segment factors, clavicle, "
+                   "ribcage; docs/real_subject.md) and write it as OUT_subject.toml, which "
+                   "--subject of every command reads")
     p.add_argument("--hold", action="append", metavar="COORDINATE=DEG",
                    help="value of a coordinate no marker sees (default 0, the rest posture), "
                    "e.g. elbow_flexion=90; repeatable")

@@ -247,10 +247,11 @@ def smooth_motion(skeleton: Skeleton, time: np.ndarray, q: np.ndarray,
                   cutoff: float | None = None) -> Motion:
     """A motion fit for dynamics from sampled coordinates q (n, 11) [rad]: q low-passed
     (``filtering.lowpass``, zero-phase 4th-order Butterworth forward and backward, ``cutoff``
-    [Hz], default DEFAULT_CUTOFF; 0 = not smoothed), moved back onto Φ = 0 by the smallest
-    change (minimum-norm Newton steps), q̇ and q̈ by second-order central differences of the
-    smoothed q and made consistent with the constraints (J q̇ = 0, J q̈ = -J̇ q̇) by the smallest
-    correction. Smoothing needs uniformly sampled time."""
+    [Hz], default DEFAULT_CUTOFF; 0 = not smoothed), kept inside the coordinates' ranges and
+    moved back onto Φ = 0 by the smallest change (minimum-norm Newton steps), q̇ and q̈ by
+    second-order central differences of the smoothed q and made consistent with the constraints
+    (J q̇ = 0, J q̈ = -J̇ q̇) by the smallest correction. Smoothing needs uniformly sampled
+    time."""
     from shoulder_mj.io.filtering import lowpass
 
     time = np.asarray(time, dtype=float)
@@ -276,14 +277,21 @@ def smooth_motion(skeleton: Skeleton, time: np.ndarray, q: np.ndarray,
 
 def _on_constraints(skeleton: Skeleton, q: np.ndarray, where: str,
                     max_iterations: int = 30) -> np.ndarray:
-    """q moved onto Φ = 0 by minimum-norm Newton steps q -= J⁺ Φ (all coordinates)."""
-    q = np.array(q, dtype=float)
+    """q clipped to the coordinates' ranges, then moved onto Φ = 0 by minimum-norm Newton steps
+    q -= J⁺ Φ in the coordinates strictly inside their ranges, each step clipped again: the
+    ranges are the model's anatomy, so smoothing may not carry a posture past them."""
+    lower, upper = (np.array(bounds) for bounds in
+                    zip(*(c.range for c in skeleton.model.coordinates)))
+    q = np.clip(np.array(q, dtype=float), lower, upper)
     for _ in range(max_iterations):
         phi = skeleton.constraints(q)
         if np.max(np.abs(phi)) < CONSTRAINT_TOLERANCE:
             return q
-        q -= np.linalg.lstsq(skeleton.constraint_jacobian(q), phi, rcond=None)[0]
+        inside = np.flatnonzero((q > lower) & (q < upper))
+        step = np.linalg.lstsq(skeleton.constraint_jacobian(q)[:, inside], phi, rcond=None)[0]
+        q[inside] = np.clip(q[inside] - step, lower[inside], upper[inside])
     raise SolverError(f"{where}: the smoothed posture cannot be put back on the ribcage "
+                      f"inside the coordinates' ranges "
                       f"(|Φ| = {np.max(np.abs(skeleton.constraints(q))):.3g})")
 
 

@@ -308,7 +308,8 @@ class MultiSegmentIK:
               prior: np.ndarray | None = None,
               progress: Callable[[int, int], None] | None = None) -> IKResult:
         """Reconstruct every frame of targets (n, k, 3) [m, thorax frame], each frame
-        warm-started from the previous one (the first from ``start``, default rest);
+        warm-started from the previous one (the first from ``start`` (11,), default rest), or
+        each from its own row of ``start`` (n, 11) (e.g. a solve of nearby markers);
         ``prescribed_values`` (n, len(prescribed)) [rad], default 0; ``prior`` (n, 11) [rad],
         NaN where none (see solve_frame). Every frame is solved; frames that did not converge
         are marked in ``converged``."""
@@ -328,8 +329,12 @@ class MultiSegmentIK:
         q = np.zeros((n, len(COORDINATES)))
         iterations = np.zeros(n, dtype=int)
         converged = np.zeros(n, dtype=bool)
-        guess = np.zeros(len(COORDINATES)) if start is None else np.array(start, dtype=float)
+        starts = None if start is None or np.ndim(start) == 1 else np.array(start, dtype=float)
+        guess = np.zeros(len(COORDINATES)) if start is None or starts is not None \
+            else np.array(start, dtype=float)
         for i in range(n):
+            if starts is not None:
+                guess = starts[i].copy()
             guess[self._held] = held[i]
             q[i], iterations[i], converged[i] = self.solve_frame(
                 targets[i], guess, f"frame {i} (t = {time[i]:.4g} s)",

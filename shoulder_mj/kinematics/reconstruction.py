@@ -158,6 +158,7 @@ def reconstruct(prepared: PreparedMarkers, skeleton: Skeleton, *,
                 hold: Mapping[str, float] | None = None,
                 scapula_prior: float = 0.0,
                 sensitivity_sigma: float | None = None,
+                start: np.ndarray | None = None,
                 progress: Callable[[int, int], None] | None = None) -> Reconstruction:
     """Eq 4.6 over every frame of prepared markers, sc_axial_rotation held at
     ``clavicle_axial_rotation`` (n,) [rad] (default 0, or the rhythm's with the prior),
@@ -166,7 +167,8 @@ def reconstruct(prepared: PreparedMarkers, skeleton: Skeleton, *,
     pulled towards the rhythm at the measured humerothoracic elevation (λ |q - q_rhythm|² on
     sc_elevation, sc_protraction, ac_upward_rotation; without GH and epicondyle markers, the
     elevation of a first solve without the prior), for a poorly observed scapula; with
-    ``sensitivity_sigma`` [m], the bands for that marker uncertainty."""
+    ``sensitivity_sigma`` [m], the bands for that marker uncertainty; ``start``: the warm start
+    of ``MultiSegmentIK.solve`` (default rest)."""
     if sensitivity_sigma is not None and not (np.isfinite(sensitivity_sigma)
                                               and sensitivity_sigma > 0):
         raise InvalidParameterError(f"sensitivity sigma must be positive, got "
@@ -191,7 +193,7 @@ def reconstruct(prepared: PreparedMarkers, skeleton: Skeleton, *,
         ik = MultiSegmentIK(skeleton, markers, weights, prescribed, prior_weight=prior_weight)
         values = np.column_stack([np.zeros(n) if clavicle is None else clavicle,
                                   *(np.full(n, v) for v in held.values())])
-        return ik, ik.solve(prepared.thorax.time, targets, prescribed_values=values,
+        return ik, ik.solve(prepared.thorax.time, targets, prescribed_values=values, start=start,
                             prior=prior, progress=progress)
 
     clavicle = None if clavicle_axial_rotation is None \
@@ -214,6 +216,29 @@ def reconstruct(prepared: PreparedMarkers, skeleton: Skeleton, *,
     ik, result = solve(clavicle, prior, scapula_prior)
     bands = None if sensitivity_sigma is None else ik.bands(result, targets, sensitivity_sigma)
     return Reconstruction(result, bands, held, float(scapula_prior))
+
+
+def triangle_frames(aa: np.ndarray, ts: np.ndarray, ai: np.ndarray) -> np.ndarray:
+    """Orientation (n, 3, 3) of the AA-TS-AI triangle (columns x: TS→AA, y, z: the normal
+    (AA - TS) × (AI - TS)), from trajectories (n, 3) of its corners."""
+    x = aa - ts
+    z = np.cross(x, ai - ts)
+    x = x / np.linalg.norm(x, axis=1, keepdims=True)
+    z = z / np.linalg.norm(z, axis=1, keepdims=True)
+    return np.stack([x, np.cross(z, x), z], axis=2)
+
+
+def scapula_turn_error(skeleton: Skeleton, q: np.ndarray,
+                       measured: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Angle [rad] per frame between the model's AA-TS-AI triangle at postures q (n, 11) and
+    the measured one (``measured``: AA, TS, AI trajectories (n, 3), thorax frame), the rotation
+    angle of R_modelᵀ R_measured (``triangle_frames``)."""
+    corners = [np.array([skeleton.landmark_positions(qi, (c,))[c] for qi in q])
+               for c in ("AA", "TS", "AI")]
+    relative = np.einsum("nji,njk->nik", triangle_frames(*corners),
+                         triangle_frames(*(measured[c] for c in ("AA", "TS", "AI"))))
+    cosine = (np.trace(relative, axis1=1, axis2=2) - 1.0) / 2.0
+    return np.arccos(np.clip(cosine, -1.0, 1.0))
 
 
 def reconstruction_warnings(prepared: PreparedMarkers, reconstruction: Reconstruction,

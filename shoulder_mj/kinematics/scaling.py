@@ -388,6 +388,9 @@ def _rotate_glenoid(landmarks: dict[str, np.ndarray], theta: np.ndarray) -> dict
 
 def scale(model: ShoulderModel, subject: Subject) -> Scaling:
     """Scale `model` (its `subject` table is the generic subject) to `subject` (SPEC §3)."""
+    if subject.segment_factors:
+        return scale_with_factors(model, subject.segment_factors, subject,
+                                  f"the segment factors of {subject.source or 'the subject'}")
     if subject.static_trial is not None:
         markers = read_markers(subject.static_trial)
         return scale_to_markers(model, markers, marker_definitions(markers.names), subject,
@@ -446,7 +449,8 @@ def _scaled(model: ShoulderModel, subject: Subject, scalings: dict[str, BodyScal
         landmarks=landmarks,
         segments=_segments(model, subject, scalings, landmarks),
         ribcage=Ellipsoid(scalings["thorax"].point(model.ribcage.center),
-                          model.ribcage.semi_axes.copy()),
+                          model.ribcage.semi_axes.copy()) if subject.ribcage is None
+        else Ellipsoid(subject.ribcage.center.copy(), subject.ribcage.semi_axes.copy()),
         glenoid=_glenoid(model.glenoid, landmarks, scalings["humerus"]),
         obstacles={name: _obstacle(obs, scalings[obs.body])
                    for name, obs in model.obstacles.items()},

@@ -11,6 +11,15 @@ A subject file is flat TOML; every key is optional (omitted keys take the generi
     static_trial = "static.trc"    # optional marker trial, relative to this file
     [pcsa_cm2]                     # optional PCSAs that override the r_m scaling (Eq 2.17)
     supraspinatus = 10.42
+    [segment_factors]              # optional per-body factors along the thorax axes, instead of
+    thorax = [1.02, 1.02, 1.02]    # Eq 2.13 (bodies left out take their parent's)
+    clavicle = [1.15, 1.15, 1.15]
+    [ribcage]                      # optional ribcage ellipsoid of the scaled model [m], thorax
+    center = [0.0, -0.03, -0.17]   # frame (TS and AI keep their dilations through the rest
+    semi_axes = [0.14, 0.09, 0.15] # posture, SPEC §3)
+
+`shoulder-mj ik --scale auto` writes such a file (``write_subject``) for the subject it fits to a
+trial: every command then rebuilds that model with ``--subject``.
 """
 
 from __future__ import annotations
@@ -21,8 +30,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 
+import numpy as np
+
 from shoulder_mj.errors import InputFileError, InvalidParameterError
-from shoulder_mj.model.definition import ShoulderModel, load_model
+from shoulder_mj.model.definition import PARENT, Ellipsoid, ShoulderModel, load_model
 from shoulder_mj.names import MUSCLE_GROUPS
 from shoulder_mj.io.textfiles import read_toml
 
@@ -30,10 +41,13 @@ GENDERS: tuple[str, ...] = ("male", "female")
 HEIGHT_RANGE_M = (0.0, 2.5)  # exclusive low, inclusive high
 WEIGHT_RANGE_KG = (20.0, 300.0)
 SHOULDER_WIDTH_RANGE_M = (0.2, 0.6)
+SEGMENT_FACTOR_RANGE = (0.3, 3.0)
+"""Plausible scale factor of one body against the generic model's (exclusive)."""
+BODIES: tuple[str, ...] = ("thorax", *PARENT)
 GLENOID_ANGLE_LIMIT_DEG = 90.0  # |alpha| below it: the fossa still faces laterally
 SUBJECT_KEYS: tuple[str, ...] = (
     "gender", "height_m", "weight_kg", "shoulder_width_m", "glenoid_inclination_deg",
-    "glenoid_version_deg", "pcsa_cm2", "static_trial",
+    "glenoid_version_deg", "pcsa_cm2", "static_trial", "segment_factors", "ribcage",
 )  # fmt: skip
 
 
@@ -41,7 +55,10 @@ SUBJECT_KEYS: tuple[str, ...] = (
 class Subject:
     """Anthropometry of one subject (SI; angles [rad]). `glenoid_inclination` and
     `glenoid_version` None keep the generic model's angles; `pcsa_cm2` [cm²] per muscle group
-    replaces the r_m scaling of that group; `static_trial` is a marker file (TRC or C3D)."""
+    replaces the r_m scaling of that group; `static_trial` is a marker file (TRC or C3D);
+    `segment_factors` body -> 3 factors along the thorax axes (given: they replace Eq 2.13;
+    bodies left out take their parent's); `ribcage` the scaled model's ribcage ellipsoid
+    (None: the generic one carried by the thorax scaling)."""
 
     gender: str
     height_m: float
@@ -51,6 +68,8 @@ class Subject:
     glenoid_version: float | None = None
     pcsa_cm2: Mapping[str, float] = field(default_factory=dict)
     static_trial: Path | None = None
+    segment_factors: Mapping[str, tuple[float, float, float]] = field(default_factory=dict)
+    ribcage: Ellipsoid | None = None
     source: str = ""
 
     def __post_init__(self) -> None:
@@ -81,6 +100,12 @@ class Subject:
         object.__setattr__(self, "pcsa_cm2", MappingProxyType(pcsa))
         if self.static_trial is not None:
             object.__setattr__(self, "static_trial", Path(self.static_trial))
+        object.__setattr__(self, "segment_factors", _segment_factors(self.segment_factors))
+        if self.segment_factors and self.static_trial is not None:
+            raise InvalidParameterError("subject fields 'segment_factors' and 'static_trial' "
+                                        "both scale the bones: give one")
+        if self.ribcage is not None:
+            _check_ribcage(self.ribcage)
         for name in ("height_m", "weight_kg", "shoulder_width_m", "glenoid_inclination",
                      "glenoid_version"):
             if getattr(self, name) is not None:
@@ -126,9 +151,92 @@ def subject_from_table(table: dict, path: str | Path, model: ShoulderModel | Non
                 angles[key.removesuffix("_deg")] = math.radians(table[key])
         return Subject(**values, **angles, pcsa_cm2=table.get("pcsa_cm2", {}),
                        static_trial=_static_trial(path, table.get("static_trial")),
-                       source=str(path))
+                       segment_factors=table.get("segment_factors", {}),
+                       ribcage=_ribcage(table.get("ribcage")), source=str(path))
     except InvalidParameterError as exc:
         raise InputFileError(f"{path}: {exc}") from None
+
+
+def write_subject(path: str | Path, subject: Subject, comment: str = "") -> Path:
+    """Write `subject` as a subject file ``read_subject`` reads back to the same values
+    (numbers as Python's shortest round-trip form); `comment` lines go first, after '#'."""
+    path = Path(path)
+    lines = [f"# {line}" for line in comment.splitlines()]
+    lines += [f'gender = "{subject.gender}"', f"height_m = {subject.height_m!r}",
+              f"weight_kg = {subject.weight_kg!r}",
+              f"shoulder_width_m = {subject.shoulder_width_m!r}"]
+    for name in ("glenoid_inclination", "glenoid_version"):
+        if getattr(subject, name) is not None:
+            lines.append(f"{name}_deg = {math.degrees(getattr(subject, name))!r}")
+    if subject.static_trial is not None:
+        lines.append(f'static_trial = "{subject.static_trial.as_posix()}"')
+    if subject.pcsa_cm2:
+        lines += ["", "[pcsa_cm2]", *(f"{g} = {v!r}" for g, v in subject.pcsa_cm2.items())]
+    if subject.segment_factors:
+        lines += ["", "[segment_factors]", *(
+            f"{body} = [{', '.join(repr(f) for f in factors)}]"
+            for body, factors in subject.segment_factors.items())]
+    if subject.ribcage is not None:
+        lines += ["", "[ribcage]",
+                  *(f"{key} = [{', '.join(repr(float(v)) for v in getattr(subject.ribcage, key))}]"
+                    for key in ("center", "semi_axes"))]
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+def _segment_factors(table) -> Mapping[str, tuple[float, float, float]]:
+    """`segment_factors` checked: known bodies, three factors each inside SEGMENT_FACTOR_RANGE;
+    bodies left out take their parent's (the thorax is needed when any is given)."""
+    if not isinstance(table, Mapping):
+        raise InvalidParameterError(f"subject field 'segment_factors' must map bodies to three "
+                                    f"factors, got {table!r}")
+    if not table:
+        return MappingProxyType({})
+    unknown = [body for body in table if body not in BODIES]
+    if unknown:
+        raise InvalidParameterError(f"subject field 'segment_factors': unknown body "
+                                    f"{unknown[0]!r}; known: {', '.join(BODIES)}")
+    if "thorax" not in table:
+        raise InvalidParameterError("subject field 'segment_factors' needs the thorax's")
+    out: dict[str, tuple[float, float, float]] = {}
+    for body in BODIES:
+        if body not in table:
+            out[body] = out[PARENT[body]]
+            continue
+        factors = table[body]
+        where = f"segment_factors.{body}"
+        if isinstance(factors, (str, bytes)) or not hasattr(factors, "__len__") \
+                or len(factors) != 3:
+            raise InvalidParameterError(f"subject field '{where}' must be three factors (thorax "
+                                        f"x, y, z), got {factors!r}")
+        for value in factors:
+            _check_range(where, value, *SEGMENT_FACTOR_RANGE, "", low_inclusive=False,
+                         high_inclusive=False)
+        out[body] = tuple(float(v) for v in factors)
+    return MappingProxyType(out)
+
+
+def _ribcage(table) -> Ellipsoid | None:
+    """The `[ribcage]` table of a subject file as an Ellipsoid (None when absent)."""
+    if table is None:
+        return None
+    if not isinstance(table, Mapping) or set(table) != {"center", "semi_axes"}:
+        raise InvalidParameterError(f"subject field 'ribcage' must have center and semi_axes "
+                                    f"(three numbers each, m), got {table!r}")
+    values = {}
+    for key in ("center", "semi_axes"):
+        vector = table[key]
+        if not isinstance(vector, list) or len(vector) != 3 \
+                or not all(_is_number(v) for v in vector):
+            raise InvalidParameterError(f"subject field 'ribcage.{key}' must be three numbers "
+                                        f"[m], got {vector!r}")
+        values[key] = [float(v) for v in vector]
+    return Ellipsoid(np.array(values["center"]), np.array(values["semi_axes"]))
+
+
+def _check_ribcage(ribcage: Ellipsoid) -> None:
+    for name, value in zip("xyz", ribcage.semi_axes):
+        _check_range(f"ribcage.semi_axes {name}", value, 0.0, 1.0, "m", low_inclusive=False)
 
 
 def _static_trial(path: Path, trial) -> Path | None:
