@@ -315,7 +315,7 @@ def _write_inputs(d: Path) -> None:
     _trc(d / "good.trc", rows)
     _trc(d / "mm_as_m.trc", [list(1e3 * np.array(r)) for r in rows], units="m")
     _trc(d / "m_as_mm.trc", rows, units="mm")
-    _trc(d / "num_frames.trc", rows, frames="9")
+    _trc(d / "num_frames.trc", rows, frames="9", times=[0.0, 0.01, 0.02, 0.06, 0.07])
     _trc(d / "data_rate.trc", rows, rate="50")
     _trc(d / "units.trc", rows, units="inch")
     text = (d / "good.trc").read_text().splitlines()

@@ -81,6 +81,22 @@ def test_trc_written_by_another_tool_with_empty_fields(tmp_path):
     assert [(g.first_frame, g.last_frame) for g in gaps["RELB"]] == [(2, 2)]
 
 
+def test_trc_with_a_stale_num_frames_but_even_time_is_read_as_it_is(tmp_path):
+    """An edited file (the SHRUG trials of Seth 2019: NumFrames 462, 444 rows) is read with
+    its rows when the Time column is evenly stepped; a jump in it is an error naming both."""
+    text = ("PathFileType\t4\t(X/Y/Z)\tlab.trc\n"
+            "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n"
+            "100\t100\t7\t1\tmm\n"
+            "Frame#\tTime\tRSHO\t\t\n\t\tX1\tY1\tZ1\n\n")
+    rows = "".join(f"{k}\t{k / 100:g}\t{100 + k}\t200\t300\n" for k in range(4))
+    (tmp_path / "lab.trc").write_text(text + rows)
+    assert read_trc(tmp_path / "lab.trc").time.size == 4
+    (tmp_path / "jump.trc").write_text(text + rows + "4\t0.08\t104\t200\t300\n")
+    with pytest.raises(InputFileError, match=r"NumFrames is '7' but the file has 5 frames; "
+                                             r"the Time column jumps from 0.03 to 0.08 s"):
+        read_trc(tmp_path / "jump.trc")
+
+
 @pytest.mark.parametrize(("units", "scale"), [("mm", 1e3), ("m", 1.0)])
 def test_c3d_written_by_ezc3d_is_read_in_metres(tmp_path, units, scale):
     trajectories = _trajectories()

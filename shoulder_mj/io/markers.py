@@ -309,10 +309,18 @@ def read_trc(path: str | Path) -> MarkerTrajectories:
                 raise InputFileError(f"{path}, line {number}, column {column} ({marker} {axis}): "
                                      f"not a number: {text!r}") from None
         rows.append(row)
-    if "NumFrames" in header and header["NumFrames"] != str(len(rows)):
-        raise InputFileError(f"{path}, line 3: NumFrames is {header['NumFrames']!r} but the file "
-                             f"has {len(rows)} frames (a truncated or edited file?)")
     steps = np.diff(times)
+    if "NumFrames" in header and header["NumFrames"] != str(len(rows)):
+        # an edited file whose frames are evenly timed is read as it is (OpenSim does too);
+        # a missing run of frames shows as a step of the Time column
+        jumps = np.flatnonzero(np.abs(steps - np.median(steps)) > RATE_TOLERANCE / rate) \
+            if steps.size else np.zeros(0, dtype=int)
+        if jumps.size or not steps.size:
+            where = (f"; the Time column jumps from {times[jumps[0]]:g} to "
+                     f"{times[jumps[0] + 1]:g} s" if jumps.size else "")
+            raise InputFileError(f"{path}, line 3: NumFrames is {header['NumFrames']!r} but the "
+                                 f"file has {len(rows)} frames{where} (a truncated or edited "
+                                 "file?)")
     if steps.size and np.all(steps > 0) and abs(np.median(steps) * rate - 1) > RATE_TOLERANCE:
         raise InputFileError(f"{path}, line 3: DataRate is {rate:g} Hz but the Time column "
                              f"advances {np.median(steps):g} s per frame "
