@@ -4,6 +4,7 @@
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from shoulder_mj.io.markers import (marker_definitions, read_marker_mapping, read_markers,
                                     resolved_landmarks)
@@ -106,3 +107,42 @@ def test_subject_file_round_trip(tmp_path):
     for code, position in direct.landmarks.items():
         np.testing.assert_array_equal(rebuilt.landmarks[code], position)
     np.testing.assert_array_equal(rebuilt.ribcage.center, ribcage.center)
+
+
+def _edited_excerpt(path: Path, edit) -> Path:
+    lines = TRC.read_text().splitlines()
+    path.write_text("\n".join(edit(lines)) + "\n")
+    return path
+
+
+def _without_aa(lines: list[str]) -> list[str]:
+    out = lines[:5]
+    for k, line in enumerate(lines[5:]):
+        fields = line.split("\t")
+        if 20 <= k <= 50:  # aa is the 8th marker: columns 23-25
+            fields[23:26] = ["", "", ""]
+        out.append("\t".join(fields))
+    return out
+
+
+def _five_frames(lines: list[str]) -> list[str]:
+    header = lines[:5]
+    header[2] = header[2].replace("100\t100\t100", "100\t100\t5", 1)
+    return header + lines[5:10]
+
+
+@pytest.mark.parametrize(("edit", "message"), [
+    (_without_aa, "cannot fill gaps longer than 10 frames or at the ends: AA frames 20-50"),
+    (_five_frames, "5 samples; forward-backward filtering needs at least"),
+    (lambda lines: lines[3:], "line 1: not a TRC file"),
+])
+def test_bad_marker_files_give_one_line_and_write_nothing(tmp_path, capsys, edit, message):
+    from shoulder_mj.cli.main import main
+
+    trc = _edited_excerpt(tmp_path / "bad.trc", edit)
+    out = tmp_path / "out"
+    assert main(["ik", str(trc), "--mapping", str(MARKER_SET), "--weights", str(MARKER_SET),
+                 "--scale", "auto", "--out", str(out / "bad.mot")]) == 2
+    error = capsys.readouterr().err.strip().splitlines()[-1]
+    assert error.startswith(f"shoulder-mj: error: {trc}") and message in error
+    assert not out.exists() or not any(out.iterdir())

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from shoulder_mj.cli.common import add_model_options, model_from_args, number
-from shoulder_mj.errors import InvalidParameterError
+from shoulder_mj.errors import InputFileError, InvalidParameterError
 from shoulder_mj.kinematics.motion import DEFAULT_CUTOFF
 from shoulder_mj.kinematics.motion_spec import motion_from_spec
 from shoulder_mj.names import COORDINATES
@@ -72,8 +72,7 @@ def _holds(items: list[str] | None) -> dict[str, float]:
 
 def cmd_ik(args: argparse.Namespace) -> None:
     from shoulder_mj.kinematics.multisegment_ik import humerothoracic_elevation
-    from shoulder_mj.kinematics.reconstruction import (prepare_markers, reconstruct,
-                                                       reconstruction_warnings)
+    from shoulder_mj.kinematics.reconstruction import reconstruct, reconstruction_warnings
     from shoulder_mj.kinematics.motion import write_motion
     from shoulder_mj.io.markers import marker_definitions, read_marker_mapping, read_markers
     from shoulder_mj.kinematics.rhythm import clavicle_axial_rotation
@@ -104,7 +103,11 @@ def cmd_ik(args: argparse.Namespace) -> None:
         if args.subject:
             raise InvalidParameterError("--scale auto fits the subject to the markers; "
                                         "--subject gives one: use one of them")
-        fit = fit_subject(model, markers, mapping, weights, source=str(args.markers))
+        # the markers checked, gaps filled and low-passed first: the fit sees what the IK sees
+        clean = _prepared(args, markers, Skeleton(model), mapping).lab
+        fit = fit_subject(model, clean.subset(tuple(n for n in markers.names
+                                                    if n in clean.names)),
+                          mapping, weights, source=str(args.markers))
         model = fit.scaling.model
         for line in fit.summary():
             print(f"scaling: {line.strip()}")
@@ -112,9 +115,7 @@ def cmd_ik(args: argparse.Namespace) -> None:
                    "scapula and ribcage fitted to the trial (shoulder_mj.kinematics.subject_fit)",
                    *fit.summary(), ""]
     skeleton = Skeleton(model)
-    prepared = prepare_markers(markers, skeleton, mapping=mapping, cutoff=_cutoff(args.filter),
-                               max_gap_frames=args.max_gap,
-                               gh_estimator=args.gh_estimator)
+    prepared = _prepared(args, markers, skeleton, mapping)
     report.append("markers used: " + ", ".join(
         name if d == {name: 1.0} else f"{name} = " + " + ".join(f"{w:g} {c}" for c, w in d.items())
         for name, d in prepared.definitions.items() if name not in prepared.estimated))
@@ -206,6 +207,17 @@ def cmd_ik(args: argparse.Namespace) -> None:
         print(f"wrote {path}: ±1σ bands for σ = {1e3 * args.sensitivity:g} mm per marker "
               "coordinate")
     print(f"wrote {plot_coordinates(motion, out.with_suffix('.png'), bands)}")
+
+
+def _prepared(args: argparse.Namespace, markers, skeleton, mapping):
+    """``prepare_markers`` with the options of `ik`; a marker problem names the file."""
+    from shoulder_mj.kinematics.reconstruction import prepare_markers
+
+    try:
+        return prepare_markers(markers, skeleton, mapping=mapping, cutoff=_cutoff(args.filter),
+                               max_gap_frames=args.max_gap, gh_estimator=args.gh_estimator)
+    except InvalidParameterError as exc:
+        raise InputFileError(f"{args.markers}: {exc}") from None
 
 
 def write_landmarks(path: str | Path, skeleton, q: np.ndarray, prepared, units: str) -> None:
