@@ -213,8 +213,9 @@ def _prepared(args: argparse.Namespace, markers, skeleton, mapping):
     """``prepare_markers`` with the options of `ik`; a marker problem names the file."""
     from shoulder_mj.kinematics.reconstruction import prepare_markers
 
+    cutoff = _cutoff(args.filter)  # an option error, not the file's
     try:
-        return prepare_markers(markers, skeleton, mapping=mapping, cutoff=_cutoff(args.filter),
+        return prepare_markers(markers, skeleton, mapping=mapping, cutoff=cutoff,
                                max_gap_frames=args.max_gap, gh_estimator=args.gh_estimator)
     except InvalidParameterError as exc:
         raise InputFileError(f"{args.markers}: {exc}") from None
