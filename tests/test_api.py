@@ -132,3 +132,65 @@ def test_view_needs_one_posture_source(generic_model):
         smj.view_model(generic_model, posture=np.zeros(11), motion=motion)
     with pytest.raises(smj.InvalidParameterError, match="posture must have 11"):
         smj.view_model(generic_model, posture=np.zeros(3))
+
+
+def _api_verdict(call) -> str:
+    """"accepted", or the message of the ShoulderModelError `call()` raises (one line)."""
+    try:
+        call()
+    except smj.ShoulderModelError as exc:
+        return " ".join(str(exc).split())
+    return "accepted"
+
+
+def _cli_verdict(argv: list[str], capsys) -> str:
+    """"accepted", or the message of `shoulder-mj` argv's one error line (exit code 2)."""
+    code = main(argv)
+    err = capsys.readouterr().err
+    if code == 0:
+        return "accepted"
+    assert code == 2, err
+    return err.strip().removeprefix("shoulder-mj: error: ")
+
+
+@pytest.fixture(scope="module")
+def verdict_inputs(tmp_path_factory):
+    """A subject file, the generic model's scapular abduction (off a scaled thorax: |Φ_TS| above
+    the tolerance on the subject) and the same motion with the elbow beyond its range."""
+    folder = tmp_path_factory.mktemp("verdicts")
+    (folder / "subject.toml").write_text("height_m = 1.80\n")
+    motion = smj.preset_motion("scapular-abduction", duration=1.0, samples=6)
+    smj.write_motion(folder / "generic.mot", motion)
+    q = np.array(motion.q)
+    q[:, smj.COORDINATES.index("elbow_flexion")] = np.radians(160.0)
+    smj.write_motion(folder / "elbow_160.mot", smj.Motion(motion.time, q, motion.qdot,
+                                                          motion.qddot))
+    return folder
+
+
+@pytest.mark.parametrize("motion, subject, options, verdict", [
+    ("generic.mot", True, {}, "the scapula leaves the thorax"),
+    ("generic.mot", True, {"project": True}, "accepted"),
+    ("elbow_160.mot", False, {}, "elbow_flexion"),
+    ("generic.mot", False, {"method": "eals"}, "method eals needs EMG excitations"),
+])
+def test_a_command_and_the_api_give_the_same_verdict(verdict_inputs, tmp_path, capsys, motion,
+                                                     subject, options, verdict):
+    """One validation path (issue 23): `shoulder-mj analyze` and `smj.analyze` accept or refuse
+    the same files with the same message; projected, they give the same forces."""
+    folder = verdict_inputs
+    path = folder / motion
+    model = smj.load_model()
+    if subject:
+        model = smj.scale(model, smj.read_subject(folder / "subject.toml", model))
+    api = _api_verdict(lambda: smj.analyze(model, smj.read_motion(path, model), strings=1,
+                                           **options).save(tmp_path / "api", plots=False))
+    argv = ["analyze", "--motion", str(path), "--strings", "1", "--no-plots",
+            "--out", str(tmp_path / "cli")]
+    argv += ["--subject", str(folder / "subject.toml")] if subject else []
+    argv += ["--project"] if options.get("project") else []
+    argv += ["--method", options["method"]] if "method" in options else []
+    cli = _cli_verdict(argv, capsys)
+    assert cli == api and verdict in api
+    if verdict == "accepted":
+        _same_files(tmp_path / "cli", tmp_path / "api")

@@ -23,7 +23,9 @@ from shoulder_mj.dynamics.loadsharing import (EPSILON_MARGIN, MULTIPLIER_WEIGHT,
                                               emg_tendon_forces, group_of, string_lengths)
 from shoulder_mj.model.muscle_paths import MusclePaths
 from shoulder_mj.names import COORDINATES, EMG_MUSCLES
+from shoulder_mj.dynamics.inverse_dynamics import InverseDynamics
 from shoulder_mj.io.storage import read_storage
+from shoulder_mj.model.skeleton import Skeleton
 from tests.conftest import duality_gap
 
 ELEVATION = COORDINATES.index("gh_elevation")
@@ -446,6 +448,35 @@ def test_results_are_written(sls, tmp_path):
     assert summary["max_equilibrium_residual"] <= 1e-6
     for path in sls.plot(tmp_path).values():
         assert path.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_equilibrium_rechecks_from_muscle_forces_sto(sls, generic_model, paths, tmp_path):
+    """Every generalized force of the equilibrium is in muscle_forces.sto (issue 23): from the
+    file and the model alone, τ_ID + τ_passive = W f + Jᵀ λ + passive at every frame, the elbow
+    resting on its 0° stop with 2 kg in the hand (without the passive column it does not)."""
+    table = read_storage(sls.write(tmp_path)["muscle_forces.sto"])
+
+    def columns(names):
+        return np.column_stack([table.column(c) for c in names])
+
+    q = columns(COORDINATES)
+    stopped = [c for c in COORDINATES if f"passive_{c}" in table.columns]
+    assert stopped == ["elbow_flexion", "forearm_pronation"]
+    passive = np.zeros_like(q)
+    passive[:, [COORDINATES.index(c) for c in stopped]] = columns(f"passive_{c}" for c in stopped)
+    skeleton = Skeleton(generic_model)
+    dynamics = InverseDynamics(skeleton, float(table.metadata["hand_load_kg"])).along(
+        table.time, q, columns(f"{c}_speed" for c in COORDINATES),
+        columns(f"{c}_accel" for c in COORDINATES))
+    demand = dynamics.torques + dynamics.passive_torques
+    supplied = np.array([paths.moment_arms(qi) @ f + skeleton.constraint_jacobian(qi).T @ lam
+                         for qi, f, lam in zip(q, columns(paths.string_names),
+                                               columns(("lambda_TS", "lambda_AI")))])
+    scale = np.abs(demand).max(axis=1, keepdims=True)
+    assert (np.abs(supplied + passive - demand) / scale).max() < 1e-6
+    elbow = COORDINATES.index("elbow_flexion")
+    assert np.abs(sls.stop_reactions).max() > 0.1  # the stop carries part of the elbow's load
+    assert (np.abs(supplied - demand)[:, elbow] / scale[:, 0]).max() > 1e-2
 
 
 def test_bad_input_is_named(generic_model, paths, sharing, motion, synthetic_emg):

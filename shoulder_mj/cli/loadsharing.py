@@ -9,29 +9,23 @@ import numpy as np
 
 from shoulder_mj.cli.common import (add_model_options, model_from_args, motion_from_argument,
                                     number, strings_per_group)
-from shoulder_mj.errors import InvalidParameterError
 from shoulder_mj.io.progress import progress_bar
 
 
 def cmd_analyze(args) -> None:
     from shoulder_mj.workflows.analysis import analyze
-    from shoulder_mj.kinematics.motion import admissible_motion
     from shoulder_mj.model.skeleton import Skeleton
 
-    if (args.method == "eals") != (args.emg is not None):
-        raise InvalidParameterError("--method eals needs --emg excitations.sto, and --emg needs "
-                                    "--method eals")
     out = Path(args.out)
     model = model_from_args(args)
     skeleton = Skeleton(model)
-    motion = admissible_motion(skeleton, motion_from_argument(args.motion, skeleton),
-                               args.motion, project=args.project)
+    motion = motion_from_argument(args.motion, skeleton)
     analysis = analyze(model, motion, method=args.method, load_kg=args.load_kg,
                        emg=None if args.emg is None else Path(args.emg), epsilon=args.epsilon,
                        per_frame_epsilon=args.per_frame_epsilon,
                        stability=not args.no_stability, reserves=args.reserves,
-                       strength=args.strength,
-                       strings=args.strings, progress=progress_bar(f"analyze {args.method}"))
+                       strength=args.strength, strings=args.strings, project=args.project,
+                       progress=progress_bar(f"analyze {args.method}"))
     summary, result = analysis.summary, analysis.result
     title = f"{summary['method']} on {Path(args.motion).name}, {args.load_kg:g} kg in the hand"
     settings = {k: v for k, v in vars(args).items() if k not in ("func", "command")}

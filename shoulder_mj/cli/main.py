@@ -185,14 +185,13 @@ def cmd_emg_process(args) -> None:
 def cmd_emg_synthetic(args) -> None:
     from shoulder_mj.workflows.analysis import analyze
     from shoulder_mj.export import export_model
-    from shoulder_mj.kinematics.motion import admissible_motion
     from shoulder_mj.model.skeleton import Skeleton
     from shoulder_mj.io.storage import write_storage
     from shoulder_mj.workflows.synthetic_emg import synthetic_emg
 
     model = _model(args)
     skeleton = Skeleton(model)
-    motion = admissible_motion(skeleton, motion_from_argument(args.motion, skeleton), args.motion)
+    motion = motion_from_argument(args.motion, skeleton)
     out = Path(args.out)
     export_model(model, out.parent / f"{out.stem}_model", args.strings)
     analysis = analyze(model, motion, load_kg=args.load_kg, strings=args.strings)

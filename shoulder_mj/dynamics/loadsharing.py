@@ -305,8 +305,11 @@ class LoadSharingResult:
 
     forces (n, n_strings) string tensions f [N]; multipliers (n, 2) λ_TS, λ_AI [N m] (≥ 0: the
     thorax pushes the scapula out); stop_reactions (n, 2 n_stops) [N m] of the lower and upper
-    stop of each of the model's joint_stops (≥ 0, zero off the stops); reserves (n, 11) reserve
-    torques [N m] (zeros when off);
+    stop of each of the model's joint_stops (≥ 0, zero off the stops); passive (n, 11) the
+    generalized force of the stops [N m]: their smooth moment τ_passive (`inverse_dynamics`)
+    plus their reactions D s, so that τ_ID + τ_passive = W f + Jᵀ λ + passive + reserves;
+    stop_coordinates the coordinates that have a stop (the others' passive is 0); reserves
+    (n, 11) reserve torques [N m] (zeros when off);
     joint_reaction (n, 3) the force on the humerus from the scapula [N], thorax frame, and
     joint_reaction_glenoid its inferior→superior, posterior→anterior, lateral→medial components;
     foci (n, 2) [m] and stability_ratio (n,) (Eq 6.7); elevation (n,) humerothoracic [rad];
@@ -324,6 +327,8 @@ class LoadSharingResult:
     forces: np.ndarray
     multipliers: np.ndarray
     stop_reactions: np.ndarray
+    passive: np.ndarray
+    stop_coordinates: tuple[str, ...]
     reserves: np.ndarray
     joint_reaction: np.ndarray
     joint_reaction_glenoid: np.ndarray
@@ -388,19 +393,24 @@ class LoadSharingResult:
         }
 
     def write(self, directory: str | Path) -> dict[str, Path]:
-        """muscle_forces.sto, group_forces.sto, joint_reaction.sto, summary.json in directory."""
+        """muscle_forces.sto, group_forces.sto, joint_reaction.sto, summary.json in directory;
+        muscle_forces.sto holds every generalized force of the equilibrium (λ, f, reserves,
+        ``passive_<coordinate>`` per coordinate with a stop), so it can be re-checked."""
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
         units = {"units": "time s; angles rad; speeds rad/s; accelerations rad/s2; forces N; "
-                 "lambda and reserves N m", "method": self.method}
+                 "lambda, reserves and passive N m", "method": self.method,
+                 "hand_load_kg": repr(self.hand_load_kg)}
         kinematics = ([*COORDINATES] + [f"{c}_speed" for c in COORDINATES]
                       + [f"{c}_accel" for c in COORDINATES])
         reserves = [f"{c}_reserve" for c in COORDINATES] if np.any(self.reserves) else []
+        stopped = [COORDINATES.index(c) for c in self.stop_coordinates]
         tables = {
             "muscle_forces.sto": (
-                ["time", *kinematics, "lambda_TS", "lambda_AI", *self.string_names, *reserves],
+                ["time", *kinematics, "lambda_TS", "lambda_AI", *self.string_names, *reserves,
+                 *(f"passive_{c}" for c in self.stop_coordinates)],
                 [self.time[:, None], self.q, self.qdot, self.qddot, self.multipliers,
-                 self.forces] + ([self.reserves] if reserves else [])),
+                 self.forces] + ([self.reserves] if reserves else []) + [self.passive[:, stopped]]),
             "group_forces.sto": (["time", *self.groups], [self.time[:, None], self.group_forces]),
             "joint_reaction.sto": (
                 ["time", "jrf_x", "jrf_y", "jrf_z", "jrf", "jrf_bw", "jrf_is", "jrf_pa", "jrf_ml",
@@ -698,6 +708,8 @@ class LoadSharing:
         result = LoadSharingResult(
             method, d.time, d.q, d.qdot, d.qddot, self.string_names, x[:, :strings],
             x[:, strings:strings + 2], x[:, strings + 2:stops],
+            d.passive_torques + x[:, strings + 2:stops] @ self.stop_directions.T,
+            tuple(stop.coordinate for stop in self.model.joint_stops),
             x[:, stops:] if self.reserves else np.zeros((n, len(COORDINATES))),
             jrf, jrf_glenoid, where.foci, where.stability_ratio, d.humerothoracic_elevation,
             residual, tuple(status), epsilon, (clock.perf_counter() - start) / n,

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -66,12 +66,13 @@ _CONSTRAINED = ("TS", "AI")
 @dataclass(frozen=True, eq=False)
 class Motion:
     """Coordinates over time: time (n,) [s]; q, qdot, qddot (n, 11) [rad, rad/s, rad/s²] in
-    COORDINATES order."""
+    COORDINATES order; source: where it came from (a file or a preset), named by errors."""
 
     time: np.ndarray
     q: np.ndarray
     qdot: np.ndarray
     qddot: np.ndarray
+    source: str = "motion"
 
     def __post_init__(self) -> None:
         time = np.array(self.time, dtype=float)
@@ -309,19 +310,19 @@ def range_violations(skeleton: Skeleton, time: np.ndarray, q: np.ndarray) -> lis
     return messages
 
 
-def admissible_motion(skeleton: Skeleton, motion: Motion, source: str,
-                      project: bool = False) -> Motion:
+def admissible_motion(skeleton: Skeleton, motion: Motion, project: bool = False) -> Motion:
     """`motion` if every coordinate stays in its range and |Φ| ≤ PHI_TOLERANCE at every
-    sample, else an InputFileError naming `source`, the first violation and the count. With
+    sample, else an InputFileError naming `motion.source`, the first violation and the count
+    (the one check of the API's `analyze` and of the commands that take a motion). With
     `project`, the DEPENDENT coordinates are first solved onto Φ = 0 at every sample and the
     velocities and accelerations made consistent (SPEC §4)."""
-    q = np.array(motion.q)
+    q, source = np.array(motion.q), motion.source
     if project:
         for i in range(q.shape[0]):
             q[i] = solve_dependent(skeleton, q[i],
                                    where=f"{source}: sample {i} (t = {motion.time[i]:.4g} s)")
         motion = Motion(motion.time, q, *project_derivatives(skeleton, q, motion.qdot,
-                                                              motion.qddot))
+                                                              motion.qddot), source)
     phi = np.abs([skeleton.constraints(posture) for posture in q])
     worst = np.flatnonzero(phi.max(axis=1) > PHI_TOLERANCE)
     if worst.size:
@@ -329,7 +330,7 @@ def admissible_motion(skeleton: Skeleton, motion: Motion, source: str,
         raise InputFileError(
             f"{source}: the scapula leaves the thorax: |Φ_TS|, |Φ_AI| = {phi[i, 0]:.2g}, "
             f"{phi[i, 1]:.2g} at sample {i} (t = {motion.time[i]:.4g} s), beyond {PHI_TOLERANCE:g}"
-            f", in {worst.size} of {q.shape[0]} samples; --project solves "
+            f", in {worst.size} of {q.shape[0]} samples; project=True (--project) solves "
             f"{', '.join(DEPENDENT)} onto Φ = 0")
     outside = range_violations(skeleton, motion.time, q)
     if outside:
@@ -412,7 +413,8 @@ def read_motion(path: str | Path, skeleton: Skeleton | ShoulderModel | Scaling |
     q = np.column_stack([storage.column(c) for c in COORDINATES])
     try:
         if (rates[SPEED_SUFFIX] is None or rates[ACCEL_SUFFIX] is None) and cutoff is not None:
-            return smooth_motion(skeleton_of(skeleton), storage.time, q, cutoff)
+            return replace(smooth_motion(skeleton_of(skeleton), storage.time, q, cutoff),
+                           source=str(path))
         if rates[SPEED_SUFFIX] is None or rates[ACCEL_SUFFIX] is None:
             if storage.time.size < 4:
                 raise InvalidParameterError(f"{storage.time.size} samples: q̇ and q̈ need at "
@@ -423,7 +425,7 @@ def read_motion(path: str | Path, skeleton: Skeleton | ShoulderModel | Scaling |
         else:
             derivatives = [np.column_stack([storage.column(c) for c in names])
                            for names in rates.values()]
-        return Motion(storage.time, q, *derivatives)
+        return Motion(storage.time, q, *derivatives, str(path))
     except (ValueError, SolverError) as exc:  # InvalidParameterError included
         raise InputFileError(f"{path}: {exc}") from None
 

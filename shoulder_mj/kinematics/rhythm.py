@@ -28,7 +28,7 @@ same rhythm serves all three planes.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
@@ -278,9 +278,9 @@ def preset_motion(name: str, duration: float = 3.0, samples: int = 151, *,
         time, duration, np.array([start_elevation]), np.array([end_elevation]), zero, zero,
         zero, zero))
     first, second = path.evaluate(elevation, 1), path.evaluate(elevation, 2)
-    return constrained_motion(skeleton, time, path.evaluate(elevation),
-                              first * rate[:, None],
-                              second * rate[:, None] ** 2 + first * acceleration[:, None])
+    return replace(constrained_motion(skeleton, time, path.evaluate(elevation),
+                                      first * rate[:, None], second * rate[:, None] ** 2
+                                      + first * acceleration[:, None]), source=name)
 
 
 def girdle_rhythm(skeleton: Skeleton, elevation: np.ndarray) -> np.ndarray:

@@ -14,7 +14,7 @@ import numpy as np
 
 from shoulder_mj.errors import InputFileError, InvalidParameterError, SolverError
 from shoulder_mj.export import MJCF_FILE, export_model
-from shoulder_mj.kinematics.motion import Motion
+from shoulder_mj.kinematics.motion import Motion, admissible_motion
 from shoulder_mj.dynamics.loadsharing import (LoadSharing, LoadSharingResult, check_excitations,
                                               emg_tendon_forces, reserves_can_help, string_lengths)
 from shoulder_mj.model.definition import ShoulderModel
@@ -155,6 +155,7 @@ def analyze(model: ShoulderModel | Scaling, motion: Motion, *, method: str = "sl
             epsilon: float | None = None, per_frame_epsilon: bool = False,
             stability: bool = True, reserves: bool = False,
             strings: dict[str, int] | int | None = None, strength: str = "force-length",
+            project: bool = False,
             progress: Callable[[int, int], None] | None = None) -> Analysis:
     """Muscle forces, GH joint reaction and stability along `motion` (SPEC §2).
 
@@ -164,18 +165,21 @@ def analyze(model: ShoulderModel | Scaling, motion: Motion, *, method: str = "sl
     epsilon: EALS ε (None: the smallest feasible, per frame with per_frame_epsilon); stability:
     the GH cone; reserves: a reserve torque per coordinate; strings per muscle group (None:
     the data file's); strength: the strings' strength at their length or constant (Eq 2.12 as
-    printed; dynamics/loadsharing.py); progress(done, total) after each frame. Frames without
-    a solution are NaN rows named in `Analysis.failures` (nothing is raised for them;
+    printed; dynamics/loadsharing.py); project: solve the scapula onto the thorax first instead
+    of refusing a motion beyond |Φ| PHI_TOLERANCE (`admissible_motion`, the check
+    `shoulder-mj analyze` applies); progress(done, total) after each frame. Frames without a
+    solution are NaN rows named in `Analysis.failures` (nothing is raised for them;
     `Analysis.save` refuses to write them)."""
     if method not in METHODS:
         raise InvalidParameterError(f"unknown method {method!r}; choose sls or eals")
     if (method == "eals") != (emg is not None):
-        raise InvalidParameterError("method eals needs EMG excitations, and EMG excitations "
-                                    "need method eals")
+        raise InvalidParameterError("method eals needs EMG excitations (--emg), and EMG "
+                                    "excitations need method eals (--method eals)")
     if not (np.isfinite(load_kg) and load_kg >= 0):
         raise InvalidParameterError(f"load_kg must not be negative, got {load_kg}")
     model = model_of(model)
     skeleton = Skeleton(model)
+    motion = admissible_motion(skeleton, motion, project)
     paths = muscle_paths(model, strings)
     sharing = LoadSharing(model, paths, skeleton, hand_load_kg=load_kg, stability=stability,
                           reserves=reserves, strength=strength)
