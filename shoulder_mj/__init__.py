@@ -33,7 +33,7 @@ _LAZY = {
     "MarkerIK": "kinematics.motion_capture", "complete_markers": "kinematics.motion_capture",
     "motion_from_markers": "kinematics.motion_capture",
     "motion_from_spec": "kinematics.motion_spec", "HillMuscle": "dynamics.musculotendon",
-    "PRESETS": "kinematics.rhythm", "preset_motion": "kinematics.rhythm",
+    "PRESETS": "choices", "preset_motion": "kinematics.rhythm",
     "Scaling": "kinematics.scaling", "scale": "kinematics.scaling",
     "Simulation": "forward.simulate", "simulate_motion": "forward.simulate",
     "StudyResult": "workflows.study", "run_study": "workflows.study", "Subject": "model.subject",

@@ -11,8 +11,8 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "shoulder_mj"
 
-STAGES = ("errors", "names", "io", "model", "kinematics", "dynamics", "forward", "export", "view",
-          "workflows", "cli")
+STAGES = ("errors", "names", "choices", "io", "model", "kinematics", "dynamics", "forward",
+          "export", "view", "workflows", "cli")
 """Earliest first; the top-level ``__init__`` (the public API, names loaded on first use) comes
 after all of them."""
 
@@ -123,7 +123,7 @@ def test_folders_stay_small(folder: Path):
 
 
 def test_each_stage_says_what_it_owns_and_may_import():
-    for stage in STAGES[2:]:
+    for stage in STAGES[STAGES.index("io"):]:  # the folders
         doc = ast.get_docstring(ast.parse((PACKAGE / stage / "__init__.py").read_text()))
         assert doc and "import" in doc, f"{stage}/__init__.py: no docstring naming its imports"
 

@@ -4,18 +4,19 @@ from markers), SPEC §4; file formats in docs/kinematics.md."""
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
-
+from shoulder_mj.choices import CLAVICLE_ROTATIONS, DEFAULT_CUTOFF, GH_ESTIMATORS, PRESETS
 from shoulder_mj.cli.common import add_model_options, model_from_args, number
 from shoulder_mj.errors import InputFileError, InvalidParameterError
-from shoulder_mj.kinematics.motion import DEFAULT_CUTOFF
-from shoulder_mj.kinematics.motion_spec import motion_from_spec
-from shoulder_mj.names import COORDINATES
-from shoulder_mj.io.figures import plot_coordinates
 from shoulder_mj.io.progress import progress_bar
+from shoulder_mj.names import COORDINATES
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 def _cutoff(text: str) -> float | str | None:
@@ -38,7 +39,9 @@ def _skeleton(args: argparse.Namespace):
 
 
 def cmd_motion(args: argparse.Namespace) -> None:
+    from shoulder_mj.io.figures import plot_coordinates
     from shoulder_mj.kinematics.motion import write_motion
+    from shoulder_mj.kinematics.motion_spec import motion_from_spec
     from shoulder_mj.kinematics.rhythm import preset_motion
 
     if (args.preset is None) == (args.spec is None):
@@ -63,7 +66,7 @@ def _holds(items: list[str] | None) -> dict[str, float]:
     for item in items or []:
         name, _, value = item.partition("=")
         try:
-            out[name.strip()] = float(np.radians(float(value)))
+            out[name.strip()] = math.radians(float(value))
         except ValueError:
             raise InvalidParameterError(f"--hold {item!r}: give coordinate=degrees, e.g. "
                                         "elbow_flexion=90") from None
@@ -71,6 +74,9 @@ def _holds(items: list[str] | None) -> dict[str, float]:
 
 
 def cmd_ik(args: argparse.Namespace) -> None:
+    import numpy as np
+
+    from shoulder_mj.io.figures import plot_coordinates
     from shoulder_mj.kinematics.multisegment_ik import humerothoracic_elevation
     from shoulder_mj.kinematics.reconstruction import reconstruct, reconstruction_warnings
     from shoulder_mj.kinematics.motion import write_motion
@@ -226,6 +232,8 @@ def write_landmarks(path: str | Path, skeleton, q: np.ndarray, prepared, units: 
     the laboratory frame by the thorax pose, as a TRC in ``units``."""
     from dataclasses import replace
 
+    import numpy as np
+
     from shoulder_mj.io.markers import write_trc
 
     codes = tuple(skeleton.model.landmarks)
@@ -236,9 +244,6 @@ def write_landmarks(path: str | Path, skeleton, q: np.ndarray, prepared, units: 
 
 def register(subparsers) -> None:
     """Add `motion` and `ik` to the `shoulder-mj` sub-commands."""
-    from shoulder_mj.kinematics.gh_centre import GH_ESTIMATORS
-    from shoulder_mj.kinematics.rhythm import PRESETS
-
     p = subparsers.add_parser("motion", help="generate a feasible motion (.mot): a preset with "
                               "the scapulohumeral rhythm, or a TOML specification")
     p.add_argument("preset", nargs="?", choices=tuple(PRESETS), help="; ".join(
@@ -283,7 +288,7 @@ def register(subparsers) -> None:
                    help="GH without a GH marker: trial-model (default; the whole trial and "
                    "model, benchmarks/README_kinematics.md) or per-frame (Eq 4.3-4.5); with a "
                    "GH marker the estimate is only compared with it")
-    p.add_argument("--clavicle-rotation", choices=("zero", "rhythm"), default="zero",
+    p.add_argument("--clavicle-rotation", choices=CLAVICLE_ROTATIONS, default="zero",
                    help="sc_axial_rotation, which no marker sees: 0 (default) or the Ludewig "
                    "rhythm at the measured humerothoracic elevation")
     add_model_options(p)

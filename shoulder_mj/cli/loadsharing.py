@@ -5,14 +5,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
+from shoulder_mj.choices import METHODS, STRENGTHS
 from shoulder_mj.cli.common import (add_model_options, model_from_args, motion_from_argument,
                                     number, strings_per_group)
 from shoulder_mj.io.progress import progress_bar
 
 
 def cmd_analyze(args) -> None:
+    import numpy as np
+
     from shoulder_mj.workflows.analysis import analyze
     from shoulder_mj.model.skeleton import Skeleton
 
@@ -44,8 +45,6 @@ def cmd_analyze(args) -> None:
 
 def register(subparsers) -> None:
     """Add `analyze` to the `shoulder-mj` sub-commands."""
-    from shoulder_mj.dynamics.loadsharing import STRENGTHS
-
     p = subparsers.add_parser("analyze", help="muscle forces (SLS, or EALS with excitations), GH "
                               "joint reaction and stability along a motion")
     p.add_argument("--motion", required=True,
@@ -58,7 +57,7 @@ def register(subparsers) -> None:
                    "data file's)")
     p.add_argument("--load-kg", type=number(low=0), default=0.0,
                    help="mass held in the hand [kg], 8 cm beyond the wrist")
-    p.add_argument("--method", choices=("sls", "eals"), default="sls")
+    p.add_argument("--method", choices=METHODS, default=METHODS[0])
     p.add_argument("--emg", help="excitations .sto (`shoulder-mj emg process` or "
                    "`emg synthetic`), for --method eals")
     p.add_argument("--epsilon", type=number(low=0),

@@ -1,5 +1,7 @@
 """The command line: `shoulder-mj <command>`. The model commands (export, moment-arms, view,
-demo) and `emg process` are here; each other area registers its own from `cli_<area>.py`."""
+demo) and `emg` are here; each other area registers its own from `cli/<area>.py`. The parser
+knows every command and option without importing a numerical library (`shoulder-mj --help`
+starts fast): a command's modules are imported when it runs."""
 
 from __future__ import annotations
 
@@ -10,8 +12,7 @@ import sys
 import time
 from contextlib import redirect_stderr, redirect_stdout
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from shoulder_mj.cli import (batch as cli_batch, kinematics as cli_kinematics,
                              loadsharing as cli_loadsharing, scaling as cli_scaling,
@@ -23,6 +24,9 @@ from shoulder_mj.errors import ShoulderModelError
 from shoulder_mj.names import COORDINATES, EMG_MUSCLES
 from shoulder_mj.io.run_files import Output, PathRewriter, StagedRun
 from shoulder_mj.workflows.runner import CaseError
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 def _model(args):
@@ -48,6 +52,8 @@ def cmd_export(args) -> None:
 
 def _posture(args) -> np.ndarray:
     """--posture rest | a TOML file of coordinate = degrees."""
+    import numpy as np
+
     from shoulder_mj.kinematics.motion import read_posture
 
     if args.posture in (None, "rest"):
@@ -104,6 +110,8 @@ def cmd_view(args) -> None:
 
 
 def cmd_moment_arms(args) -> None:
+    import numpy as np
+
     from shoulder_mj.model.muscle_paths import MusclePaths, sweep
     from shoulder_mj.io.figures import plot_moment_arms
 
@@ -134,6 +142,8 @@ def cmd_moment_arms(args) -> None:
 def cmd_demo(args) -> None:
     """The main job: export, summary, browser view, and the scapular-plane abduction with SLS
     (joint reaction force plot)."""
+    import numpy as np
+
     from shoulder_mj.export import export_model
     from shoulder_mj.dynamics.loadsharing import LoadSharing
     from shoulder_mj.model.muscle_paths import MusclePaths

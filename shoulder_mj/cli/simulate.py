@@ -7,9 +7,7 @@ import argparse
 
 from shoulder_mj.cli.common import add_model_options, model_from_args, number, strings_per_group
 from shoulder_mj.io.progress import progress_bar
-from shoulder_mj.kinematics.rhythm import PRESETS
-from shoulder_mj.forward.simulate import GH_CHOICES, SCENARIO_CONTACT
-from shoulder_mj.forward.tracking import CONTROL_PERIOD
+from shoulder_mj.choices import CONTROL_PERIOD, GH_CHOICES, PRESETS, SCENARIO_ELEMENTS
 
 
 HHT_MAGNIFY = 10.0  # the drawn humeral head translation (a few mm) is magnified this much
@@ -77,7 +75,7 @@ def register(subparsers) -> None:
                    help="strings per muscle group (1..20; default: "
                    "the model's)")
     p.add_argument("--load-kg", type=number(low=0), default=0.0, help="mass held in the hand [kg]")
-    p.add_argument("--elements", type=number(int, low=100), default=SCENARIO_CONTACT.elements,
+    p.add_argument("--elements", type=number(int, low=100), default=SCENARIO_ELEMENTS,
                    help="humeral head surface elements of the contact model")
     p.add_argument("--stability-margin", type=number(low=0, high=1, open_low=True),
                    help="also keep the predicted joint load in the stability cone narrowed "

@@ -56,6 +56,7 @@ import numpy as np
 import proxsuite
 from scipy.optimize import linprog
 
+from shoulder_mj.choices import STRENGTHS
 from shoulder_mj.errors import InvalidParameterError, ModelDataError, SolverError
 from shoulder_mj.dynamics.inverse_dynamics import InverseDynamics, InverseDynamicsResult, PointLoad
 from shoulder_mj.dynamics.joint_reaction import (ArmStringForces, StabilityCone, glenoid_axes,
@@ -73,7 +74,6 @@ MULTIPLIER_WEIGHT = 1e-6  # w_λ [(N/cm²)² / (N m)²]
 RESERVE_WEIGHT = 1e4  # w_r [(N/cm²)² / (N m)²]
 EQUILIBRIUM_TOLERANCE = 1e-6  # relative: ‖τ_ID - [W Jᵀ I] x‖∞ / max(‖τ_ID‖∞, 1 N m)
 EPSILON_MAX = 5.0  # largest EALS ε considered
-STRENGTHS = ("force-length", "constant")  # s_k of the module docstring
 MIN_STRENGTH = 0.05  # floor of s_k: f_L falls below it only under l̃_M ≈ 0.45 or above 1.8
 EPSILON_MARGIN = 1e-3  # added to the LP's smallest ε: ProxSuite stalls on a one-point feasible set
 MAX_ITERATIONS = 100  # ProxSuite outer (and inner) iterations per QP; feasible frames take < 40

@@ -25,6 +25,7 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from shoulder_mj.choices import CONTROL_PERIOD, GH_CHOICES, SCENARIO_ELEMENTS
 from shoulder_mj.forward.contact import ContactParameters, HumeralHeadContact
 from shoulder_mj.errors import InvalidParameterError
 from shoulder_mj.model.mjcf import mjcf_string
@@ -37,11 +38,10 @@ from shoulder_mj.kinematics.rhythm import PRESETS, preset_motion
 from shoulder_mj.kinematics.scaling import Scaling, model_of
 from shoulder_mj.model.skeleton import Skeleton
 from shoulder_mj.io.storage import Storage, write_storage
-from shoulder_mj.forward.tracking import (CONTROL_PERIOD, GH_MUSCLES, GH_ROTATIONS, TRACKING_RATE,
+from shoulder_mj.forward.tracking import (GH_MUSCLES, GH_ROTATIONS, TRACKING_RATE,
                                           MuscleTracking, QPStatistics, gh_orientation_error)
 
-GH_CHOICES = ("6dof", "3dof", "both")
-SCENARIO_CONTACT = ContactParameters(damping=1e6, elements=5000)
+SCENARIO_CONTACT = ContactParameters(damping=1e6, elements=SCENARIO_ELEMENTS)
 """Cartilage of the scenario (module docstring): docs/contact.md's layer with 1e6 Pa s/m damping
 and 5000 head elements (force error 0.33 % at the arm weight, 0.05 % at 370 N; an evaluation
 costs about as much as with 1250 elements, ~0.25 ms in the run)."""
@@ -66,7 +66,7 @@ class ScenarioOptions:
     the hand; the controlled muscle groups and the controller's constants (forward/tracking.py;
     stability_margin None: no cone, the labrum and capsule of `contact` hold the head;
     control_period [s]: the tension QP solved every that many seconds, held in between,
-    `tracking.CONTROL_PERIOD`); record_every: steps between recorded samples (1 ms steps); window
+    `choices.CONTROL_PERIOD`); record_every: steps between recorded samples (1 ms steps); window
     (start, end) [s]: simulate only that part of the motion (starting from the head seated there),
     e.g. for quick checks."""
 

@@ -95,12 +95,6 @@ glenoid plane (module docstring). Measured on the 7.2 s abduction: the cone bind
 0.1–0.25 run through, with head translation ranges growing with the margin (inferior–superior
 0.47 to 1.17 mm), 0.3 loses the head at 6.5 s; 0.15 keeps a margin on both sides."""
 
-CONTROL_PERIOD = 1e-3
-"""[s] between solves of the tension QP in the scenario (`MuscleTracking.control_period`):
-every 1 ms step. Longer periods hold the tensions (zero-order) and run faster (six-DOF 1.8×
-at 5 ms) but let the rotations drift: largest orientation error over the 7.2 s abduction
-1.5e-3 rad at 1 ms, 2.2e-2 at 5 ms, 5.1e-2 at 10 ms, the contact force within 1 %
-(benchmarks/README_simulate.md)."""
 
 QP_SOLVERS = ("active-set", "proxsuite")
 """The tension QP's solvers: the exact compiled active-set method without the cone
@@ -135,7 +129,7 @@ class MuscleTracking:
     without the cone); min_activation: f_min as a fraction of f_max; tolerance [N]: ProxSuite's
     eps_abs on the orthonormalised equality rows (`_solve`) and the cone rows; control_period
     [s]: the QP is solved every control_period (a whole number of time steps; None: every step)
-    and its tensions held in between (`CONTROL_PERIOD`). Build the
+    and its tensions held in between (`choices.CONTROL_PERIOD`). Build the
     simulation with `simulation` and its initial state with `start`, so that the prescribed
     joints and the controller share one motion and rate. The controller sets the GH hinges'
     qfrc_applied (their armature torque, module docstring).

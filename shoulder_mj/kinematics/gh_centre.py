@@ -27,6 +27,7 @@ import numpy as np
 from scipy.interpolate import make_lsq_spline
 from scipy.spatial.transform import Rotation
 
+from shoulder_mj.choices import GH_ESTIMATORS
 from shoulder_mj.errors import InputFileError, InvalidParameterError
 from shoulder_mj.kinematics.gh_estimation import GHEstimate, SubjectGeometry, estimate_gh
 from shoulder_mj.kinematics.multisegment_ik import (MultiSegmentIK, ThoraxPose,
@@ -37,9 +38,6 @@ from shoulder_mj.names import COORDINATES
 from shoulder_mj.kinematics.rhythm import RhythmMapping, elevation_path
 from shoulder_mj.model.skeleton import Skeleton
 
-GH_ESTIMATORS: tuple[str, ...] = ("trial-model", "per-frame")
-"""Estimators of a missing GH: the whole-trial model fit (``estimate_gh_trial``, default) and
-Eq 4.3–4.5 frame by frame (``gh_estimation.estimate_gh``)."""
 
 MODEL_MARKERS: tuple[str, ...] = ("SC", "AC", "AA", "EM", "EL", "US", "RS")
 """Markers of the model fit (SC used when present)."""

@@ -24,6 +24,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.interpolate import CubicSpline
 
+from shoulder_mj.choices import DEFAULT_CUTOFF
 from shoulder_mj.errors import InputFileError, InvalidParameterError, SolverError
 from shoulder_mj.io.markers import MarkerTrajectories
 from shoulder_mj.model.definition import ShoulderModel
@@ -40,10 +41,6 @@ INDEPENDENT: tuple[str, ...] = tuple(c for c in COORDINATES if c not in DEPENDEN
 """The nine coordinates a generated motion prescribes, in COORDINATES order."""
 
 SPEED_SUFFIX, ACCEL_SUFFIX = "_speed", "_accel"
-DEFAULT_CUTOFF = 6.0
-"""[Hz] cut-off of ``smooth_motion`` (zero-phase 4th-order Butterworth, forward and backward):
-the usual choice for human arm motion sampled at 100 Hz (Winter 2009, ch. 3: most movement
-energy lies below 6 Hz)."""
 CONSTRAINT_TOLERANCE = 1e-12
 """|Φ| reached by ``solve_dependent`` (Φ is dimensionless: 1e-12 is far below a nanometre)."""
 

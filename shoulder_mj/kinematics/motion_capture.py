@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from shoulder_mj.choices import CLAVICLE_ROTATIONS, GH_ESTIMATORS
 from shoulder_mj.errors import InputFileError, InvalidParameterError
-from shoulder_mj.kinematics.gh_centre import GH_ESTIMATORS
 from shoulder_mj.kinematics.multisegment_ik import IK_LANDMARKS, IKResult, humerothoracic_elevation
 from shoulder_mj.kinematics.reconstruction import PreparedMarkers, prepare_markers, reconstruct
 from shoulder_mj.kinematics.motion import Motion, write_motion
@@ -25,7 +25,6 @@ from shoulder_mj.model.skeleton import Skeleton
 from shoulder_mj.io.storage import Storage, write_storage
 from shoulder_mj.io.textfiles import read_toml
 
-CLAVICLE_ROTATIONS = ("zero", "rhythm")
 
 
 @dataclass(frozen=True, eq=False)

@@ -40,7 +40,7 @@ def estimated_landmarks(thorax: MarkerTrajectories, landmarks: Mapping[str, np.n
                                    GHEstimate | TrialGHEstimate | None]:
     """Whichever of GH, TS, AI no marker measures, from the ``landmarks`` the markers
     determine (thorax frame, on the time base of ``thorax``): GH by ``estimator``
-    (``gh_centre.estimate_missing_gh``, gh_centre.GH_ESTIMATORS; "trial-model" needs AC, AA,
+    (``gh_centre.estimate_missing_gh``, choices.GH_ESTIMATORS; "trial-model" needs AC, AA,
     EM, EL, US, RS, with AC, AA, EM, EL only "per-frame" is used; without AC but with TS and AI
     measured, any estimator is ``estimate_gh_tracked_scapula`` of AA, TS, AI, EM, EL), then TS
     and AI from AC, AA, GH (``scapula_landmarks``). A measured GH, TS or AI is used as it is;

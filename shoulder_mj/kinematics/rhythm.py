@@ -35,6 +35,7 @@ import pinocchio as pin
 from numpy.polynomial import chebyshev
 from scipy.spatial.transform import Rotation
 
+from shoulder_mj.choices import PRESETS
 from shoulder_mj.errors import InvalidParameterError, SolverError
 from shoulder_mj.kinematics.motion import INDEPENDENT, Motion, constrained_motion, quintic
 from shoulder_mj.model.definition import ShoulderModel
@@ -62,24 +63,6 @@ _GH = np.array([COORDINATES.index(c) for c in
 _FOREARM = np.array([COORDINATES.index(c) for c in ("elbow_flexion", "forearm_pronation")])
 _IND = np.array([COORDINATES.index(c) for c in INDEPENDENT])
 _Z_PI = np.diag([-1.0, -1.0, 1.0])  # Rz(π): turns the model's Z(-Y)Z into a standard ZYZ
-
-
-@dataclass(frozen=True)
-class Preset:
-    """A standard motion: humerothoracic elevation from the rest posture in a vertical plane at
-    ``plane_of_elevation`` [rad] from the frontal plane toward anterior (None: the model's
-    scapular plane), elbow extended, forearm neutral."""
-
-    name: str
-    plane_of_elevation: float | None
-    description: str
-
-
-PRESETS: dict[str, Preset] = {p.name: p for p in (
-    Preset("scapular-abduction", None, "elevation in the scapular plane (SPEC §4)"),
-    Preset("frontal-abduction", 0.0, "abduction in the frontal plane"),
-    Preset("sagittal-flexion", np.pi / 2, "forward flexion in the sagittal plane"),
-)}
 
 
 class LudewigRhythm:

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from shoulder_mj.choices import METHODS
 from shoulder_mj.errors import InputFileError, InvalidParameterError, SolverError
 from shoulder_mj.export import MJCF_FILE, export_model
 from shoulder_mj.kinematics.motion import Motion, admissible_motion
@@ -25,7 +26,6 @@ from shoulder_mj.model.skeleton import Skeleton
 from shoulder_mj.io.storage import Storage, read_storage, write_storage
 
 STD_SUFFIX = "_std"
-METHODS = ("sls", "eals")
 
 
 @dataclass(frozen=True, eq=False)
