@@ -12,13 +12,14 @@ import json
 import math
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from shoulder_mj.cli.batch_plan import Case, Plan, digest, read_plan, subject_text
 from shoulder_mj.cli.common import number
-from shoulder_mj.io.figures import pyplot, save_figure
 from shoulder_mj.io.progress import progress_bar
-from shoulder_mj.io.storage import read_storage
 from shoulder_mj.workflows.runner import Outcome, Task, run_tasks
+
+if TYPE_CHECKING:  # batch_plan loads numpy and the model: imported when the command runs
+    from shoulder_mj.cli.batch_plan import Case, Plan
 
 SUMMARY_CSV = "summary.csv"
 SUMMARY_PARQUET = "summary.parquet"
@@ -32,6 +33,8 @@ def case_task(case: Case, out: Path) -> Task:
     """The runner's task for a case: its command lines run by cli.main.run_commands in one
     worker process, which first writes a population case's subject.toml; its record (the
     command lines and the inputs' sha256) is what a later run compares to skip it."""
+    from shoulder_mj.cli.batch_plan import digest, subject_text
+
     folder = out / case.name
     written = {} if case.subject is None else {
         str(folder / "subject.toml"): subject_text(case.subject)}
@@ -71,6 +74,8 @@ def _flat(table: dict, prefix: str = "") -> dict:
 def step_figures(step: str, target: Path) -> dict:
     """The figures of one step's outputs: summary.json of analyze and simulate; for ik, the
     frames and the RMS marker residual [mm] per marker and over all of them."""
+    from shoulder_mj.io.storage import read_storage
+
     if step == "ik":
         residuals = target.with_name(target.stem + "_residuals.sto")
         if not residuals.is_file():
@@ -150,6 +155,8 @@ def _cell(value):
 def population_figure(plan: Plan, rows: list[dict], path: Path) -> Path | None:
     """The peak GH joint reaction [N] of every case over each varied parameter; None when no
     case has one."""
+    from shoulder_mj.io.figures import pyplot, save_figure
+
     peak = next((c for c in PEAK_COLUMNS if any(_number(r.get(c)) for r in rows)), None)
     if peak is None:
         return None
@@ -178,6 +185,8 @@ def _number(value) -> bool:
 
 
 def cmd_batch(args: argparse.Namespace) -> int:
+    from shoulder_mj.cli.batch_plan import read_plan
+
     out = Path(args.out).resolve()
     plan = read_plan(args.plan, out)
     outcomes = run_batch(plan, out, args.jobs, args.dask, progress_bar("batch"))
