@@ -31,9 +31,11 @@ GH_ESTIMATORS: tuple[str, ...] = ("trial-model", "per-frame")
 """Estimators of a missing GH: the whole-trial model fit (``estimate_gh_trial``, default) and
 Eq 4.3–4.5 frame by frame (``gh_estimation.estimate_gh``)."""
 
-CLAVICLE_ROTATIONS: tuple[str, ...] = ("zero", "rhythm")
-"""sc_axial_rotation in marker IK, which no marker sees: held at 0 or at the Ludewig rhythm's
-value at the measured humerothoracic elevation (`kinematics.motion_capture`)."""
+CLAVICLE_ROTATIONS: tuple[str, ...] = ("rhythm", "zero")
+"""sc_axial_rotation in marker IK, which no marker sees: held at the Ludewig rhythm's value at
+the measured humerothoracic elevation (the default, first) or at 0 (`kinematics.motion_capture`;
+docs/kinematics.md "Identifiability": at 0 the acromioclavicular angles must undo the clavicle's
+posterior rotation and reach their bounds above ~120° of elevation)."""
 
 DEFAULT_CUTOFF = 6.0
 """[Hz] cut-off of ``smooth_motion`` (zero-phase 4th-order Butterworth, forward and backward):

@@ -9,6 +9,7 @@ import re
 import numpy as np
 import pytest
 
+from shoulder_mj.choices import PRESETS
 from shoulder_mj.cli.kinematics import register
 from shoulder_mj.errors import InputFileError, InvalidParameterError, ShoulderModelError
 from shoulder_mj.kinematics.motion import landmark_trajectories, read_motion
@@ -16,6 +17,7 @@ from shoulder_mj.io.markers import MarkerTrajectories, read_trc, write_trc
 from shoulder_mj.names import COORDINATES
 from shoulder_mj.model.skeleton import Skeleton
 from shoulder_mj.io.storage import read_storage
+from shoulder_mj.kinematics.rhythm import preset_motion
 
 MEASURED = ("IJ", "PX", "C7", "T8", "SC", "AC", "AA", "EM", "EL", "US", "RS")
 pytestmark = pytest.mark.filterwarnings("ignore::shoulder_mj.kinematics.motion.RangeWarning")
@@ -160,3 +162,23 @@ def test_ik_rejects_unknown_weight_landmarks(flexion_trc):
     with pytest.raises(InputFileError, match="'HU' is not an IK landmark"):
         run("ik", str(folder / "flex.trc"), "--out", str(folder / "b.mot"), "--weights",
             str(folder / "bad_weights.toml"))
+
+
+@pytest.mark.parametrize("preset", tuple(PRESETS))
+def test_default_ik_reaches_every_preset_posture(preset, generic_model, tmp_path):
+    """`ik` with its defaults on exact markers of each preset places every landmark within 1 mm
+    (issue 23; measured 0.71-0.78 mm, AI, the trial-model GH estimate). With sc_axial_rotation
+    held at 0 instead (the earlier default), ac_tilt ends on its 40° bound and AI or RS miss by
+    5.4-17.8 mm (docs/kinematics.md)."""
+    skeleton = Skeleton(generic_model)
+    truth = preset_motion(preset, samples=61, skeleton=skeleton)
+    write_trc(tmp_path / "exact.trc", landmark_trajectories(skeleton, truth, MEASURED), "mm")
+    run("ik", str(tmp_path / "exact.trc"), "--out", str(tmp_path / "ik.mot"))
+    codes = tuple(generic_model.landmarks)
+
+    def landmarks(q):
+        return np.array([list(skeleton.landmark_positions(qi, codes).values()) for qi in q])
+
+    error = np.linalg.norm(landmarks(read_motion(tmp_path / "ik.mot").q) - landmarks(truth.q),
+                           axis=2)
+    assert error.max() < 1e-3, f"{codes[error.max(axis=0).argmax()]}: {1e3 * error.max():.2f} mm"

@@ -288,8 +288,9 @@ def register(subparsers) -> None:
                    help="GH without a GH marker: trial-model (default; the whole trial and "
                    "model, benchmarks/README_kinematics.md) or per-frame (Eq 4.3-4.5); with a "
                    "GH marker the estimate is only compared with it")
-    p.add_argument("--clavicle-rotation", choices=CLAVICLE_ROTATIONS, default="zero",
-                   help="sc_axial_rotation, which no marker sees: 0 (default) or the Ludewig "
-                   "rhythm at the measured humerothoracic elevation")
+    p.add_argument("--clavicle-rotation", choices=CLAVICLE_ROTATIONS,
+                   default=CLAVICLE_ROTATIONS[0],
+                   help="sc_axial_rotation, which no marker sees: the Ludewig rhythm at the "
+                   "measured humerothoracic elevation (default) or 0")
     add_model_options(p)
     p.set_defaults(func=cmd_ik, outputs=(("out", "file"), ("landmarks_out", "file")))

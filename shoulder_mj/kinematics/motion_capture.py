@@ -130,7 +130,8 @@ def motion_from_markers(model: ShoulderModel | Scaling,
                         weights: str | Path | Mapping[str, float] | None = None,
                         cutoff: float | str | None = "auto", max_gap: int = 10,
                         gh_estimator: str = GH_ESTIMATORS[0],
-                        clavicle_rotation: str = "zero", sensitivity: float | None = None,
+                        clavicle_rotation: str = CLAVICLE_ROTATIONS[0],
+                        sensitivity: float | None = None,
                         smooth: float | None = None,
                         progress: Callable[[int, int], None] | None = None) -> MarkerIK:
     """Reconstruct a marker trial (.trc/.c3d path, or trajectories in [m]) on `model`.
@@ -139,7 +140,8 @@ def motion_from_markers(model: ShoulderModel | Scaling,
     (TOML [weights] or a dict); cutoff: low-pass [Hz], "auto" (residual analysis) or None;
     max_gap: longest gap filled [frames]; gh_estimator: GH without a GH marker, "trial-model"
     (the whole trial and model) or "per-frame" (Eq 4.3-4.5); clavicle_rotation:
-    sc_axial_rotation held at "zero" or at the Ludewig "rhythm" of the measured elevation;
+    sc_axial_rotation held at the Ludewig "rhythm" of the measured elevation (default) or at
+    "zero";
     sensitivity: marker uncertainty σ [m] for ±1σ bands; smooth: low-pass cut-off [Hz] of q
     before differentiation (`smooth_motion`, default its 6 Hz, 0: none; `ik --smooth`);
     progress(done, total) per frame."""
