@@ -194,3 +194,16 @@ def test_a_command_and_the_api_give_the_same_verdict(verdict_inputs, tmp_path, c
     assert cli == api and verdict in api
     if verdict == "accepted":
         _same_files(tmp_path / "cli", tmp_path / "api")
+
+
+def test_ik_and_motion_from_markers_give_the_same_verdict(tmp_path, capsys):
+    """The low-pass cut-off is checked once (`prepare_markers`) for `ik --filter` and the API."""
+    model = smj.load_model()
+    motion = smj.preset_motion("sagittal-flexion", duration=1.0, samples=11)
+    trc = tmp_path / "markers.trc"
+    smj.write_trc(trc, smj.landmark_trajectories(model, motion, ("IJ", "PX", "C7", "T8", "SC",
+                                                                 "AC", "AA", "EM", "EL")))
+    api = _api_verdict(lambda: smj.motion_from_markers(model, trc, cutoff=0.0))
+    cli = _cli_verdict(["ik", str(trc), "--filter", "0", "--out", str(tmp_path / "ik.mot")],
+                       capsys)
+    assert cli == api and api.startswith("cutoff 0.0 (ik --filter)")

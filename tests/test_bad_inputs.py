@@ -160,7 +160,7 @@ IK = [  # ik: marker files and options
     (["{d}/binary.trc"], "binary.trc"),
     (["{d}/good.trc", "--max-gap", "-1"], "--max-gap"),
     (["{d}/good.trc", "--max-gap", "two"], "--max-gap"),
-    (["{d}/good.trc", "--filter", "0"], "--filter 0: the cut-off must be positive"),
+    (["{d}/good.trc", "--filter", "0"], "cutoff 0.0 (ik --filter): give 'auto', None"),
     (["{d}/good.trc", "--filter", "fast"], "--filter 'fast'"),
     (["{d}/good.trc", "--sensitivity", "0"], "--sensitivity"),
     (["{d}/good.trc", "--sensitivity", "nan"], "--sensitivity"),

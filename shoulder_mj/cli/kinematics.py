@@ -20,16 +20,14 @@ if TYPE_CHECKING:
 
 
 def _cutoff(text: str) -> float | str | None:
+    """--filter auto | none | HZ as `prepare_markers` takes it (and checks it)."""
     if text in ("auto", "none"):
         return None if text == "none" else "auto"
     try:
-        value = float(text)
+        return float(text)
     except ValueError:
         raise InvalidParameterError(f"--filter {text!r}: give auto, none or a cut-off in Hz") \
             from None
-    if not value > 0:
-        raise InvalidParameterError(f"--filter {text}: the cut-off must be positive [Hz]")
-    return value
 
 
 def _skeleton(args: argparse.Namespace):

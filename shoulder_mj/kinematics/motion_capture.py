@@ -104,10 +104,6 @@ def complete_markers(model: Skeleton | ShoulderModel | Scaling,
     to max_gap frames, low-pass (cutoff [Hz], "auto" or None), fit the thorax pose and estimate
     whichever of GH, TS, AI is missing (GH by `gh_estimator`, GH_ESTIMATORS; TS, AI by
     Eq 4.3–4.5); thorax and lab frames [m]."""
-    if cutoff not in ("auto", None) and (isinstance(cutoff, (bool, str))
-                                         or not (np.isfinite(cutoff) and cutoff > 0)):
-        raise InvalidParameterError(f"cutoff {cutoff!r}: give 'auto', None or a positive "
-                                    "frequency [Hz]")
     return prepare_markers(_trajectories(markers, mapping), skeleton_of(model), cutoff=cutoff,
                            max_gap_frames=max_gap, gh_estimator=gh_estimator)
 

@@ -112,7 +112,12 @@ def prepare_markers(markers: MarkerTrajectories, skeleton: Skeleton, *,
     labels are ignored), fill gaps of up to ``max_gap_frames`` (longer ones are an error naming
     marker and frames), low-pass (``cutoff`` [Hz], "auto" = residual analysis per coordinate,
     None = no filter), carry into the thorax frame and estimate whichever of GH, TS, AI is
-    missing where the markers allow, GH by ``gh_estimator`` (``estimated_landmarks``; SPEC §4)."""
+    missing where the markers allow, GH by ``gh_estimator`` (``estimated_landmarks``; SPEC §4).
+    The one check of the cutoff for `motion_from_markers` and `shoulder-mj ik --filter`."""
+    if cutoff not in ("auto", None) and (isinstance(cutoff, (bool, str))
+                                         or not (np.isfinite(cutoff) and cutoff > 0)):
+        raise InvalidParameterError(f"cutoff {cutoff!r} (ik --filter): give 'auto', None "
+                                    "('none') or a positive frequency [Hz]")
     definitions = marker_definitions(markers.names, mapping)
     if not definitions:
         raise InputFileError(f"no marker is a landmark code ({', '.join(LANDMARKS)}) or a "
