@@ -107,10 +107,12 @@ def test_mjcf_contracts(mj_model, generic_model):
     m = mj_model
     assert [m.joint(i).name for i in range(m.njnt)] == list(COORDINATES)
     assert m.nu == sum(generic_model.string_counts().values())
-    # the strings first, in actuator order, then the scapulothoracic equality tendons
-    assert m.ntendon == m.nu + 2 and list(m.actuator_trnid[:, 0]) == list(range(m.nu))
-    assert [m.tendon(m.nu + i).name for i in range(2)] == ["scapulothoracic_TS",
-                                                           "scapulothoracic_AI"]
+    # the strings first, in actuator order, then the scapulothoracic equality tendons with
+    # their reach limits and the backstops behind the passive stops (issue 27)
+    extra = ["scapulothoracic_TS", "scapulothoracic_TS_reach", "scapulothoracic_AI",
+             "scapulothoracic_AI_reach", "elbow_flexion_backstop", "forearm_pronation_backstop"]
+    assert m.ntendon == m.nu + len(extra) and list(m.actuator_trnid[:, 0]) == list(range(m.nu))
+    assert [m.tendon(m.nu + i).name for i in range(len(extra))] == extra
     for i in range(m.nu):
         assert m.actuator(i).name == m.tendon(m.actuator_trnid[i, 0]).name
         group = m.actuator(i).name.rsplit("_", 1)[0]

@@ -12,7 +12,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "shoulder_mj"
 
 STAGES = ("errors", "names", "choices", "io", "model", "kinematics", "dynamics", "forward",
-          "export", "view", "workflows", "cli")
+          "export", "view", "workflows", "envs", "cli")
 """Earliest first; the top-level ``__init__`` (the public API, names loaded on first use) comes
 after all of them."""
 

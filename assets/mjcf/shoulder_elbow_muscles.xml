@@ -43,20 +43,20 @@
           <geom name="scapula_bone_mesh" type="mesh" mesh="scapula_mesh" pos="-0.1218890928 0.1013173387 0.01709819664" quat="0.9639244494 0.00829913358 0.118421725 -0.2382374349" rgba="0.9 0.87 0.78 1" />
           <body name="humerus" pos="-0.00114625234 -0.004447544851 -0.03916729675" quat="0.9667546955 0.02701821182 0.1361538227 -0.2147498811">
             <inertial pos="0 0 -0.1637682712" mass="2.052" fullinertia="0.01639099614 0.01639099614 0.003237727633 0 0 0" />
-            <joint name="gh_plane_of_elevation" type="hinge" axis="0 0 1" range="-1.570796327 2.792526803" armature="1e-06" damping="0.003" />
-            <joint name="gh_elevation" type="hinge" axis="0 -1 0" range="-0.1745329252 2.967059728" armature="1e-06" />
-            <joint name="gh_axial_rotation" type="hinge" axis="0 0 1" range="-2.094395102 1.570796327" armature="1e-06" damping="0.003" />
+            <joint name="gh_plane_of_elevation" type="hinge" axis="0 0 1" range="-1.570796327 2.792526803" armature="0.0001" damping="0.003" />
+            <joint name="gh_elevation" type="hinge" axis="0 -1 0" range="-0.1745329252 2.967059728" armature="0.0001" />
+            <joint name="gh_axial_rotation" type="hinge" axis="0 0 1" range="-2.094395102 1.570796327" armature="0.0001" damping="0.003" />
             <geom name="humerus_bone_GH_HU" type="capsule" size="0.006" fromto="0 0 0 0 0 -0.2837288136" rgba="0.9 0.87 0.78 1" group="4" />
             <geom name="humerus_bone_EM_EL" type="capsule" size="0.006" fromto="-0.04054468004 0 -0.2869336365 0.04054468004 0 -0.2805239906" rgba="0.9 0.87 0.78 1" group="4" />
             <geom name="humerus_bone_mesh" type="mesh" mesh="humerus_mesh" pos="-0.1637322221 0.04448096636 0.01200220547" quat="0.9993877467 -0.0110144025 -0.0214117514 -0.02538408239" rgba="0.9 0.87 0.78 1" />
             <body name="ulna" pos="0 0 -0.2837288136" quat="0.9979393809 -0.05061893087 -0.03937925979 -0.001997452017">
               <inertial pos="0.02310649889 0 -0.1468886229" mass="0.90117" fullinertia="0.005905062583 0.006027321257 0.001086630076 0 0.000777201618 0" />
-              <joint name="elbow_flexion" type="hinge" axis="1 0 0" range="0 2.617993878" solreflimit="-31010.6513 -352.1968274" solimplimit="0.0001 0.05 0.03490658504 0.2256 2.3335" />
+              <joint name="elbow_flexion" type="hinge" axis="1 0 0" range="0 2.617993878" solreflimit="-30942.08152 -351.8072286" solimplimit="0.0001 0.05 0.03490658504 0.2256 2.3335" />
               <geom name="ulna_bone_HU_US" type="capsule" size="0.006" fromto="0 0 0 0.04621299779 0 -0.2937772458" rgba="0.9 0.87 0.78 1" group="4" />
               <geom name="ulna_bone_mesh" type="mesh" mesh="ulna_mesh" pos="-0.1399199632 0.01311621358 0.3106348361" quat="0.9987798089 0.03863939583 0.01925043414 -0.02398564735" rgba="0.9 0.87 0.78 1" />
               <body name="radius" pos="0.04067114419 0 0" quat="0.7236307186 -0.006508706932 -0.006824726649 0.6901229187">
                 <inertial pos="0.04467361391 0 -0.1417764104" mass="0.55233" fullinertia="0.003413893427 0.003694164641 0.0008713375581 0 0.0008894701661 0" />
-                <joint name="forearm_pronation" type="hinge" axis="0 0 1" range="-1.396263402 1.396263402" solreflimit="-22568.73671 -300.4578953" solimplimit="0.0001 0.05 0.0872664626 0.2256 2.3335" />
+                <joint name="forearm_pronation" type="hinge" axis="0 0 1" range="-1.396263402 1.396263402" solreflimit="-22494.56944 -299.9637941" solimplimit="0.0001 0.05 0.0872664626 0.2256 2.3335" />
                 <geom name="radius_bone_EL_RS" type="capsule" size="0.006" fromto="0 0 0 0.08934722783 0 -0.2835528207" rgba="0.9 0.87 0.78 1" group="4" />
                 <geom name="radius_bone_mesh" type="mesh" mesh="radius_mesh" pos="0.004824892697 0.1751253962 0.3139856693" quat="0.7058118344 0.04758288915 -0.005763212405 -0.7067759959" rgba="0.9 0.87 0.78 1" />
                 <site name="landmark_RS" pos="0.08934722783 0 -0.2835528207" rgba="0.1 0.3 0.9 1" />
@@ -340,8 +340,10 @@
       <site name="latissimus_dorsi_iliac_1_origin" pos="0.007221409763 -0.0947685073 -0.2593143069" group="2" size="0.002" />
       <site name="latissimus_dorsi_iliac_via1" pos="0.05400490156 -0.116666628 -0.184297426" group="2" size="0.002" />
       <site name="latissimus_dorsi_iliac_via2" pos="0.09052479906 -0.1253094833 -0.1508013593" group="2" size="0.002" />
-      <site name="scapulothoracic_TS_centre" pos="0.01000881572 0.03816996657 -0.1351187939" group="5" size="0.002" />
-      <site name="scapulothoracic_AI_centre" pos="0.01024962119 0.06412753958 -0.1608086767" group="5" size="0.002" />
+      <site name="scapulothoracic_TS_centre" pos="0.01020029069 0.03568395831 -0.1345230841" group="5" size="0.002" />
+      <site name="scapulothoracic_TS_reach" pos="0.07609005739 -0.1752344565 0.001713362465" group="5" size="0.002" />
+      <site name="scapulothoracic_AI_centre" pos="0.01031632717 0.06171743422 -0.1607039413" group="5" size="0.002" />
+      <site name="scapulothoracic_AI_reach" pos="0.1193199727 -0.1718691517 -0.1438125242" group="5" size="0.002" />
     </body>
   </worldbody>
   <tendon>
@@ -766,14 +768,28 @@
       <site site="scapulothoracic_TS_centre" />
       <site site="landmark_TS" />
     </spatial>
+    <spatial name="scapulothoracic_TS_reach" group="5" range="0 0.09256853368" solreflimit="0.005 1">
+      <site site="scapulothoracic_TS_reach" />
+      <site site="landmark_TS" />
+    </spatial>
     <spatial name="scapulothoracic_AI" group="5">
       <site site="scapulothoracic_AI_centre" />
       <site site="landmark_AI" />
     </spatial>
+    <spatial name="scapulothoracic_AI_reach" group="5" range="0 0.09260706707" solreflimit="0.005 1">
+      <site site="scapulothoracic_AI_reach" />
+      <site site="landmark_AI" />
+    </spatial>
+    <fixed name="elbow_flexion_backstop" range="-0.1745329252 2.792526803" solreflimit="0.002 1" solimplimit="0.99 0.999 0.001 0.5 2">
+      <joint joint="elbow_flexion" coef="1" />
+    </fixed>
+    <fixed name="forearm_pronation_backstop" range="-1.570796327 1.570796327" solreflimit="0.002 1" solimplimit="0.99 0.999 0.001 0.5 2">
+      <joint joint="forearm_pronation" coef="1" />
+    </fixed>
   </tendon>
   <equality>
-    <tendon name="scapulothoracic_TS" tendon1="scapulothoracic_TS" polycoef="0 0 0 0 0" solref="0.005 1" />
-    <tendon name="scapulothoracic_AI" tendon1="scapulothoracic_AI" polycoef="0 0 0 0 0" solref="0.005 1" />
+    <tendon name="scapulothoracic_TS" tendon1="scapulothoracic_TS" polycoef="0 0 0 0 0" solref="0.002 1" solimp="0.99 0.999 0.001 0.5 2" />
+    <tendon name="scapulothoracic_AI" tendon1="scapulothoracic_AI" polycoef="0 0 0 0 0" solref="0.002 1" solimp="0.99 0.999 0.001 0.5 2" />
   </equality>
   <actuator>
     <muscle name="subclavius_1" tendon="subclavius_1" ctrlrange="0 1" ctrllimited="true" force="66.022" lengthrange="0.05439672384 0.07304702915" range="0.75 1.05" timeconst="0.01 0.04" vmax="10" />

@@ -44,6 +44,7 @@ from shoulder_mj.forward.contact_kernel import capsule_sums, contact_sums
 from shoulder_mj.errors import InputFileError, InvalidParameterError, SolverError
 from shoulder_mj.names import COORDINATES
 from shoulder_mj.io.storage import Storage
+from shoulder_mj.model.mjcf import PLAIN_MUJOCO_LIMITS
 
 if TYPE_CHECKING:
     from shoulder_mj.kinematics.motion import Motion
@@ -55,10 +56,14 @@ NO_CONTACT = ContactResult.untouched()
 
 def package_dynamics(mj_model: mujoco.MjModel) -> mujoco.MjModel:
     """Switch off, in place, what the exported files carry for plain MuJoCo only (issue 13): the
-    scapulothoracic tendon equalities, the girdle springs and dampers, the GH slides' capsule
-    spring and damper, the GH hinges' singularity damping. The package prescribes the girdle and
-    models the cartilage contact itself, so its results do not depend on them. Returns the model."""
+    scapulothoracic tendon equalities and reach limits, the backstops behind the passive stops,
+    the girdle springs and dampers, the GH slides' capsule spring and damper, the GH hinges'
+    singularity damping. The package prescribes the girdle and models the cartilage contact
+    itself, so its results do not depend on them. Returns the model."""
     mj_model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EQUALITY
+    for i in range(mj_model.ntendon):
+        if mj_model.tendon(i).name.endswith(PLAIN_MUJOCO_LIMITS):
+            mj_model.tendon_limited[i] = 0
     mj_model.jnt_stiffness[:] = 0.0
     mj_model.dof_damping[:] = 0.0
     return mj_model

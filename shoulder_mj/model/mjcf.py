@@ -17,7 +17,13 @@ from shoulder_mj.model.definition import BODIES, PARENT, Coordinate, ShoulderMod
 from shoulder_mj.model.passive import JointStop
 from shoulder_mj.model.strings import muscle_strings
 
-GH_ARMATURE = 1e-6  # [kg m²], ~0.03 % of the humerus axial inertia
+# The GH hinges' armature keeps forward dynamics regular at the Z-Y-Z singularity (arm hanging,
+# elevation 0). 1e-6 (issue 13) left that mode almost massless: under random tensions held 20 ms
+# (issue 27) plane and axial rotation spun against each other at up to 10² rad/s and jerked the
+# girdle off the ribcage (|Φ| 0.063 at 0.2 s, seed 0) or diverged (bad QACC); 1e-4 (3 % of the
+# humerus' axial inertia 3.2e-3 kg m²) holds them (benchmarks/mjcf_held_controls.txt) and moves
+# a passive drop of the arm from 90° elevation by 0.007° at 0.25 s.
+GH_ARMATURE = 1e-4  # [kg m²]
 # Near the Z-Y-Z singularities (elevation 0 and 180°) plane and axial rotation turn the humerus
 # about nearly one axis: their difference has little more than the armature's inertia, and under
 # random controls it spun at 10³ rad/s (a radian per step) until the step diverged (bad QACC in
@@ -55,9 +61,27 @@ BONE_SEGMENTS = {  # visual capsules between landmarks (simple shapes)
 # equality, and contacts only push (with zero controls the scapula leaves the ribcage: Φ_AI =
 # +0.18 after 3 s with TS/AI sphere–ellipsoid contact pairs). A tendon equality is bilateral: the
 # spatial tendon `scapulothoracic_<L>` from a thorax site to landmark_<L> keeps a fixed length, so
-# L stays on a sphere fitted to its dilated ellipsoid over the patch L sweeps (the standard
-# motions move TS 4.1 cm and AI 5.8 cm), through the rest position exactly.
-SCAPULOTHORACIC_PATCH = 0.06  # [m] ellipsoid points this close to the rest landmark are fitted
+# L stays on a sphere fitted to its dilated ellipsoid over the patch within SCAPULOTHORACIC_PATCH
+# of the rest landmark (the standard motions move TS 4.1 cm and AI 5.8 cm), through the rest
+# position exactly; on the patch the sphere is within |Φ| 0.022 (TS) and 0.034 (AI) of it.
+# Held random tensions (issue 27) pushed the scapula far beyond the patch (TS and AI up to 28 and
+# 31 cm from rest, |Φ| to 0.1 and more) and stretched the soft equality by up to 3.7 mm: a reach
+# limit, the tendon `scapulothoracic_<L>_reach` from a thorax site REACH_STANDOFF outside the
+# sphere above the rest landmark (its length grows monotonically with the distance along the
+# sphere), keeps L on the patch, and the equality is made stiff (2 timesteps, RIGID_SOLIMP).
+SCAPULOTHORACIC_PATCH = 0.07  # [m] fitted patch and reach limit about the rest landmark
+REACH_STANDOFF = 0.05  # [m] the reach tendon's thorax site above the rest landmark
+REACH_SOLREF = (0.005, 1.0)  # [s, -]
+EQUALITY_SOLREF = (0.002, 1.0)  # [s, -] time constant (2 timesteps), damping ratio
+# near-rigid impedance (MuJoCo's default 0.9, 0.95) of the equalities, slide limits, backstops
+RIGID_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2)
+# Bony backstops 10° beyond the passive stops (issue 27): the stops' spring (286 N m/rad at the
+# elbow) lets held random tensions push the elbow 25° past its stop (the flexors' and extensors'
+# full moments exceed 70 N m); a stiff fixed-tendon limit `<coordinate>_backstop` at 10° holds it.
+BACKSTOP = np.radians(10.0)  # [rad] past the stop's angle
+BACKSTOP_SOLREF = (0.002, 1.0)  # [s, -]
+# name endings of the tendons whose limits are for plain MuJoCo only (forward.package_dynamics)
+PLAIN_MUJOCO_LIMITS = ("_reach", "_backstop")
 SCAPULOTHORACIC_LANDMARKS = ("TS", "AI")
 # GH slide limits [m] (glenoid axes inferior→superior, posterior→anterior, lateral→medial): the
 # head centre stays inside the fossa (half-height 19.5, half-width 14.5 mm), separates at most
@@ -66,14 +90,15 @@ SCAPULOTHORACIC_LANDMARKS = ("TS", "AI")
 GH_SLIDE_RANGES = {"gh_tx": (-0.01, 0.01), "gh_ty": (-0.01, 0.01), "gh_tz": (-0.005, 0.003)}
 GH_SLIDE_STIFFNESS = 2000.0  # [N/m] capsule-like spring about the centred head
 GH_SLIDE_DAMPING = 100.0  # [N s/m]
-GH_SLIDE_LIMIT_SOLREF = (0.004, 1.0)  # [s, -] stiff limits (4 timesteps)
+# stiff limits (2 timesteps, near-rigid): with 4 ms and MuJoCo's default impedance the head went
+# 8.7 mm beyond them under held random tensions, with these 4.2 mm (one step's travel at impact)
+GH_SLIDE_LIMIT_SOLREF = (0.002, 1.0)  # [s, -]
 # Passive girdle tissues for plain MuJoCo: without them zero controls let the girdle fall to its
 # joint limits (13 cm, off the fitted patch). A spring of 50 N m/rad about the rest posture holds
 # it within 6° under the arm's weight; 0.5 N m s/rad damps it. The package's own simulations
 # prescribe the girdle and switch these off (forward.package_dynamics).
 GIRDLE_STIFFNESS = 50.0  # [N m/rad]
 GIRDLE_DAMPING = 0.5  # [N m s/rad]
-EQUALITY_SOLREF = (0.005, 1.0)  # [s, -] time constant (≥ 2 timesteps), damping ratio
 ACTUATOR_KINDS = ("tension", "muscle")
 MUSCLE_ACTIVATION_TIME = (0.01, 0.04)  # [s] activation, deactivation (MuJoCo's defaults)
 MUSCLE_OPERATING_RANGE = (0.75, 1.05)  # [L0] MuJoCo's default `range`, used to place L0, LT
@@ -169,14 +194,15 @@ def mjcf_string(model: ShoulderModel, counts: dict[str, int], gh_translations: b
                     ET.SubElement(elem, "joint", name=slide, type="slide", axis=num(axes[:, i]),
                                   range=num(limits), stiffness=num(GH_SLIDE_STIFFNESS),
                                   damping=num(GH_SLIDE_DAMPING),
-                                  solreflimit=num(GH_SLIDE_LIMIT_SOLREF))
+                                  solreflimit=num(GH_SLIDE_LIMIT_SOLREF),
+                                  solimplimit=num(RIGID_SOLIMP))
             for c in model.coordinates:
                 if c.body == body:
                     joint = ET.SubElement(elem, "joint", name=c.name, type="hinge",
                                           axis=num(c.axis), range=num(joint_range(model, c)))
                     if c.name.startswith("gh_"):
                         # Z-Y-Z is singular with the arm hanging (plane and axial rotation share
-                        # an axis): a tiny armature keeps forward dynamics regular there.
+                        # an axis): an armature keeps forward dynamics regular there.
                         joint.set("armature", num(GH_ARMATURE))
                     if c.name in GH_SINGULAR_HINGES:
                         joint.set("damping", num(GH_SINGULAR_DAMPING))
@@ -287,7 +313,18 @@ def _scapulothoracic_equalities(model: ShoulderModel, root: ET.Element,
         ET.SubElement(spatial, "site", site=f"landmark_{label}")
         # MuJoCo holds L - L(qpos0) = polycoef(...) = 0: the radius is the rest length
         ET.SubElement(equality, "tendon", name=name, tendon1=name, polycoef="0 0 0 0 0",
-                      solref=num(EQUALITY_SOLREF))
+                      solref=num(EQUALITY_SOLREF), solimp=num(RIGID_SOLIMP))
+        _, radius = scapulothoracic_sphere(model, label)
+        rest = model.landmarks[label]
+        site = center + (radius + REACH_STANDOFF) * (rest - center) / radius
+        ET.SubElement(elements["thorax"], "site", name=f"{name}_reach",
+                      pos=num(model.frames["thorax"].to_local(site)), group="5", size="0.002")
+        reach = np.sqrt(REACH_STANDOFF**2 + (radius + REACH_STANDOFF) / radius
+                        * SCAPULOTHORACIC_PATCH**2)
+        spatial = ET.SubElement(tendon, "spatial", name=f"{name}_reach", group="5",
+                                range=num([0.0, reach]), solreflimit=num(REACH_SOLREF))
+        ET.SubElement(spatial, "site", site=f"{name}_reach")
+        ET.SubElement(spatial, "site", site=f"landmark_{label}")
     root.insert(list(root).index(tendon) + 1, equality)
 
 
@@ -329,6 +366,12 @@ def _joint_stops(model: ShoulderModel, root: ET.Element) -> None:
         solref, solimp = stop_limit_parameters(stop, float(compiled.dof_invweight0[dof]))
         joints[stop.coordinate].set("solreflimit", num(solref))
         joints[stop.coordinate].set("solimplimit", num(solimp))
+    tendon = root.find("tendon")
+    for stop in model.joint_stops:
+        fixed = ET.SubElement(tendon, "fixed", name=f"{stop.coordinate}_backstop",
+                              range=num([stop.lower - BACKSTOP, stop.upper + BACKSTOP]),
+                              solreflimit=num(BACKSTOP_SOLREF), solimplimit=num(RIGID_SOLIMP))
+        ET.SubElement(fixed, "joint", joint=stop.coordinate, coef="1")
 
 
 def _site(elements, frames, name, body, point, group="2") -> None:

@@ -1,0 +1,82 @@
+"""Plain-MuJoCo stability of the shipped MJCFs under random controls held 1, 10, 20, 50 and
+100 ms (issue 27): seeds failed per hold and file, and each failure's cause (first warning,
+|Φ| of TS/AI, GH head beyond its limits, elbow past its stop).
+
+    python benchmarks/mjcf_held_controls.py [--seeds 20] [--duration 60] [--jobs 3] \\
+        > benchmarks/mjcf_held_controls.txt
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from multiprocessing import Pool
+
+import mujoco
+
+from shoulder_mj import model_files
+from shoulder_mj.envs.held_controls import SLIDE_EXCESS, held_random_controls
+
+FILES = ("mjcf", "mjcf_gh6", "mjcf_muscles")
+HOLDS_MS = (1, 10, 20, 50, 100)
+
+
+def run(task: tuple[int, str, int, float]):
+    """One seed of one hold [ms] on one file (a worker's task); the GH head's excursion beyond
+    its limits does not stop the run (the other checks go on), it is judged afterwards."""
+    hold, key, seed, duration = task
+    m = mujoco.MjModel.from_xml_path(str(model_files()[key]))
+    return held_random_controls(m, hold / 1000, seed, duration, slide_excess=float("inf"))
+
+
+def failure(outcome) -> str | None:
+    """What failed first, or the GH head beyond SLIDE_EXCESS past its limits, or None."""
+    if outcome.failure:
+        return outcome.failure
+    if outcome.max_slide_excess > SLIDE_EXCESS:
+        return f"GH head up to {outcome.max_slide_excess * 1e3:.1f} mm beyond its limits"
+    return None
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--duration", type=float, default=60.0, help="[s] per seed")
+    parser.add_argument("--files", nargs="*", default=list(FILES), choices=FILES)
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes")
+    args = parser.parse_args()
+    print(f"{args.seeds} seeds x {args.duration:g} s per hold and file, MuJoCo "
+          f"{mujoco.__version__}; cell = seeds failed (largest |Φ|, GH head beyond limits "
+          f"[mm], past a stop [deg] over the runs); a failure: a MuJoCo warning, |Φ| > 0.05, "
+          f"the GH head > {SLIDE_EXCESS * 1e3:g} mm beyond its limits, > 15 deg past a stop")
+    print("| hold [ms] | " + " | ".join(args.files) + " |")
+    print("|---|" + "---|" * len(args.files))
+    failures = []
+    start = time.perf_counter()
+    tasks = [(hold, key, seed, args.duration) for hold in HOLDS_MS for key in args.files
+             for seed in range(args.seeds)]
+    results = {}
+    with Pool(args.jobs) as pool:
+        for task, outcome in zip(tasks, pool.imap(run, tasks)):
+            results[task] = outcome
+            print(f"  {task[1]} hold {task[0]} ms seed {task[2]}: {failure(outcome)}",
+                  file=sys.stderr, flush=True)
+    for hold in HOLDS_MS:
+        cells = []
+        for key in args.files:
+            runs = [results[hold, key, seed, args.duration] for seed in range(args.seeds)]
+            failed = [(s, r) for s, r in enumerate(runs) if failure(r)]
+            failures += [(hold, key, s, r) for s, r in failed]
+            cells.append(f"{len(failed)} / {args.seeds} ({max(r.max_phi for r in runs):.3f}, "
+                         f"{max(r.max_slide_excess for r in runs) * 1e3:.1f}, "
+                         f"{max(r.max_stop_overshoot for r in runs) * 57.29578:.1f})")
+        print(f"| {hold} | " + " | ".join(cells) + " |", flush=True)
+    print(f"\nfailures ({time.perf_counter() - start:.0f} s wall in all):")
+    for hold, key, seed, outcome in failures:
+        print(f"  {key} hold {hold} ms seed {seed}: {failure(outcome)} (run ended at "
+              f"{outcome.time:.3f} s)")
+
+
+if __name__ == "__main__":
+    main()
