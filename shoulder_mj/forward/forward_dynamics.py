@@ -50,6 +50,8 @@ if TYPE_CHECKING:
     from shoulder_mj.kinematics.motion import Motion
 
 GH_TRANSLATIONS: tuple[str, ...] = ("gh_tx", "gh_ty", "gh_tz")
+GH_HINGES = ("gh_plane_of_elevation", "gh_elevation", "gh_axial_rotation")
+PACKAGE_GH_ARMATURE = 1e-6  # [kg m²] the GH hinges' armature in the package's own simulations
 NO_CONTACT = ContactResult.untouched()
 """The contact state recorded by a simulation without a contact model (3-DOF ball joint)."""
 
@@ -58,14 +60,24 @@ def package_dynamics(mj_model: mujoco.MjModel) -> mujoco.MjModel:
     """Switch off, in place, what the exported files carry for plain MuJoCo only (issue 13): the
     scapulothoracic tendon equalities and reach limits, the backstops behind the passive stops,
     the girdle springs and dampers, the GH slides' capsule spring and damper, the GH hinges'
-    singularity damping. The package prescribes the girdle and models the cartilage contact
-    itself, so its results do not depend on them. Returns the model."""
+    singularity damping; the GH hinges' armature back to PACKAGE_GH_ARMATURE (the files carry
+    more for plain MuJoCo, issue 27). The package prescribes the girdle and models the cartilage
+    contact itself, so its results do not depend on them. Returns the model."""
     mj_model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EQUALITY
     for i in range(mj_model.ntendon):
         if mj_model.tendon(i).name.endswith(PLAIN_MUJOCO_LIMITS):
             mj_model.tendon_limited[i] = 0
     mj_model.jnt_stiffness[:] = 0.0
     mj_model.dof_damping[:] = 0.0
+    return package_armature(mj_model)
+
+
+def package_armature(mj_model: mujoco.MjModel) -> mujoco.MjModel:
+    """The GH hinges' armature, in place, back to PACKAGE_GH_ARMATURE (the files carry more for
+    plain MuJoCo, issue 27). Returns the model."""
+    for i in range(mj_model.njnt):
+        if mj_model.joint(i).name in GH_HINGES:
+            mj_model.dof_armature[mj_model.jnt_dofadr[i]] = PACKAGE_GH_ARMATURE
     return mj_model
 
 
@@ -81,7 +93,10 @@ def welded_model(mjcf_path, free: Sequence[str] = GH_TRANSLATIONS) -> mujoco.MjM
     if missing:
         raise InvalidParameterError(f"{mjcf_path}: no joint {', '.join(missing)}; known: "
                                     + ", ".join(sorted(names)))
-    for element in [j for j in spec.joints if j.name not in free] + list(spec.keys):
+    # a backstop (fixed tendon on a stopped joint) goes with its joint
+    backstops = [t for t in spec.tendons if t.name.endswith("_backstop")
+                 and t.name.removesuffix("_backstop") not in free]
+    for element in [j for j in spec.joints if j.name not in free] + backstops + list(spec.keys):
         spec.delete(element)
     return package_dynamics(spec.compile())
 

@@ -29,7 +29,7 @@ from shoulder_mj.choices import CONTROL_PERIOD, GH_CHOICES, SCENARIO_ELEMENTS
 from shoulder_mj.forward.contact import ContactParameters, HumeralHeadContact
 from shoulder_mj.errors import InvalidParameterError
 from shoulder_mj.model.mjcf import mjcf_string
-from shoulder_mj.forward.forward_dynamics import ForwardResult
+from shoulder_mj.forward.forward_dynamics import ForwardResult, package_armature
 from shoulder_mj.dynamics.inverse_dynamics import hand_point
 from shoulder_mj.kinematics.motion import Motion
 from shoulder_mj.model.definition import ShoulderModel, load_model
@@ -147,8 +147,9 @@ class GHRun:
 
 def scenario_model(model: ShoulderModel, six_dof: bool, strings: int | None = None,
                    load_kg: float = 0.0) -> mujoco.MjModel:
-    """The exported MJCF (six-DOF GH or 3-DOF) compiled in memory, joint limits disabled, with
-    a `hand_load` point mass of load_kg [kg] welded to the radius at the grip centre."""
+    """The exported MJCF (six-DOF GH or 3-DOF) compiled in memory, joint limits disabled, the GH
+    armature the package's (package_armature), with a `hand_load` point mass of load_kg [kg]
+    welded to the radius at the grip centre."""
     xml = mjcf_string(model, model.string_counts(strings), gh_translations=six_dof)
     spec = mujoco.MjSpec.from_string(xml)
     if load_kg > 0:
@@ -162,7 +163,7 @@ def scenario_model(model: ShoulderModel, six_dof: bool, strings: int | None = No
                                      inertia=[1e-9] * 3, explicitinertial=True)
     mj_model = spec.compile()
     mj_model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_LIMIT
-    return mj_model
+    return package_armature(mj_model)
 
 
 def scenario_motion(options: ScenarioOptions, skeleton: Skeleton) -> Motion:
