@@ -215,9 +215,10 @@ def cmd_ik(args: argparse.Namespace) -> None:
 
 def _prepared(args: argparse.Namespace, markers, skeleton, mapping):
     """``prepare_markers`` with the options of `ik`; a marker problem names the file."""
-    from shoulder_mj.kinematics.reconstruction import prepare_markers
+    from shoulder_mj.kinematics.reconstruction import check_cutoff, prepare_markers
 
-    cutoff = _cutoff(args.filter)  # an option error, not the file's
+    cutoff = _cutoff(args.filter)
+    check_cutoff(cutoff)  # an option error, not the file's
     try:
         return prepare_markers(markers, skeleton, mapping=mapping, cutoff=cutoff,
                                max_gap_frames=args.max_gap, gh_estimator=args.gh_estimator)

@@ -104,6 +104,15 @@ class PreparedMarkers:
     estimated: tuple[str, ...]
 
 
+def check_cutoff(cutoff: float | None | str) -> None:
+    """The one check of the markers' low-pass cut-off, for `motion_from_markers` and
+    `shoulder-mj ik --filter` alike: "auto", None or a positive frequency [Hz]."""
+    if cutoff not in ("auto", None) and (isinstance(cutoff, (bool, str))
+                                         or not (np.isfinite(cutoff) and cutoff > 0)):
+        raise InvalidParameterError(f"cutoff {cutoff!r} (ik --filter): give 'auto', None "
+                                    "('none') or a positive frequency [Hz]")
+
+
 def prepare_markers(markers: MarkerTrajectories, skeleton: Skeleton, *,
                     mapping: MarkerMapping | None = None, cutoff: float | None | str = "auto",
                     max_gap_frames: int = 10, gh_estimator: str | None = "trial-model"
@@ -113,11 +122,8 @@ def prepare_markers(markers: MarkerTrajectories, skeleton: Skeleton, *,
     marker and frames), low-pass (``cutoff`` [Hz], "auto" = residual analysis per coordinate,
     None = no filter), carry into the thorax frame and estimate whichever of GH, TS, AI is
     missing where the markers allow, GH by ``gh_estimator`` (``estimated_landmarks``; SPEC §4).
-    The one check of the cutoff for `motion_from_markers` and `shoulder-mj ik --filter`."""
-    if cutoff not in ("auto", None) and (isinstance(cutoff, (bool, str))
-                                         or not (np.isfinite(cutoff) and cutoff > 0)):
-        raise InvalidParameterError(f"cutoff {cutoff!r} (ik --filter): give 'auto', None "
-                                    "('none') or a positive frequency [Hz]")
+    The cutoff is checked by ``check_cutoff``."""
+    check_cutoff(cutoff)
     definitions = marker_definitions(markers.names, mapping)
     if not definitions:
         raise InputFileError(f"no marker is a landmark code ({', '.join(LANDMARKS)}) or a "
