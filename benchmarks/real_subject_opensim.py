@@ -3,7 +3,8 @@ muscle physiology) then JointReaction of the GlenoHumeral joint with SO's forces
 subject-scaled TSM (../shared/data/seth2019/models; the 2 kg model for the 2 kg trials) on
 OpenSim's own IK of each trial, every STEP-th frame; the coordinates low-passed at 6 Hz by the
 AnalyzeTool. Writes benchmarks/real_subject_opensim.txt (per frame: JRF magnitude, SO's
-constraint violation, activation and force / max isometric force per EMG channel), which real_subject.py reads. Runs in the OpenSim venv, not shoulder_mj's:
+constraint violation, activation and force / max isometric force per EMG channel), which
+real_subject.py reads. Runs in the OpenSim venv, not shoulder_mj's:
 
     /work/venvs/opensim/bin/python benchmarks/real_subject_opensim.py [--results DIR]
 

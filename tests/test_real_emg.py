@@ -49,4 +49,5 @@ def test_emg_process_without_mvc_then_eals_on_the_excerpt(tmp_path, capsys):
     assert main(["analyze", "--motion", str(motion), "--method", "eals", "--emg",
                  str(excitations), "--strings", "1", "--no-plots", "--out", str(out)]) == 0
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["method"].lower() == "eals" and summary["solved_frames"] == summary["frames"] == 34
+    assert summary["method"].lower() == "eals"
+    assert summary["solved_frames"] == summary["frames"] == 34

@@ -11,7 +11,8 @@ What the scene shows, all taken from an exported MJCF (so a scaled subject looks
 
 A motion becomes a meshcat animation (time slider, play, pause in the page's "Animations"
 controls): the body poses, the string segments and their colours as tracks, keyed at the
-samples, less those the page's linear interpolation reproduces (`kept_keys`). ``AnimatedView.save_html`` writes one self-contained file that opens offline.
+samples, less those the page's linear interpolation reproduces (`kept_keys`).
+``AnimatedView.save_html`` writes one self-contained file that opens offline.
 """
 
 from __future__ import annotations
