@@ -27,7 +27,6 @@ from itertools import product
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from shoulder_mj.errors import SolverError
 from shoulder_mj.model.definition import BODIES, PARENT, ShoulderModel
@@ -191,6 +190,8 @@ def _text(parent: ET.Element, tag: str, text: str) -> ET.Element:
 
 def _xyz_body_fixed(rotation: np.ndarray) -> np.ndarray:
     """OpenSim orientation: body-fixed X-Y-Z angles [rad] of a rotation matrix."""
+    from scipy.spatial.transform import Rotation  # only where an .osim is written
+
     return Rotation.from_matrix(rotation).as_euler("XYZ")
 
 

@@ -24,7 +24,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import butter, sosfiltfilt
 
 from shoulder_mj.errors import InvalidParameterError
 
@@ -251,6 +250,8 @@ def _filter(
     x: np.ndarray, sampling_rate: float, cutoff: float, kind: str, padding: str
 ) -> np.ndarray:
     """Forward-backward filter of x (n_samples,) or (n_samples, n_signals) along axis 0."""
+    from scipy.signal import butter, sosfiltfilt  # 1 s of imports: only where a filter runs
+
     sos = butter(FILTER_ORDER, cutoff, btype=kind, fs=sampling_rate, output="sos")
     period = int(np.ceil(sampling_rate / cutoff))  # one period of the cut-off [samples]
     return sosfiltfilt(sos, x, axis=0, padtype=padding,
