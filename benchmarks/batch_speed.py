@@ -24,26 +24,10 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = next((p / "shared" / "data" / "seth2019" for p in ROOT.parents
              if (p / "shared" / "data" / "seth2019").is_dir()), ROOT.parent / "shared")
 TRIALS = [f"{task}{rep}" for task in ("ABD", "FLX", "SHRUG") for rep in ("02", "03", "22", "23")]
-# the labels of this data set as landmark codes, until examples/marker_sets has its file (issue 24)
-MAPPING = """[markers]
-ij = "IJ"
-ts = "TS"
-aa = "AA"
-ai = "AI"
-gu = "GH"
-EpL = "EL"
-centijc7 = { IJ = 0.5, C7 = 0.5 }
-centpxt8 = { PX = 0.5, T8 = 0.5 }
-centelbow = { EM = 0.5, EL = 0.5 }
-"""
-# what runs on these trials today (issue 24 is fixing the chain): ik without smoothing (its
-# smoothed output crosses ac_tilt's range), analyze projecting the scapula onto the thorax and
-# with reserve torques (a few frames are infeasible for the muscles alone)
+# the chain of docs/real_subject.md on every trial: ik fits the subject to the trial's markers
+# (subject = "markers": ik --scale auto) and analyze runs on that subject and ik's motion
 TRIAL_STEPS = """[steps.ik]
-smooth = 0
 [steps.analyze]
-project = true
-reserves = true
 no_plots = true
 """
 POPULATION = """motion = "scapular-abduction"
@@ -89,13 +73,11 @@ def trials(out: Path) -> None:
     cores = len(os.sched_getaffinity(0))
     out.mkdir(parents=True, exist_ok=True)
     mapping = ROOT / "examples" / "marker_sets" / "seth2019.toml"
-    if not mapping.is_file():
-        mapping = out / "seth2019_markers.toml"
-        mapping.write_text(MAPPING, encoding="utf-8")
     plan = out / "trials.toml"
     plan.write_text(TRIAL_STEPS + "".join(
         f'[[trial]]\nmarkers = "{DATA / "markers" / f"{t}.trc"}"\nmapping = "{mapping}"\n'
-        f'load_kg = {2.0 if t[-2] == "2" else 0.0}\n' for t in TRIALS), encoding="utf-8")
+        f'subject = "markers"\nload_kg = {2.0 if t[-2] == "2" else 0.0}\n' for t in TRIALS),
+        encoding="utf-8")
     load = os.getloadavg()
     walls = {jobs: run(plan, out / f"jobs{jobs}", "--jobs", str(jobs)) for jobs in (1, cores)}
     load_after = os.getloadavg()

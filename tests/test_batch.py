@@ -286,3 +286,32 @@ def test_unreachable_dask_scheduler_is_one_line_and_writes_nothing(motion, tmp_p
     assert result.returncode == 2, result.stdout + result.stderr
     assert "cannot reach the scheduler" in result.stderr.splitlines()[-1]
     assert not out.exists()
+
+
+def test_trial_scaled_from_its_markers_runs_analyze_on_the_subject_ik_fitted(tmp_path):
+    """subject = "markers": ik --scale auto writes the fitted subject beside its motion, and
+    analyze takes that subject (on the generic model the fitted motion leaves the thorax, and
+    analyze refuses it); the real excerpt of docs/real_subject.md."""
+    data = Path(__file__).with_name("data") / "seth2019_excerpt"
+    mapping = Path(__file__).parents[1] / "examples" / "marker_sets" / "seth2019.toml"
+    plan = tmp_path / "plan.toml"
+    plan.write_text(f"""strings = 1
+[steps.ik]
+[steps.analyze]
+no_plots = true
+[[trial]]
+markers = "{data / 'ABD02_excerpt.trc'}"
+mapping = "{mapping}"
+subject = "markers"
+""", encoding="utf-8")
+    out = tmp_path / "out"
+    (case,) = read_plan(plan, out).cases
+    (_, ik, motion), (_, analyze, _) = case.commands
+    fitted = motion.with_name(f"{motion.stem}_subject.toml")
+    assert "--scale" in ik and analyze[analyze.index("--subject") + 1] == str(fitted)
+    run = batch(str(plan), "--out", str(out), "--jobs", "1")
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert fitted.is_file()
+    rows = read_summary(out)
+    assert [(r["step"], r["status"]) for r in rows] == [("ik", "done"), ("analyze", "done")]
+    assert int(rows[1]["solved_frames"]) == int(rows[0]["frames"]) == 100

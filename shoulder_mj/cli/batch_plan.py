@@ -10,7 +10,7 @@ plan's line.
     [[trial]]                        # one case per trial
     markers = "ABD02.trc"            # paths relative to the plan
     mapping = "seth2019.toml"
-    subject = "subject.toml"         # or "markers": ik --scale auto
+    subject = "subject.toml"         # or "markers": ik --scale auto; later steps take its fit
     load_kg = 2.0
 
 or, instead of trials, a population along one motion:
@@ -314,8 +314,9 @@ def _case(lines, name: str, steps: dict, common, folder: Path, files: dict[str, 
                     *_without_strings(model_argv), *subject_argv]
             if "mapping" in files:
                 argv += ["--mapping", str(files["mapping"])]
-            if scale:
+            if scale:  # ik writes the fitted subject beside its motion: the later steps' own
                 argv += ["--scale", "auto"]
+                subject_argv = ["--subject", str(target.with_name(f"{target.stem}_subject.toml"))]
             motion = str(target)
         else:
             sets_motion = motion is not None and (step == "analyze" or population)
