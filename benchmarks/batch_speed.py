@@ -25,9 +25,12 @@ DATA = next((p / "shared" / "data" / "seth2019" for p in ROOT.parents
              if (p / "shared" / "data" / "seth2019").is_dir()), ROOT.parent / "shared")
 TRIALS = [f"{task}{rep}" for task in ("ABD", "FLX", "SHRUG") for rep in ("02", "03", "22", "23")]
 # the chain of docs/real_subject.md on every trial: ik fits the subject to the trial's markers
-# (subject = "markers": ik --scale auto) and analyze runs on that subject and ik's motion
+# (subject = "markers": ik --scale auto) and analyze runs on that subject and ik's motion, with
+# reserve torques: on the fitted subject the muscles alone cannot carry some frames (SHRUG22,
+# 2 kg: 213 of 480; issue 24)
 TRIAL_STEPS = """[steps.ik]
 [steps.analyze]
+reserves = true
 no_plots = true
 """
 POPULATION = """motion = "scapular-abduction"
