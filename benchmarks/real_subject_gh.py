@@ -2,107 +2,175 @@
 
 Data: ../shared/data/seth2019 (Seth A, Dong M, Matias R, Delp S 2019, Front. Neurorobot.
 13:90; as redistributed by Belli I et al. 2023, PLoS ONE 18(11): e0295003; CC BY 4.0). Markers
-IJ, the IJ–C7 and PX–T8 midpoints, AA, TS, AI (the scapula tracked), EL and the epicondyle
-midpoint (EM follows), and `gu`, the authors' GH, kept out of every estimate and used as the
-reference: RMS and largest distance [mm] per trial.
+of examples/marker_sets/seth2019.toml: IJ, the IJ–C7 and PX–T8 midpoints, AA, TS, AI (the
+scapula tracked), EL and the epicondyle midpoint (EM follows), and `gu`, the authors' GH, kept
+out of every estimate and of the subject model and used as the reference: RMS and largest
+distance [mm] per trial.
 
-Estimators:
-- tracked scapula (``estimate_gh_tracked_scapula``): the subject model's GH in the frame on TS,
-  AA, AI, moved onto the humerus circle; the subject model is the generic one scaled to the
-  trial's markers without `gu` (``scale_to_markers``). The circle's GH–EM and GH–EL distances
-  from the trial (the default: mean distances from EM and EL to the scapula's point), or the
-  model's: scaled without `gu` (the humerus by the epicondyle width alone) and with `gu` in
-  the scaling (what `ik --scale auto` does today; the humerus length then comes from `gu`);
-- the scapula's point alone (no humerus circle);
-- functional: ``sphere_fit`` of EM and EL in the scapula frame (no model).
+Per trial, as `shoulder-mj ik --scale auto` does with `gu` left out: the markers without `gu`
+prepared on the generic model (gaps, low-pass), the subject fitted to them
+(``subject_fit.fit_subject``), then ``prepare_markers`` on the markers with `gu` and the fitted
+subject: its GH estimated without any GH marker is `ik`'s estimate (the code path `ik` takes for
+a missing GH), and its landmarks (low-passed, thorax frame) are what every other column uses.
 
-Run: python benchmarks/real_subject_gh.py [DATA]   (DATA: the seth2019 folder)
+Columns (all with the fitted subject unless said):
+- ik's estimator (``estimate_gh_tracked_scapula``): the model's GH carried onto the measured
+  AA–TS–AI triangle (``scapula_point``), moved onto the humerus circle at the trial's mean
+  distances from EM and EL to that point;
+- the same with the model's GH held rigid in the AA–TS–AI frame (``scapula_frame``), the
+  estimator before this change, on the same subject;
+- the scapula point alone (no humerus circle);
+- ik's estimator with the subject scaled by the marker distances only (``scale_to_markers``);
+- functional: ``sphere_fit`` of EM and EL in the AA–TS–AI frame (no model);
+- reference reading, uses `gu`: the scapula point on the circle at `gu`'s own distances from EM
+  and EL (what a known humerus length would give).
+Below the table, a second reading for the shrugs (whose humerus hardly turns about the scapula,
+so the trial cannot tell the humerus length): the humerus circle at the distances ik's estimator
+took on the abduction trial of the same load and repetition (ABD02 for SHRUG02, ...), i.e. the
+subject's humerus length measured where the motion shows it and carried over. Not what `ik`
+does today (it takes each trial alone).
+
+Run: python benchmarks/real_subject_gh.py [DATA] [--out FILE]   (DATA: the seth2019 folder;
+about 1 CPU minute: one subject fit per trial)
 """
 
 from __future__ import annotations
 
 import argparse
+import time
 from pathlib import Path
 
 import numpy as np
 
 from shoulder_mj.errors import InputFileError
-from shoulder_mj.io.markers import (MarkerMapping, marker_definitions, read_markers,
-                                    resolved_landmarks)
+from shoulder_mj.io.markers import (MarkerTrajectories, marker_definitions, read_marker_mapping,
+                                    read_markers)
 from shoulder_mj.kinematics.gh_estimation import (estimate_gh_tracked_scapula, scapula_frame,
-                                                  sphere_fit)
+                                                  scapula_point, sphere_fit,
+                                                  sphere_intersection)
+from shoulder_mj.kinematics.motion_capture import read_weights
+from shoulder_mj.kinematics.reconstruction import prepare_markers
 from shoulder_mj.kinematics.scaling import scale_to_markers
-from shoulder_mj.model.definition import load_model
+from shoulder_mj.kinematics.subject_fit import fit_subject
+from shoulder_mj.model.definition import ShoulderModel, load_model
+from shoulder_mj.model.skeleton import Skeleton
 
-SETH_2019 = MarkerMapping(
-    labels={"ij": "IJ", "aa": "AA", "ts": "TS", "ai": "AI", "gu": "GH", "EpL": "EL"},
-    combinations={"centijc7": {"IJ": 0.5, "C7": 0.5}, "centpxt8": {"PX": 0.5, "T8": 0.5},
-                  "centelbow": {"EM": 0.5, "EL": 0.5}})
-"""The data set's labels (its README) as landmark codes and combinations."""
+MARKER_SET = Path(__file__).resolve().parents[1] / "examples" / "marker_sets" / "seth2019.toml"
 
 ESTIMATORS = {
-    "tracked": "tracked scapula (humerus from the trial)",
-    "model_humerus": "tracked scapula, model's humerus",
-    "gu_scaled_humerus": "tracked scapula, humerus scaled with gu",
-    "scapula_point": "scapula point alone",
+    "ik": "ik's estimator (after)",
+    "rigid": "model's GH rigid in the AA-TS-AI frame (before)",
+    "point": "scapula point alone",
+    "distance_scaled": "ik's estimator, subject scaled by marker distances",
     "functional": "sphere fit of EM, EL in the scapula frame",
+    "gu_humerus": "scapula point on gu's humerus circle (uses gu)",
 }
 
 
-def trial_estimates(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """`gu` (n, 3) [m] and every estimator's GH (n, 3) for one trial."""
-    markers = read_markers(path, SETH_2019)
-    definitions = marker_definitions(markers.names, SETH_2019)
-    p = resolved_landmarks(markers, definitions)
-    without = tuple(m for m in markers.names if m != "GH")
-    generic = load_model()
-    subject = scale_to_markers(generic, markers.subset(without),
-                               {m: definitions[m] for m in without if m in definitions}).model
-    with_gu = scale_to_markers(generic, markers, definitions).model.landmarks
-    frame = scapula_frame(p["TS"], p["AA"], p["AI"])
-    local = np.stack([np.einsum("nji,nj->ni", frame, p[c] - p["TS"]) for c in ("EM", "EL")],
-                     axis=1)
-    centre, _ = sphere_fit(local)
-    lm = subject.landmarks
+def fitted_subject(markers: MarkerTrajectories, generic: ShoulderModel) -> ShoulderModel:
+    """The subject `ik --scale auto` fits to ``markers`` (without `gu`): markers prepared on the
+    generic model first, then ``fit_subject`` with the marker set's mapping and weights."""
+    mapping = read_marker_mapping(MARKER_SET)
+    weights = read_weights(MARKER_SET, (*marker_definitions(markers.names, mapping),
+                                        "AA", "TS", "AI"))
+    clean = prepare_markers(markers, Skeleton(generic), mapping=mapping).lab
+    return fit_subject(generic, clean.subset(markers.names), mapping, weights).scaling.model
+
+
+def rigid_point(aa: np.ndarray, ts: np.ndarray, ai: np.ndarray, model: ShoulderModel
+                ) -> np.ndarray:
+    """The model's GH held rigid in the frame on TS, AA, AI (the estimator before issue 28)."""
+    lm = model.landmarks
     in_scapula = scapula_frame(lm["TS"], lm["AA"], lm["AI"]).T @ (lm["GH"] - lm["TS"])
-    tracked = [p[c] for c in ("AA", "TS", "AI", "EM", "EL")]
-    return p["GH"], {
-        "tracked": estimate_gh_tracked_scapula(*tracked, subject),
-        "model_humerus": estimate_gh_tracked_scapula(*tracked, subject, (
-            np.linalg.norm(lm["GH"] - lm["EM"]), np.linalg.norm(lm["GH"] - lm["EL"]))),
-        "gu_scaled_humerus": estimate_gh_tracked_scapula(*tracked, subject, (
-            np.linalg.norm(with_gu["GH"] - with_gu["EM"]),
-            np.linalg.norm(with_gu["GH"] - with_gu["EL"]))),
-        "scapula_point": p["TS"] + frame @ in_scapula,
+    return ts + scapula_frame(ts, aa, ai) @ in_scapula
+
+
+def on_circle(point: np.ndarray, em: np.ndarray, el: np.ndarray,
+              distances: tuple[float, float] | None = None) -> np.ndarray:
+    """``point`` (n, 3) moved to the nearest point of the humerus circle at ``distances`` (by
+    default the trial's mean distances from EM and EL to ``point``)."""
+    if distances is None:
+        distances = tuple(float(np.mean(np.linalg.norm(p - point, axis=1))) for p in (em, el))
+    return sphere_intersection(em, el, *distances).closest(point[:, None])[1][:, 0]
+
+
+def trial_estimates(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
+    """`gu` (n, 3) [m], every estimator's GH (n, 3) for one trial (thorax frame), and the
+    scapula point, EM and EL stacked (3, n, 3)."""
+    mapping = read_marker_mapping(MARKER_SET)
+    markers = read_markers(path, mapping)
+    without = markers.subset(tuple(m for m in markers.names if m != "GH"))
+    generic = load_model()
+    subject = fitted_subject(without, generic)
+    prepared = prepare_markers(markers, Skeleton(subject), mapping=mapping)
+    p = prepared.landmarks
+    tracked = [p[c] for c in ("AA", "TS", "AI")]
+    em, el, gu = p["EM"], p["EL"], p["GH"]
+    definitions = marker_definitions(without.names, mapping)
+    scaled = scale_to_markers(generic, without, definitions).model
+    frame = scapula_frame(p["TS"], p["AA"], p["AI"])
+    local = np.stack([np.einsum("nji,nj->ni", frame, x - p["TS"]) for x in (em, el)], axis=1)
+    centre, _ = sphere_fit(local)
+    point = scapula_point(*tracked, subject)
+    gu_distances = tuple(float(np.mean(np.linalg.norm(gu - x, axis=1))) for x in (em, el))
+    return gu, {
+        "ik": prepared.gh_estimate,
+        "rigid": on_circle(rigid_point(*tracked, subject), em, el),
+        "point": point,
+        "distance_scaled": estimate_gh_tracked_scapula(*tracked, em, el, scaled),
         "functional": p["TS"] + frame @ centre,
-    }
+        "gu_humerus": on_circle(point, em, el, gu_distances),
+    }, np.stack([point, em, el])
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("data", nargs="?", type=Path, default=Path("../shared/data/seth2019"))
+    parser.add_argument("--out", type=Path, help="also write the table to this file")
     args = parser.parse_args()
     trials = sorted((args.data / "markers").glob("*.trc"))
     if not trials:
         parser.error(f"no markers/*.trc under {args.data}")
-    print("RMS / largest distance to gu [mm] per trial\n")
-    print("| trial | frames | " + " | ".join(ESTIMATORS.values()) + " |")
-    print("|---|---|" + "---|" * len(ESTIMATORS))
+    start = time.process_time()
+    lines = ["RMS / largest distance to gu [mm] per trial; met: ik's estimator within 15 mm RMS",
+             "", "| trial | frames | " + " | ".join(ESTIMATORS.values()) + " | met |",
+             "|---|---|" + "---|" * (len(ESTIMATORS) + 1)]
     worst = dict.fromkeys(ESTIMATORS, 0.0)
+    seen: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for path in trials:
         try:
-            gu, estimates = trial_estimates(path)
+            gu, estimates, inputs = trial_estimates(path)
         except InputFileError as exc:  # the other trials still run
-            print(f"| {path.stem} | not read: {exc} |")
+            lines.append(f"| {path.stem} | not read: {exc} |")
             continue
+        seen[path.stem] = gu, inputs
         cells = []
         for name, gh in estimates.items():
             distance = 1e3 * np.linalg.norm(gh - gu, axis=1)
             rms = float(np.sqrt(np.mean(distance**2)))
             worst[name] = max(worst[name], rms)
             cells.append(f"{rms:.1f} / {distance.max():.1f}")
-        print(f"| {path.stem} | {gu.shape[0]} | " + " | ".join(cells) + " |")
-    print("| worst RMS | | " + " | ".join(f"{v:.1f}" for v in worst.values()) + " |")
+        met = "met" if float(cells[0].split(" / ")[0]) <= 15.0 else "not met"
+        lines.append(f"| {path.stem} | {gu.shape[0]} | " + " | ".join(cells) + f" | {met} |")
+        print(lines[-1], flush=True)
+    lines.append("| worst RMS | | " + " | ".join(f"{v:.1f}" for v in worst.values()) + " | |")
+    lines += ["", "Shrugs with the humerus distances of the abduction trial of the same load and "
+              "repetition (not ik's path):", "", "| trial | from | GH-EM, GH-EL [mm] | "
+              "RMS / largest [mm] |", "|---|---|---|---|"]
+    for name, (gu, (point, em, el)) in seen.items():
+        source = name.replace("SHRUG", "ABD")
+        if not name.startswith("SHRUG") or source not in seen:
+            continue
+        abd_point, abd_em, abd_el = seen[source][1]
+        distances = tuple(float(np.mean(np.linalg.norm(x - abd_point, axis=1)))
+                          for x in (abd_em, abd_el))
+        distance = 1e3 * np.linalg.norm(on_circle(point, em, el, distances) - gu, axis=1)
+        lines.append(f"| {name} | {source} | {1e3 * distances[0]:.1f}, {1e3 * distances[1]:.1f}"
+                     f" | {np.sqrt(np.mean(distance**2)):.1f} / {distance.max():.1f} |")
+    lines += ["", f"CPU {time.process_time() - start:.0f} s"]
+    print("\n".join(lines))
+    if args.out:
+        args.out.write_text("\n".join(lines) + "\n")
 
 
 if __name__ == "__main__":

@@ -146,3 +146,32 @@ def test_bad_marker_files_give_one_line_and_write_nothing(tmp_path, capsys, edit
     error = capsys.readouterr().err.strip().splitlines()[-1]
     assert error.startswith(f"shoulder-mj: error: {trc}") and message in error
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_gh_without_gu_on_the_excerpt_with_the_fitted_subject():
+    """Issue 28: `gu` left out of the markers, the subject fitted to them as `ik --scale auto`
+    does, then `ik`'s estimate of the missing GH (``prepare_markers`` on the markers with `gu`,
+    the fitted subject) against `gu`: measured 12.5 mm RMS, 19.5 mm at worst on this second
+    (benchmarks/real_subject_gh.py: 11.1 mm RMS on the whole of ABD02)."""
+    from shoulder_mj.io.markers import read_marker_mapping
+    from shoulder_mj.kinematics.reconstruction import prepare_markers
+    from shoulder_mj.kinematics.subject_fit import fit_subject
+    from shoulder_mj.model.definition import load_model
+    from shoulder_mj.model.skeleton import Skeleton
+
+    mapping = read_marker_mapping(MARKER_SET)
+    markers = read_markers(TRC, mapping)
+    without = markers.subset(tuple(name for name in markers.names if name != "GH"))
+    weights = read_weights(MARKER_SET, (*marker_definitions(without.names, mapping),
+                                        "AA", "TS", "AI"))
+    generic = load_model()
+    clean = prepare_markers(without, Skeleton(generic), mapping=mapping).lab
+    subject = fit_subject(generic, clean.subset(without.names), mapping, weights).scaling.model
+    prepared = prepare_markers(markers, Skeleton(subject), mapping=mapping)
+    distance = np.linalg.norm(prepared.gh_estimate - prepared.landmarks["GH"], axis=1)
+    assert np.sqrt(np.mean(distance**2)) < 0.013
+    assert distance.max() < 0.020
+    # the estimate is the one `ik` adds when gu is not in the file
+    alone = prepare_markers(without, Skeleton(subject), mapping=mapping)
+    assert alone.estimated == ("GH",)
+    np.testing.assert_allclose(alone.thorax.marker("GH"), prepared.gh_estimate, atol=1e-9)

@@ -204,13 +204,32 @@ def predict_gh_rab(ac: np.ndarray, aa: np.ndarray, ij: np.ndarray, c7: np.ndarra
     return (ac + aa) / 2 - RAB_2002_OFFSET * shoulder_width * vertical
 
 
+def scapula_point(aa: np.ndarray, ts: np.ndarray, ai: np.ndarray, model: ShoulderModel
+                  ) -> np.ndarray:
+    """The model's GH carried onto the measured scapula (n, 3) [m]: GH = TS + a (AA − TS)
+    + b (AI − TS) + c n, with a, b, c its coordinates on the model's TS, AA, AI and n the
+    triangle's unit normal times the square root of its edge cross-product's norm (its mean
+    in-plane length), so the point keeps its place relative to the measured triangle whatever
+    the model's scapula factors make of the model's triangle (docs/kinematics.md)."""
+    lm = model.landmarks
+
+    def basis(ts_: np.ndarray, aa_: np.ndarray, ai_: np.ndarray) -> np.ndarray:
+        e1, e2 = aa_ - ts_, ai_ - ts_
+        normal = np.cross(e1, e2)
+        normal = normal / np.sqrt(np.linalg.norm(normal, axis=-1, keepdims=True))
+        return np.stack([e1, e2, normal], axis=-1)
+
+    coordinates = np.linalg.solve(basis(lm["TS"], lm["AA"], lm["AI"]), lm["GH"] - lm["TS"])
+    return ts + basis(ts, aa, ai) @ coordinates
+
+
 def estimate_gh_tracked_scapula(aa: np.ndarray, ts: np.ndarray, ai: np.ndarray, em: np.ndarray,
                                 el: np.ndarray, model: ShoulderModel,
                                 humerus_distances: tuple[float, float] | None = None
                                 ) -> np.ndarray:
     """GH (n, 3) [m] when the scapula is tracked (AA, TS, AI) and the humerus only by EM and EL
     (n, 3), any common frame: Eq 4.3–4.5 with the scapula circle replaced by the scapula's
-    point (the model's GH in the frame on TS, AA, AI, ``scapula_frame``). GH is the point of
+    point (the model's GH on the measured TS, AA, AI, ``scapula_point``). GH is the point of
     the humerus circle closest to that point; the circle's GH–EM and GH–EL distances [m] are
     ``humerus_distances``, by default the trial's mean distances from EM and EL to the
     scapula's point (the subject's humerus, which the model's scaling may not know)."""
@@ -221,9 +240,7 @@ def estimate_gh_tracked_scapula(aa: np.ndarray, ts: np.ndarray, ai: np.ndarray, 
                                     f"{el.shape}")
     if not np.all(np.isfinite(np.stack([aa, ts, ai, em, el]))):
         raise InvalidParameterError("AA, TS, AI, EM, EL contain NaN: fill the marker gaps first")
-    lm = model.landmarks
-    in_scapula = scapula_frame(lm["TS"], lm["AA"], lm["AI"]).T @ (lm["GH"] - lm["TS"])
-    on_scapula = ts + scapula_frame(ts, aa, ai) @ in_scapula
+    on_scapula = scapula_point(aa, ts, ai, model)
     if humerus_distances is None:
         humerus_distances = tuple(float(np.mean(np.linalg.norm(p - on_scapula, axis=1)))
                                   for p in (em, el))
