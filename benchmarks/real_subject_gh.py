@@ -14,11 +14,12 @@ subject: its GH estimated without any GH marker is `ik`'s estimate (the code pat
 a missing GH), and its landmarks (low-passed, thorax frame) are what every other column uses.
 
 Columns (all with the fitted subject unless said):
-- ik's estimator (``estimate_gh_tracked_scapula``): the model's GH carried onto the measured
-  AA–TS–AI triangle (``scapula_point``), moved onto the humerus circle at the trial's mean
-  distances from EM and EL to that point;
-- the same with the model's GH held rigid in the AA–TS–AI frame (``scapula_frame``), the
-  estimator before this change, on the same subject;
+- ik's estimator (``estimate_gh_tracked_scapula``): the scapula's point (``scapula_point``: the
+  model's GH on its scapula scaled to the trial's AA–TS, AA–AI, TS–AI distances, in the frame
+  on TS, AA, AI) moved onto the humerus circle at the trial's mean distances from EM and EL to
+  that point;
+- main's scapula point before issue 28's change, on the same subject: the model's GH held in
+  the frame on TS, AA, AI as the model has it (not scaled to the measured distances);
 - the scapula point alone (no humerus circle);
 - ik's estimator with the subject scaled by the marker distances only (``scale_to_markers``);
 - functional: ``sphere_fit`` of EM and EL in the AA–TS–AI frame (no model);
@@ -58,8 +59,8 @@ from shoulder_mj.model.skeleton import Skeleton
 MARKER_SET = Path(__file__).resolve().parents[1] / "examples" / "marker_sets" / "seth2019.toml"
 
 ESTIMATORS = {
-    "ik": "ik's estimator (after)",
-    "rigid": "model's GH rigid in the AA-TS-AI frame (before)",
+    "ik": "ik's estimator",
+    "unscaled": "same, the model's scapula unscaled (main's point)",
     "point": "scapula point alone",
     "distance_scaled": "ik's estimator, subject scaled by marker distances",
     "functional": "sphere fit of EM, EL in the scapula frame",
@@ -79,7 +80,8 @@ def fitted_subject(markers: MarkerTrajectories, generic: ShoulderModel) -> Shoul
 
 def rigid_point(aa: np.ndarray, ts: np.ndarray, ai: np.ndarray, model: ShoulderModel
                 ) -> np.ndarray:
-    """The model's GH held rigid in the frame on TS, AA, AI (the estimator before issue 28)."""
+    """The model's GH held in the frame on TS, AA, AI, the model's scapula as it is (main's
+    scapula point before issue 28)."""
     lm = model.landmarks
     in_scapula = scapula_frame(lm["TS"], lm["AA"], lm["AI"]).T @ (lm["GH"] - lm["TS"])
     return ts + scapula_frame(ts, aa, ai) @ in_scapula
@@ -115,7 +117,7 @@ def trial_estimates(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray], np.n
     gu_distances = tuple(float(np.mean(np.linalg.norm(gu - x, axis=1))) for x in (em, el))
     return gu, {
         "ik": prepared.gh_estimate,
-        "rigid": on_circle(rigid_point(*tracked, subject), em, el),
+        "unscaled": on_circle(rigid_point(*tracked, subject), em, el),
         "point": point,
         "distance_scaled": estimate_gh_tracked_scapula(*tracked, em, el, scaled),
         "functional": p["TS"] + frame @ centre,

@@ -16,7 +16,7 @@ from shoulder_mj.io.markers import (marker_definitions, read_marker_mapping, rea
                                     resolved_landmarks)
 from shoulder_mj.kinematics.gh_estimation import (SHIFT_BOUND, Circle, SubjectGeometry, estimate_gh,
                                                   estimate_gh_tracked_scapula, estimation_errors,
-                                                  predict_gh_rab, scapula_frame,
+                                                  predict_gh_rab, scapula_frame, scapula_point,
                                                   soft_tissue_artefact, sphere_fit,
                                                   sphere_intersection)
 from shoulder_mj.kinematics.motion import landmark_trajectories
@@ -215,6 +215,17 @@ def test_tracked_scapula_gives_gh_exactly_and_in_any_frame(flexion, generic_mode
     noisy[2][4, 1] = np.nan
     with pytest.raises(InvalidParameterError, match="AA, TS, AI, EM, EL contain NaN"):
         estimate_gh_tracked_scapula(*noisy, generic_model)
+
+
+def test_scapula_point_follows_the_measured_scapula_size(flexion, generic_model):
+    """The scapula's point is the model's GH on its scapula scaled to the measured TS, AA, AI
+    distances: markers of a scapula 1.2 × the model's about TS put it at TS + 1.2 (GH − TS),
+    where holding the model's GH in the TS-AA-AI frame would leave it 0.2 |GH − TS| short."""
+    aa, ts, ai, gh = (flexion.marker(c) for c in ("AA", "TS", "AI", "GH"))
+    grown = [ts + 1.2 * (p - ts) for p in (aa, ts, ai)]
+    np.testing.assert_allclose(scapula_point(*grown, generic_model), ts + 1.2 * (gh - ts),
+                               atol=1e-9)
+    np.testing.assert_allclose(scapula_point(aa, ts, ai, generic_model), gh, atol=1e-9)
 
 
 def test_sphere_fit_finds_the_centre_of_markers_on_spheres():

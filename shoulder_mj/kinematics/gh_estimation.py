@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from shoulder_mj.errors import InvalidParameterError
+from shoulder_mj.kinematics.scaling import distance_factors
 from shoulder_mj.model.definition import ShoulderModel
 
 SHIFT_BOUND = 0.03
@@ -206,21 +207,23 @@ def predict_gh_rab(ac: np.ndarray, aa: np.ndarray, ij: np.ndarray, c7: np.ndarra
 
 def scapula_point(aa: np.ndarray, ts: np.ndarray, ai: np.ndarray, model: ShoulderModel
                   ) -> np.ndarray:
-    """The model's GH carried onto the measured scapula (n, 3) [m]: GH = TS + a (AA − TS)
-    + b (AI − TS) + c n, with a, b, c its coordinates on the model's TS, AA, AI and n the
-    triangle's unit normal times the square root of its edge cross-product's norm (its mean
-    in-plane length), so the point keeps its place relative to the measured triangle whatever
-    the model's scapula factors make of the model's triangle (docs/kinematics.md)."""
+    """The model's GH on the measured scapula (n, 3) [m]: the model's AA, TS, AI, GH scaled
+    along the thorax axes to the trial's median AA–TS, AA–AI, TS–AI distances
+    (``scaling.distance_factors``, the rule that scales a segment from its markers), then GH
+    in the frame on TS, AA, AI (``scapula_frame``) carried onto the measured ones. A model
+    scaled to these distances by that rule keeps its GH; one fitted for the ribcage (the
+    subject fit's free scapula factors) has its GH put back on the scapula the markers show
+    (benchmarks/README_kinematics.md, issue 28)."""
     lm = model.landmarks
-
-    def basis(ts_: np.ndarray, aa_: np.ndarray, ai_: np.ndarray) -> np.ndarray:
-        e1, e2 = aa_ - ts_, ai_ - ts_
-        normal = np.cross(e1, e2)
-        normal = normal / np.sqrt(np.linalg.norm(normal, axis=-1, keepdims=True))
-        return np.stack([e1, e2, normal], axis=-1)
-
-    coordinates = np.linalg.solve(basis(lm["TS"], lm["AA"], lm["AI"]), lm["GH"] - lm["TS"])
-    return ts + basis(ts, aa, ai) @ coordinates
+    pairs = (("AA", "TS"), ("AA", "AI"), ("TS", "AI"))
+    measured = {"AA": aa, "TS": ts, "AI": ai}
+    factors, _ = distance_factors(
+        np.array([np.median(np.linalg.norm(measured[a] - measured[b], axis=1))
+                  for a, b in pairs]), np.array([lm[a] - lm[b] for a, b in pairs]))
+    scaled = {code: factors * lm[code] for code in ("AA", "TS", "AI", "GH")}
+    in_scapula = scapula_frame(scaled["TS"], scaled["AA"], scaled["AI"]).T @ (
+        scaled["GH"] - scaled["TS"])
+    return ts + scapula_frame(ts, aa, ai) @ in_scapula
 
 
 def estimate_gh_tracked_scapula(aa: np.ndarray, ts: np.ndarray, ai: np.ndarray, em: np.ndarray,
@@ -229,8 +232,9 @@ def estimate_gh_tracked_scapula(aa: np.ndarray, ts: np.ndarray, ai: np.ndarray, 
                                 ) -> np.ndarray:
     """GH (n, 3) [m] when the scapula is tracked (AA, TS, AI) and the humerus only by EM and EL
     (n, 3), any common frame: Eq 4.3–4.5 with the scapula circle replaced by the scapula's
-    point (the model's GH on the measured TS, AA, AI, ``scapula_point``). GH is the point of
-    the humerus circle closest to that point; the circle's GH–EM and GH–EL distances [m] are
+    point (``scapula_point``: the model's GH on its scapula scaled to the measured TS, AA, AI
+    distances, in the frame on them). GH is the point of the humerus circle closest to that
+    point; the circle's GH–EM and GH–EL distances [m] are
     ``humerus_distances``, by default the trial's mean distances from EM and EL to the
     scapula's point (the subject's humerus, which the model's scaling may not know)."""
     aa, ts, ai, em, el = (np.atleast_2d(np.asarray(p, dtype=float)) for p in (aa, ts, ai, em, el))

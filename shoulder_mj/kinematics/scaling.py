@@ -269,16 +269,25 @@ def marker_scale_factors(model: ShoulderModel, markers: MarkerTrajectories,
             out[body] = SegmentFactors(out[parent].factors.copy(), f"{parent}'s (no two "
                                        f"markers on {', '.join(SEGMENT_POINTS[body])})")
             continue
-        lengths, squares = np.array(measured), np.array(vectors) ** 2
-        factor = lengths.sum() / np.sqrt(squares.sum(axis=1)).sum()
-        if len(used) >= 3 and np.linalg.cond(squares) < ANISOTROPY_CONDITION:
-            solution = np.sqrt(np.clip(np.linalg.lstsq(squares, lengths**2, rcond=None)[0],
-                                       0.0, None))
-            if np.all(np.abs(solution / factor - 1.0) < ANISOTROPY_SPREAD):
-                out[body] = SegmentFactors(solution, "per axis from " + ", ".join(used))
-                continue
-        out[body] = SegmentFactors(np.full(3, factor), "one factor from " + ", ".join(used))
+        factors, per_axis = distance_factors(np.array(measured), np.array(vectors))
+        out[body] = SegmentFactors(factors, ("per axis" if per_axis else "one factor")
+                                   + " from " + ", ".join(used))
     return out
+
+
+def distance_factors(lengths: np.ndarray, vectors: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Factors (3,) along the axes that carry the model vectors (k, 3) of k point pairs to
+    their measured lengths (k,) [m] (``marker_scale_factors``' rule): per axis when k ≥ 3 and
+    the system is well conditioned and close to one factor, else one factor Σ measured /
+    Σ model; and whether they are per axis."""
+    squares = vectors**2
+    factor = lengths.sum() / np.sqrt(squares.sum(axis=1)).sum()
+    if len(lengths) >= 3 and np.linalg.cond(squares) < ANISOTROPY_CONDITION:
+        solution = np.sqrt(np.clip(np.linalg.lstsq(squares, lengths**2, rcond=None)[0],
+                                   0.0, None))
+        if np.all(np.abs(solution / factor - 1.0) < ANISOTROPY_SPREAD):
+            return solution, True
+    return np.full(3, factor), False
 
 
 def chained_scalings(model: ShoulderModel, factors: Mapping[str, float | np.ndarray]
