@@ -1,6 +1,7 @@
-"""A real subject end to end (issue 24): the 12 trials of Seth et al. (2019) through `ik`, EMG
-processing without MVC, SLS and EALS, beside OpenSim Static Optimization + JointReaction of the
-subject-scaled TSM on the same trials (benchmarks/real_subject_opensim.py, OpenSim venv).
+"""A real subject end to end (issue 24): the 12 trials of Seth et al. (2019) through `ik --scale
+auto`, EMG processing without MVC, SLS and EALS on the subject ik fitted, beside OpenSim Static
+Optimization + JointReaction of the subject-scaled TSM on the same trials
+(benchmarks/real_subject_opensim.py, OpenSim venv).
 
 Data: ../shared/data/seth2019 (CC BY 4.0). Seth A, Dong M, Matias R, Delp S (2019) Front.
 Neurorobot. 13:90; Belli I et al. (2023) PLoS ONE 18(11): e0295003.
@@ -8,6 +9,11 @@ Neurorobot. 13:90; Belli I et al. (2023) PLoS ONE 18(11): e0295003.
     python benchmarks/real_subject.py [--trials ABD02,ABD03]  # per trial, cached in --work
     python benchmarks/real_subject.py --diagnose              # the diagnosis readings
     python benchmarks/real_subject.py --report               # table + figures from the cache
+
+The chain is the one a user runs: `shoulder-mj ik TRIAL.trc --mapping/--weights
+examples/marker_sets/seth2019.toml --scale auto` (benchmarks/real_subject_ik.py's run, which also
+times it), then SLS and EALS on the subject it wrote, loaded as `--subject` is, and on its motion
+as written (analyze's checks, no projection); 2 kg in the hand in the 2x trials.
 
 Agreement: per channel, the model's activation of the channel's muscle groups (Σ f / Σ f_max over
 their strings) against the channel's normalised EMG envelope (30 Hz high-pass, rectified, 6 Hz
@@ -26,14 +32,14 @@ from pathlib import Path
 
 import numpy as np
 
-from shoulder_mj.cli.main import main as shoulder_mj
+from real_subject_ik import ours as ik_chain  # `ik --scale auto` timed, its figures
+
+from shoulder_mj.cli.common import model_from_args, motion_from_argument
 from shoulder_mj.dynamics.loadsharing import group_of
 from shoulder_mj.io.emg import process_emg, read_channel_mapping, read_emg
 from shoulder_mj.io.figures import pyplot, save_figure
-from shoulder_mj.io.storage import read_storage
-from shoulder_mj.kinematics.motion import (Motion, project_derivatives, range_violations,
-                                           read_motion, solve_dependent)
-from shoulder_mj.model.definition import load_model
+from shoulder_mj.kinematics.motion import Motion
+from shoulder_mj.model.definition import ShoulderModel
 from shoulder_mj.model.skeleton import Skeleton
 from shoulder_mj.workflows.analysis import analyze
 
@@ -42,18 +48,6 @@ DATA = next((p / "shared" / "data" / "seth2019" for p in (ROOT.parent, ROOT.pare
              if (p / "shared").is_dir()), ROOT.parent / "shared" / "data" / "seth2019")
 TRIALS = ("ABD02", "ABD03", "ABD22", "ABD23", "FLX02", "FLX03", "FLX22", "FLX23",
           "SHRUG02", "SHRUG03", "SHRUG22", "SHRUG23")
-MARKER_SET = ROOT / "examples" / "marker_sets" / "seth2019.toml"  # issue 24's ik half
-LAB_LABELS = """[markers]
-ij = "IJ"
-aa = "AA"
-ts = "TS"
-ai = "AI"
-gu = "GH"
-EpL = "EL"
-centijc7 = { IJ = 0.5, C7 = 0.5 }
-centpxt8 = { PX = 0.5, T8 = 0.5 }
-centelbow = { EM = 0.5, EL = 0.5 }
-"""  # the data set's labels (README) when examples/ has no marker set for them yet
 CHANNEL_MAP = ROOT / "examples" / "emg_maps" / "seth2019_noraxon.toml"
 OPENSIM = Path(__file__).with_name("real_subject_opensim.txt")
 OUT = Path(__file__).with_name("real_subject.txt")
@@ -72,34 +66,21 @@ def load_kg(trial: str) -> float:
     return 2.0 if trial[-2] == "2" else 0.0
 
 
-def motion_of(trial: str, work: Path, skeleton: Skeleton, marker_set: Path,
-              markers: Path | None = None) -> tuple[Motion, dict]:
-    """`shoulder-mj ik` on the trial's markers (cached in work/), then every coordinate put inside
-    its range and the scapula back on the thorax (the ik output leaves ac_tilt up to 0.01° past
-    its range, which `analyze` refuses: issue 24, the subject-ik half)."""
-    mot = work / f"{trial}.mot"
+def subject_motion(trial: str, work: Path) -> tuple[ShoulderModel, Motion, dict]:
+    """The chain a user runs: `shoulder-mj ik --scale auto` on the trial's markers
+    (real_subject_ik.ours: residuals, scapula turn, CPU frames/s; cached in work/), then the
+    subject it wrote loaded as `--subject` of analyze loads it and its motion read as analyze
+    reads it, unchanged (analyze refuses a motion outside the ranges or off the thorax)."""
     info_path = work / f"{trial}_ik.json"
     if not info_path.exists():
-        start = time.perf_counter()
-        code = shoulder_mj(["ik", str((markers or DATA / "markers") / f"{trial}.trc"), "--mapping",
-                            str(marker_set), "--out", str(mot)])
-        if code:
-            raise SystemExit(f"{trial}: ik failed")
-        seconds = time.perf_counter() - start
-        residuals = read_storage(work / f"{trial}_residuals.sto")
-        rms = {c: float(1e3 * np.sqrt(np.mean(residuals.column(c) ** 2)))
-               for c in residuals.columns if c != "time"}
-        info_path.write_text(json.dumps({"seconds": seconds, "frames": residuals.time.size,
-                                         "rms_mm": rms}))
-    raw = read_motion(mot, skeleton)
-    lo, hi = (np.array([c.range[k] for c in skeleton.model.coordinates]) for k in (0, 1))
-    outside = range_violations(skeleton, raw.time, raw.q)
-    q = np.array([solve_dependent(skeleton, qi) for qi in np.clip(raw.q, lo, hi)])
-    q = np.clip(q, lo, hi)
-    excess = float(np.degrees(np.max(np.maximum(raw.q - hi, lo - raw.q))))
-    info = json.loads(info_path.read_text()) | {"range_excess_deg": excess,
-                                                "outside": len(outside)}
-    return Motion(raw.time, q, *project_derivatives(skeleton, q, raw.qdot, raw.qddot)), info
+        row = ik_chain(trial, work, False, DATA)
+        if row["ik"]:
+            raise SystemExit(f"{trial}: ik exit code {row['ik']}")
+        info_path.write_text(json.dumps(row))
+    model = model_from_args(argparse.Namespace(model=None,
+                                               subject=str(work / f"{trial}_subject.toml")))
+    motion = motion_from_argument(str(work / f"{trial}.mot"), Skeleton(model))
+    return model, motion, json.loads(info_path.read_text())
 
 
 def channel_activation(result, model, groups: dict[str, tuple[str, ...]]) -> dict[str, np.ndarray]:
@@ -131,11 +112,8 @@ def agreement(t: np.ndarray, activation: np.ndarray, envelope: np.ndarray) -> tu
     return r, onset(t, activation) - onset(t, envelope)
 
 
-def run_trial(trial: str, work: Path, recordings: dict, mapping, marker_set: Path,
-              markers: Path | None = None) -> None:
-    model = load_model()
-    skeleton = Skeleton(model)
-    motion, info = motion_of(trial, work, skeleton, marker_set, markers)
+def run_trial(trial: str, work: Path, recordings: dict, mapping) -> None:
+    model, motion, info = subject_motion(trial, work)
     others = [r for name, r in recordings.items() if name != trial]
     excitations = process_emg([recordings[trial]], None, mapping.groups, motion.time,
                               lowpass_hz=LOWPASS_HZ, peak_over=others).to_storage()
@@ -171,14 +149,14 @@ def run_trial(trial: str, work: Path, recordings: dict, mapping, marker_set: Pat
     (work / f"{trial}.json").write_text(json.dumps(out))
 
 
-def diagnose_trial(trial: str, work: Path, recordings: dict, mapping, marker_set: Path) -> None:
+def diagnose_trial(trial: str, work: Path, recordings: dict, mapping) -> None:
     """Readings beside the agreement (issue 24: why is r low?): SLS with q̇ = q̈ = 0 on the same
-    postures (the motion's accelerations), envelopes of other low-pass cut-offs, the best lag
-    within ±0.5 s, the EMG's own correlation with elevation, and the GH plane-of-elevation swings
-    of the fitted motion near elevation 0 (the Euler angles' singular axis)."""
-    model = load_model()
-    skeleton = Skeleton(model)
-    motion, _ = motion_of(trial, work, skeleton, marker_set)
+    postures (the motion's accelerations), SLS with every string's strength constant (not
+    f_L(l̃_M) cos α at its length: which frames the force-length strength makes infeasible),
+    envelopes of other low-pass cut-offs, the best lag within ±0.5 s, the EMG's own correlation
+    with elevation, and the GH plane-of-elevation swings of the fitted motion near elevation 0
+    (the Euler angles' singular axis)."""
+    model, motion, _ = subject_motion(trial, work)
     static = analyze(model, Motion(motion.time, motion.q, 0 * motion.qdot, 0 * motion.qddot),
                      load_kg=load_kg(trial)).result
     jrf = np.linalg.norm(static.joint_reaction, axis=1)
@@ -188,6 +166,8 @@ def diagnose_trial(trial: str, work: Path, recordings: dict, mapping, marker_set
                       "jumps_over": int(np.sum(np.abs(np.diff(jrf)) / static.body_weight
                                                > JUMP_BW)),
                       "jrf_peak_bw": float(np.nanmax(jrf) / static.body_weight)}}
+    constant = analyze(model, motion, load_kg=load_kg(trial), strength="constant").result
+    out["constant_strength_solved"] = int(np.isfinite(constant.joint_reaction[:, 0]).sum())
     dynamic = json.loads((work / f"{trial}.json").read_text())["sls"]["activation"]
     for cutoff in (2.0, LOWPASS_HZ, None):
         storage = process_emg([recordings[trial]], None, mapping.groups, motion.time,
@@ -260,11 +240,11 @@ def report(work: Path) -> None:
     channels = tuple(mapping.groups)
     lines = [__doc__.split("\n\n")[0], "", f"trials run: {len(results)} of {len(TRIALS)}; "
              f"OpenSim results: {len(opensim)} trials", ""]
-    lines += ["| trial | kg | IK RMS residual per marker [mm] (ours) | ik frames/s (machine "
-              "shared, load ~20) | solved SLS / "
+    lines += ["| trial | kg | IK RMS residual per marker [mm] | scapula turn [°] | ik frames/s "
+              "(CPU, with the fit) | ik frames not converged | solved SLS / "
               "EALS / OpenSim SO | JRF peak SLS / EALS / OpenSim JR [%BW] | frames with a JRF "
               "jump > 5 %BW SLS / EALS | median r SLS / EALS / OpenSim SO | channels r ≥ 0.5 "
-              "SLS / EALS / OpenSim SO | EALS ε |", "|" + "---|" * 10]
+              "SLS / EALS / OpenSim SO | EALS ε |", "|" + "---|" * 12]
     for trial, res in results.items():
         ik, sls, eals = res["ik"], res["sls"], res["eals"]
         bw = sls["body_weight_n"]
@@ -276,9 +256,10 @@ def report(work: Path) -> None:
         good = [sum(r >= GOOD_R for r, _ in pairs) for pairs in (
             sls["agreement"].values(), eals["agreement"].values(),
             o_r.values() if o_r else [])]
-        rms = ", ".join(f"{k} {v:.0f}" for k, v in ik["rms_mm"].items())
+        rms = ", ".join(f"{k} {v:.0f}" for k, v in ik["rms"].items())
         lines.append(
-            f"| {trial} | {res['load_kg']:g} | {rms} | {ik['frames'] / ik['seconds']:.0f} | "
+            f"| {trial} | {res['load_kg']:g} | {rms} | {ik['turn']:.1f} | {ik['fps_fit'][0]:.0f} "
+            f"| {ik['not_converged']}/{ik['frames']} | "
             f"{sls['solved']}/{sls['frames']} / {eals['solved']}/{eals['frames']} / {o_solved} | "
             f"{100 * np.nanmax(sls['jrf_n']) / bw:.0f} / {100 * np.nanmax(eals['jrf_n']) / bw:.0f}"
             f" / {o_peak} | {sls['jumps_over']} / {eals['jumps_over']} | "
@@ -333,8 +314,9 @@ def diagnosis_table(work: Path, results: dict, opensim: dict, channels) -> list[
              "| trial | SLS, 6 Hz envelope | 2 Hz | residual-analysis cut-offs | best lag "
              "within ±0.5 s (median lag [s]) | quasi-static SLS | quasi-static solved / jumps "
              "> 5 %BW / JRF peak [%BW] | EMG vs elevation | OpenSim SO activation / force | "
-             "GH plane swings > 2°/frame below 15° elevation | max |q̈| [rad/s²] |",
-             "|" + "---|" * 11]
+             "GH plane swings > 2°/frame below 15° elevation | max |q̈| [rad/s²] | SLS solved: "
+             "force-length strength / constant strength | channels SLS never loads | SLS "
+             "activation vs elevation |", "|" + "---|" * 14]
     for trial, res in results.items():
         path = work / f"{trial}_diagnosis.json"
         if not path.exists():
@@ -347,15 +329,35 @@ def diagnosis_table(work: Path, results: dict, opensim: dict, channels) -> list[
         if o:
             o_text = " / ".join(f"{median_r(opensim_agreement(o, res, channels, k).values()):.2f}"
                                 for k in ("a", "f"))
-        s = d["static"]
+        s, sls = d["static"], res["sls"]
         lines.append(
             f"| {trial} | {med(d['6 Hz'].values()):.2f} | {med(d['2 Hz'].values()):.2f} | "
             f"{med(d['residual analysis'].values()):.2f} | "
             f"{med(r for _, r in d['lag'].values()):.2f} ({np.median(lags):+.2f}) | "
             f"{med(d['static_r'].values()):.2f} | {s['solved']} / {s['jumps_over']} / "
             f"{100 * s['jrf_peak_bw']:.0f} | {med(d['emg_vs_elevation'].values()):.2f} | "
-            f"{o_text} | {d['plane_swings']} | {d['qddot_max']:.0f} |")
+            f"{o_text} | {d['plane_swings']} | {d['qddot_max']:.0f} | "
+            f"{sls['solved']} / {d['constant_strength_solved']} of {sls['frames']} | "
+            f"{', '.join(unloaded(sls)) or '–'} | {med(follows_elevation(sls)):.2f} |")
     return lines
+
+
+def unloaded(sls: dict) -> list[str]:
+    """The channels whose muscles carry no force in any solved frame (Σ f / Σ f_max < 1e-4)."""
+    return [c for c, a in sls["activation"].items() if not np.nanmax(np.array(a, float)) > 1e-4]
+
+
+def follows_elevation(sls: dict) -> list[float]:
+    """Pearson r of each channel's activation with the humerothoracic elevation (solved frames):
+    the same reading as the EMG's in the diagnosis table."""
+    elevation = np.array(sls["elevation_deg"], float)
+    out = []
+    for a in sls["activation"].values():
+        a = np.array(a, float)
+        ok = np.isfinite(a) & np.isfinite(elevation)
+        out.append(float(np.corrcoef(a[ok], elevation[ok])[0, 1]) if np.ptp(a[ok]) > 1e-9
+                   else float("nan"))
+    return out
 
 
 def figures(results: dict, opensim: dict, channels) -> None:
@@ -401,11 +403,6 @@ def cli() -> int:
     parser.add_argument("--trials", default=",".join(TRIALS))
     parser.add_argument("--work", default="/tmp/shoulder_mj_real_subject",
                         help="folder for the per-trial files (ik output, results)")
-    parser.add_argument("--marker-set", help="`ik --mapping` file (default: examples/"
-                        "marker_sets/seth2019.toml, else LAB_LABELS)")
-    parser.add_argument("--markers", help="folder of the trials' .trc (default: the data set's; "
-                        "SHRUG02 and SHRUG03 state a NumFrames their rows do not match, which "
-                        "`ik` refuses)")
     parser.add_argument("--report", action="store_true", help="table and figures from --work")
     parser.add_argument("--diagnose", action="store_true",
                         help="the readings of diagnose_trial for trials already run")
@@ -418,19 +415,14 @@ def cli() -> int:
         print(f"skipped: {DATA} is absent", file=sys.stderr)
         return 0
     work.mkdir(parents=True, exist_ok=True)
-    marker_set = Path(args.marker_set) if args.marker_set else MARKER_SET
-    if not marker_set.exists():
-        marker_set = work / "lab_labels.toml"
-        marker_set.write_text(LAB_LABELS)
     mapping = read_channel_mapping(CHANNEL_MAP)
     recordings = {t: read_emg(DATA / "emg" / f"{t.lower()}.exp") for t in TRIALS}
     for trial in args.trials.split(","):
         if args.diagnose:
             if (work / f"{trial}.json").exists():
-                diagnose_trial(trial, work, recordings, mapping, marker_set)
+                diagnose_trial(trial, work, recordings, mapping)
         elif not (work / f"{trial}.json").exists():
-            run_trial(trial, work, recordings, mapping, marker_set,
-                      Path(args.markers) if args.markers else None)
+            run_trial(trial, work, recordings, mapping)
     return 0
 
 

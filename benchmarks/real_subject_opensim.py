@@ -7,6 +7,7 @@ constraint violation, activation and force / max isometric force per EMG channel
 real_subject.py reads. Runs in the OpenSim venv, not shoulder_mj's:
 
     /work/venvs/opensim/bin/python benchmarks/real_subject_opensim.py [--results DIR]
+        [--trials FLX03,FLX22]  # the other trials' rows in the file are kept
 
 Data: Seth A, Dong M, Matias R, Delp S (2019) Front. Neurorobot. 13:90 (CC BY 4.0).
 """
@@ -67,9 +68,12 @@ def analyze(trial: str, folder: Path, name: str, analyses: str) -> None:
 
 
 def run(trial: str, folder: Path) -> None:
-    """SO then JointReaction of one trial into folder (OpenSim logs into the working folder,
-    where collect() reads SO's constraint violations)."""
+    """SO then JointReaction of one trial into folder, with OpenSim's log in folder/opensim.log
+    (where collect() reads SO's constraint violations; the default sink stays in the first
+    trial's folder)."""
     os.chdir(folder)
+    opensim.Logger.removeFileSink()
+    opensim.Logger.addFileSink(str(folder / "opensim.log"))
     window = (f"<start_time>{{t0}}</start_time><end_time>{{t1}}</end_time>"
               f"<step_interval>{STEP}</step_interval><in_degrees>true</in_degrees>")
     analyze(trial, folder, "so", f"""<StaticOptimization name="StaticOptimization"><on>true</on>
@@ -114,6 +118,13 @@ def collect(trial: str, folder: Path) -> list[str]:
     return rows
 
 
+def kept_rows(trials: list[str]) -> list[str]:
+    """The rows of OUT for the trials not being run, so that a run of some trials adds to it."""
+    if not OUT.exists():
+        return []
+    return [line for line in OUT.read_text().splitlines()[3:] if line.split("\t")[0] not in trials]
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--results", default="/tmp/shoulder_mj_real_subject_opensim",
@@ -122,8 +133,9 @@ def main() -> int:
     args = parser.parse_args()
     header = ["trial", "time", "jrf_n", "violation"]
     header += [f"{kind}_{c}" for c in CHANNELS for kind in ("a", "f")]
-    rows = []
-    for trial in args.trials.split(","):
+    trials = args.trials.split(",")
+    rows = kept_rows(trials)
+    for trial in trials:
         folder = Path(args.results) / trial
         if not (folder / f"{trial}_jr_JointReaction_ReactionLoads.sto").exists():
             folder.mkdir(parents=True, exist_ok=True)
