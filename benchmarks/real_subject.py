@@ -238,7 +238,7 @@ def report(work: Path) -> None:
     opensim = read_opensim()
     mapping = read_channel_mapping(CHANNEL_MAP)
     channels = tuple(mapping.groups)
-    lines = [__doc__.split("\n\n")[0], "", f"trials run: {len(results)} of {len(TRIALS)}; "
+    lines = [*__doc__.split("\n\n")[:2], "", f"trials run: {len(results)} of {len(TRIALS)}; "
              f"OpenSim results: {len(opensim)} trials", ""]
     lines += ["| trial | kg | IK RMS residual per marker [mm] | scapula turn [°] | ik frames/s "
               "(CPU, with the fit) | ik frames not converged | solved SLS / "
