@@ -238,7 +238,8 @@ def report(work: Path) -> None:
     opensim = read_opensim()
     mapping = read_channel_mapping(CHANNEL_MAP)
     channels = tuple(mapping.groups)
-    lines = [*__doc__.split("\n\n")[:2], "", f"trials run: {len(results)} of {len(TRIALS)}; "
+    title, data = __doc__.split("\n\n")[:2]
+    lines = [title, "", data, "", f"trials run: {len(results)} of {len(TRIALS)}; "
              f"OpenSim results: {len(opensim)} trials", ""]
     lines += ["| trial | kg | IK RMS residual per marker [mm] | scapula turn [°] | ik frames/s "
               "(CPU, with the fit) | ik frames not converged | solved SLS / "
@@ -317,6 +318,7 @@ def diagnosis_table(work: Path, results: dict, opensim: dict, channels) -> list[
              "GH plane swings > 2°/frame below 15° elevation | max |q̈| [rad/s²] | SLS solved: "
              "force-length strength / constant strength | channels SLS never loads | SLS "
              "activation vs elevation |", "|" + "---|" * 14]
+    quasi_static = []
     for trial, res in results.items():
         path = work / f"{trial}_diagnosis.json"
         if not path.exists():
@@ -339,6 +341,12 @@ def diagnosis_table(work: Path, results: dict, opensim: dict, channels) -> list[
             f"{o_text} | {d['plane_swings']} | {d['qddot_max']:.0f} | "
             f"{sls['solved']} / {d['constant_strength_solved']} of {sls['frames']} | "
             f"{', '.join(unloaded(sls)) or '–'} | {med(follows_elevation(sls)):.2f} |")
+        quasi_static.append(med(d["static_r"].values()))
+    if quasi_static:
+        lines += ["", "Median over the trials of the quasi-static SLS's median r (a reading, not "
+                  f"issue 24's target): {np.median(quasi_static):.2f}. Pearson r does not change "
+                  "when an envelope is scaled: the normalisation (peak over the 12 trials) "
+                  "changes EALS's input (so its r), never SLS's or OpenSim SO's r."]
     return lines
 
 
