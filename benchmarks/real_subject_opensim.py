@@ -143,6 +143,7 @@ def main() -> int:
             run(trial, folder)
             print(f"{trial}: {time.perf_counter() - start:.0f} s", flush=True)
         rows += collect(trial, folder)
+    rows.sort(key=lambda row: TRIALS.index(row.split("\t")[0]))  # stable: frames keep order
     OUT.write_text("# OpenSim 4.6 SO + JointReaction of the subject-scaled TSM, every 10th frame "
                    "(benchmarks/real_subject_opensim.py)\n# a_: SO activation, f_: SO force / max "
                    "isometric force, max-isometric-force weighted over the channel's muscles; "
