@@ -6,8 +6,10 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 
+import mujoco
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from shoulder_mj.export import MJCF_FILE, OSIM_FILE, export_model
 from shoulder_mj.export.osim import coupling_fit, osim_string, polynomial_terms
@@ -17,20 +19,14 @@ from shoulder_mj.kinematics.rhythm import PRESETS, preset_motion
 
 # Strings whose OpenSim path differs from MuJoCo's beyond 0.5 mm (length) or 1 mm (moment arm) at
 # 7 samples of each standard motion: (length, moment-arm) bounds [m], measured + ~10 %. Why
-# (docs/opensim.md): a MuJoCo sidesite inside its sphere wraps the path "inside" (pectoralis
-# major clavicular, the forearm tori), OpenSim has no such wrap; MuJoCo's cylinder wrap spreads the
-# height change linearly over the path, OpenSim's follows a geodesic helix (serratus: lengths agree,
-# moment arms to 2.5 mm); supinator: a near-constant 2.8 mm over its cylinder, not yet explained.
+# (assets/README.md, benchmarks/osim_paths.txt): supinator: MuJoCo keeps its sidesite wrap
+# homotopic to origin -> sidesite -> via, OpenSim's quadrant is a fixed half-space, and where both
+# wrap OpenSim's spiral path leaves its first tangent point 4.5 mm from MuJoCo's; serratus upper:
+# OpenSim's computeMomentArm departs from -dL/dq of its own lengths by up to 1.2 mm (lengths
+# 0.04 mm).
 KNOWN_PATH_DIFFERENCES = {
-    "serratus_anterior_upper_1": (0.2e-3, 2.0e-3),
-    "serratus_anterior_middle_1": (0.3e-3, 2.8e-3),
-    "serratus_anterior_middle_2": (0.2e-3, 2.1e-3),
-    "serratus_anterior_lower_1": (0.2e-3, 1.2e-3),
-    "pectoralis_major_clavicular_1": (5.7e-3, 8.2e-3),
+    "serratus_anterior_upper_1": (0.1e-3, 1.4e-3),
     "supinator_1": (3.1e-3, 3.7e-3),
-    "flexor_carpi_radialis_1": (1.7e-3, 1e-3),
-    "extensor_carpi_radialis_brevis_1": (1.2e-3, 1e-3),
-    "extensor_carpi_ulnaris_1": (1.1e-3, 1e-3),
 }
 
 
@@ -146,3 +142,58 @@ def test_export_format_option(tmp_path, capsys):
     assert main(["export", "--out", str(tmp_path / "x"), "--format", "urdf,sdf"]) == 2
     assert "unknown export format(s) sdf; known: urdf, mjcf, osim" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def _osim_rest_points(root: ET.Element, generic_model, muscle: str) -> np.ndarray:
+    """A muscle's .osim path points at the reference posture, thorax frame [m]."""
+    element = next(m for m in root.iter("DeGrooteFregly2016Muscle") if m.get("name") == muscle)
+    points = []
+    for point in element.iter("PathPoint"):
+        frame = generic_model.frames[point.find("socket_parent_frame").text.rsplit("/", 1)[1]]
+        points.append(frame.origin + frame.rotation @ np.array(
+            point.find("location").text.split(), dtype=float))
+    return np.array(points)
+
+
+def test_osim_paths_are_the_mjcf_paths(generic_model, osim_files, mj_model):
+    """The path agreement without OpenSim (issue 27): each MJCF wrap is an .osim wrap over the same
+    obstacle, its quadrant the sidesite's half-space where the sidesite changes MuJoCo's path; a
+    sidesite inside its obstacle, with obstacle and neighbours on one body, is a path point at
+    MuJoCo's contact point, so the .osim's straight path equals MuJoCo's length at rest."""
+    root = ET.parse(osim_files[OSIM_FILE]).getroot()
+    wraps = {w.get("name"): w for tag in ("WrapCylinder", "WrapSphere") for w in root.iter(tag)}
+    data = mujoco.MjData(mj_model)
+    mujoco.mj_forward(mj_model, data)
+    contact_strings = 0
+    for muscle in root.iter("DeGrooteFregly2016Muscle"):
+        name = muscle.get("name")
+        group = generic_model.muscles[name.rsplit("_", 1)[0]]
+        mjcf_wraps = [i for i in group.path if i.kind == "wrap"]
+        osim_wraps = [wraps[w.find("wrap_object").text] for w in muscle.iter("PathWrap")]
+        contacts = [p for p in muscle.iter("PathPoint") if "_contact" in p.get("name")]
+        assert len(osim_wraps) + len(contacts) == len(mjcf_wraps), name
+        inside = [i for i in mjcf_wraps if i.sidesite is not None and np.linalg.norm(
+            i.sidesite - generic_model.obstacles[i.obstacle].center)
+            < generic_model.obstacles[i.obstacle].radius]
+        assert len(contacts) == len(inside), name
+        for item, wrap in zip([i for i in mjcf_wraps if i not in inside], osim_wraps):
+            obstacle = generic_model.obstacles[item.obstacle]
+            assert float(wrap.find("radius").text) == pytest.approx(obstacle.radius, rel=1e-9)
+            frame = generic_model.frames[obstacle.body]
+            centre = frame.origin + frame.rotation @ np.array(
+                wrap.find("translation").text.split(), dtype=float)
+            np.testing.assert_allclose(centre, obstacle.center, atol=1e-9)
+            if wrap.find("quadrant").text == "+x":
+                x = frame.rotation @ Rotation.from_euler("XYZ", np.array(
+                    wrap.find("xyz_body_rotation").text.split(), dtype=float)).as_matrix()[:, 0]
+                side = item.sidesite - obstacle.center
+                if obstacle.axis is not None:
+                    axis = obstacle.axis / np.linalg.norm(obstacle.axis)
+                    side = side - axis * (side @ axis)
+                np.testing.assert_allclose(x, side / np.linalg.norm(side), atol=1e-9)
+        if contacts and not osim_wraps:
+            contact_strings += 1
+            points = _osim_rest_points(root, generic_model, name)
+            length = np.linalg.norm(np.diff(points, axis=0), axis=1).sum()
+            assert length == pytest.approx(data.ten_length[mj_model.tendon(name).id], abs=1e-9)
+    assert contact_strings >= 2  # the wrist tori of ECRB and ECU

@@ -98,17 +98,24 @@ def compare_with_opensim(model: ShoulderModel, osim_path: str | Path, mjcf_path:
             p = marker.getLocationInGround(state)
             error = np.linalg.norm(np.array([p.get(i) for i in range(3)]) - ours[code])
             worst_marker = max(worst_marker, float(error))
-        lengths, arms = paths.lengths(q), paths.moment_arms(q)
-        for j, muscle in enumerate(muscles):
-            length_error[j] = max(length_error[j], abs(muscle.getLength(state) - lengths[j]))
-            theirs = [muscle.computeMomentArm(state, c) for c in coordinates]
-            arm_error[j] = max(arm_error[j], float(np.abs(np.array(theirs) - arms[:, j]).max()))
+        their_lengths, their_arms = string_paths(state, muscles, coordinates)
+        length_error = np.maximum(length_error, np.abs(their_lengths - paths.lengths(q)))
+        arm_error = np.maximum(arm_error, np.abs(their_arms - paths.moment_arms(q)).max(axis=0))
         torques = solver.solve(state, osim.Vector(state.getNU(), 0.0))
         theirs = np.array([torques.get(int(i)) for i in order])
         worst_torque = max(worst_torque, float(np.abs(theirs - ours_torque[k]).max()))
     per_string = {name: (float(a), float(b))
                   for name, a, b in zip(paths.string_names, length_error, arm_error)}
     return OpenSimAgreement(len(postures), worst_marker, worst_torque, per_string)
+
+
+def string_paths(state, muscles: list, coordinates: list) -> tuple[np.ndarray, np.ndarray]:
+    """OpenSim's musculotendon lengths (n_strings,) [m] and moment arms (11, n_strings) [m]
+    (``computeMomentArm``) at the state's posture."""
+    lengths = np.array([muscle.getLength(state) for muscle in muscles])
+    arms = np.array([[muscle.computeMomentArm(state, c) for muscle in muscles]
+                     for c in coordinates])
+    return lengths, arms
 
 
 def speed_indices(omodel, state) -> np.ndarray:

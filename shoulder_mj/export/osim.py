@@ -9,8 +9,11 @@ MJCF, as an ``.osim`` model that OpenSim's IK, Static Optimization, CMC and Moco
 - The elbow and forearm stops (shoulder_mj.model.passive) are CoordinateLimitForces.
 - Every string is a DeGrooteFregly2016Muscle with its group's l_MO, l_TS, α_O and v_max and
   1/n of F_max, its path points and wrap objects. A MuJoCo sidesite picks the side a string
-  wraps on; OpenSim's quadrant does the same: each wrap object's x axis points at the sidesite
-  (for a cylinder, its component across the axis) and the quadrant is "+x".
+  wraps on; where it changes MuJoCo's path, OpenSim's quadrant does the same: the wrap object's
+  x axis points at the sidesite (for a cylinder, its component across the axis) and the quadrant
+  is "+x". A sidesite inside its obstacle makes MuJoCo pull the path through one point of the
+  surface; with the obstacle and both neighbouring points on one body that point is fixed there,
+  and the .osim has a path point at it (the wrist tori).
 - The scapulothoracic constraints Φ_TS = Φ_AI = 0 (SPEC §1, Eq 2.10) cannot be written as
   OpenSim constraints on points and ellipsoids; the two DEPENDENT coordinates (ac_tilt,
   ac_protraction) are instead coupled to the four other girdle coordinates by
@@ -148,8 +151,9 @@ def osim_string(model: ShoulderModel, counts: dict[str, int],
         _custom_joints(joints, bodies, model, name)
     _coupler_constraints(root, coupling)
     forces = ET.SubElement(ET.SubElement(root, "ForceSet", name="forceset"), "objects")
+    contacts = _inside_wrap_points(model, counts)
     for string in muscle_strings(model, counts):
-        _muscle(forces, model, string)
+        _muscle(forces, model, string, contacts)
     for stop in model.joint_stops:
         _coordinate_limit_force(forces, stop)
     markers = ET.SubElement(ET.SubElement(root, "MarkerSet", name="markerset"), "objects")
@@ -290,22 +294,23 @@ def _coupler_constraints(root: ET.Element, coupling: CouplingFit) -> None:
 
 
 def _wrap_objects(model: ShoulderModel, counts: dict[str, int]) -> dict[str, list[ET.Element]]:
-    """One OpenSim wrap object per (obstacle, sidesite) pair used by the strings, constrained
-    to the side MuJoCo takes (``_mujoco_wrap_sides``) or free where MuJoCo's path is the
-    unconstrained one."""
+    """One OpenSim wrap object per (obstacle, sidesite) pair used by the strings: where the
+    sidesite changes MuJoCo's path (``_constraining_sidesites``), x axis towards the sidesite
+    (across a cylinder's axis) and quadrant "+x", the half-space MuJoCo's sidesite selects;
+    elsewhere "all". The rigid inside wraps (``_inside_wrap_points``: path points) get none."""
     frames, out, seen = model.frames, {b: [] for b in BODIES}, set()
-    sides = _mujoco_wrap_sides(model, counts)
+    constraining = _constraining_sidesites(model, counts)
     for group in model.muscles.values():
-        for item in group.path:
-            if item.kind != "wrap" or (key := _wrap_name(group.name, item)) in seen:
+        for j, item in enumerate(group.path):
+            if item.kind != "wrap" or (key := _wrap_name(group.name, item)) in seen \
+                    or _rigid_inside_wrap(model, group, j):
                 continue
             seen.add(key)
             obstacle = model.obstacles[item.obstacle]
             frame = frames[obstacle.body]
             axis = None if obstacle.axis is None else obstacle.axis / np.linalg.norm(obstacle.axis)
-            side = sides.get((group.name, item.obstacle))
-            if axis is not None and side is not None:
-                side = side - axis * (side @ axis)
+            side = _across(obstacle, item.sidesite) if (group.name, item.obstacle) \
+                in constraining else None
             element = ET.Element("WrapCylinder" if obstacle.kind == "cylinder" else "WrapSphere",
                                  name=key)
             _text(element, "xyz_body_rotation",
@@ -319,19 +324,66 @@ def _wrap_objects(model: ShoulderModel, counts: dict[str, int]) -> dict[str, lis
     return out
 
 
-def _mujoco_wrap_sides(model: ShoulderModel, counts: dict[str, int]
-                       ) -> dict[tuple[str, str], np.ndarray]:
-    """(group, obstacle) -> the side [thorax frame] OpenSim's quadrant must hold, for the
-    sidesite wraps that change MuJoCo's path.
+def _across(obstacle, sidesite: np.ndarray | None) -> np.ndarray | None:
+    """The sidesite's offset from the obstacle's centre, across a cylinder's axis [m]; None
+    without a sidesite."""
+    if sidesite is None:
+        return None
+    side = sidesite - obstacle.center
+    if obstacle.axis is not None:
+        axis = obstacle.axis / np.linalg.norm(obstacle.axis)
+        side = side - axis * (side @ axis)
+    return side
 
-    MuJoCo 4 keeps a path with a sidesite homotopic to the polyline end → sidesite → end; OpenSim
-    restricts a wrap to a fixed half-space (quadrant). Where removing the sidesite leaves every
-    string length of the group unchanged over the standard motions, MuJoCo's path is the free
-    (shortest) one and OpenSim's quadrant stays "all"; elsewhere it is the half-space towards the
-    midpoints of MuJoCo's tangent points at the reference posture (the sidesite's direction when
-    MuJoCo does not wrap there)."""
+
+def _rigid_inside_wrap(model: ShoulderModel, group, index: int) -> bool:
+    """Whether path item ``index`` of ``group`` is a wrap whose sidesite lies inside its obstacle
+    (MuJoCo then pulls the path through one point of the surface; OpenSim has no such wrap)
+    with the obstacle and both neighbouring points on one body: MuJoCo's contact point is then
+    fixed on that body and the wrap is exactly a path point there."""
+    item = group.path[index]
+    if item.kind != "wrap" or item.sidesite is None:
+        return False
+    obstacle = model.obstacles[item.obstacle]
+    if np.linalg.norm(_across(obstacle, item.sidesite)) >= obstacle.radius:
+        return False
+    before = group.origin.body if index == 0 else group.path[index - 1].body
+    after = group.insertion.body if index == len(group.path) - 1 else group.path[index + 1].body
+    return before == after == obstacle.body
+
+
+def _inside_wrap_points(model: ShoulderModel, counts: dict[str, int]
+                        ) -> dict[tuple[str, int], np.ndarray]:
+    """(string, path index) -> MuJoCo's contact point [thorax frame, reference posture] of each
+    rigid inside wrap (``_rigid_inside_wrap``)."""
     import mujoco
 
+    wanted = [(string, j) for string in muscle_strings(model, counts)
+              for j in range(len(string.path)) if _rigid_inside_wrap(model, string.group, j)]
+    if not wanted:
+        return {}
+    mj_model = mujoco.MjModel.from_xml_string(mjcf_string(model, counts, gh_translations=False))
+    data = mujoco.MjData(mj_model)
+    mujoco.mj_forward(mj_model, data)
+    objects, points = data.wrap_obj.reshape(-1), data.wrap_xpos.reshape(-1, 3)
+    out = {}
+    for string, j in wanted:
+        tendon = mj_model.tendon(string.name).id
+        start, count = data.ten_wrapadr[tendon], data.ten_wrapnum[tendon]
+        geom = mj_model.geom(f"wrap_{string.path[j].obstacle}").id
+        contact = points[start:start + count][objects[start:start + count] == geom]
+        if len(contact) == 0:
+            raise SolverError(f"MuJoCo does not wrap string {string.name} over "
+                              f"{string.path[j].obstacle} at the reference posture")
+        out[(string.name, j)] = contact.mean(axis=0)
+    return out
+
+
+def _constraining_sidesites(model: ShoulderModel, counts: dict[str, int]
+                            ) -> set[tuple[str, str]]:
+    """The (group, obstacle) sidesite wraps that change MuJoCo's path: removing the sidesite
+    changes a string length of the group along the standard motions. Elsewhere MuJoCo's path is
+    the free (shortest) one and OpenSim's wrap stays unconstrained."""
     from shoulder_mj.kinematics.rhythm import PRESETS, preset_motion
     from shoulder_mj.model.skeleton import Skeleton
 
@@ -340,32 +392,18 @@ def _mujoco_wrap_sides(model: ShoulderModel, counts: dict[str, int]
     postures = np.vstack([preset_motion(name, samples=13, skeleton=skeleton).q
                           for name in PRESETS])
     reference = _tendon_lengths(text, postures)
-    mj_model = mujoco.MjModel.from_xml_string(text)
-    data = mujoco.MjData(mj_model)
-    mujoco.mj_forward(mj_model, data)
-    objects, points = data.wrap_obj.reshape(-1), data.wrap_xpos.reshape(-1, 3)
-    names = [mj_model.tendon(t).name for t in range(mj_model.ntendon)]
-    sides: dict[tuple[str, str], np.ndarray] = {}
+    names = [s.name for s in muscle_strings(model, counts)]
+    out = set()
     for group in model.muscles.values():
+        rows = [t for t, n in enumerate(names) if n.rsplit("_", 1)[0] == group.name]
         for j, item in enumerate(group.path, start=1):
-            if item.kind != "wrap" or item.sidesite is None:
+            if item.kind != "wrap" or item.sidesite is None \
+                    or _rigid_inside_wrap(model, group, j - 1):
                 continue
             free = text.replace(f' sidesite="{group.name}_side{j}"', "")
-            rows = [t for t, n in enumerate(names) if n.rsplit("_", 1)[0] == group.name]
-            if np.abs(_tendon_lengths(free, postures)[:, rows] - reference[:, rows]).max() < 1e-7:
-                continue
-            side = np.zeros(3)
-            geom = mj_model.geom(f"wrap_{item.obstacle}").id
-            for t in rows:
-                start, count = data.ten_wrapadr[t], data.ten_wrapnum[t]
-                path_objects = objects[start:start + count]
-                for k in np.flatnonzero(path_objects[:-1] == geom):
-                    if path_objects[k + 1] == geom:
-                        side += 0.5 * (points[start + k] + points[start + k + 1])
-                        side -= model.obstacles[item.obstacle].center
-            sides[(group.name, item.obstacle)] = side if np.linalg.norm(side) > 1e-9 \
-                else item.sidesite - model.obstacles[item.obstacle].center
-    return sides
+            if np.abs(_tendon_lengths(free, postures)[:, rows] - reference[:, rows]).max() > 1e-7:
+                out.add((group.name, item.obstacle))
+    return out
 
 
 def _tendon_lengths(mjcf_text: str, postures: np.ndarray) -> np.ndarray:
@@ -401,7 +439,8 @@ def _wrap_rotation(axis: np.ndarray | None, side: np.ndarray | None) -> np.ndarr
     return np.column_stack([x, np.cross(z, x), z])
 
 
-def _muscle(forces: ET.Element, model: ShoulderModel, string) -> None:
+def _muscle(forces: ET.Element, model: ShoulderModel, string,
+            contacts: dict[tuple[str, int], np.ndarray]) -> None:
     group, frames = string.group, model.frames
     muscle = ET.SubElement(forces, "DeGrooteFregly2016Muscle", name=string.name)
     _text(muscle, "max_isometric_force", num(string.max_force))
@@ -424,6 +463,10 @@ def _muscle(forces: ET.Element, model: ShoulderModel, string) -> None:
     for j, item in enumerate(string.path, start=1):
         if item.kind == "site":
             point(f"{string.name}_via{j}", item.body, item.point)
+            count += 1
+        elif (string.name, j - 1) in contacts:
+            point(f"{string.name}_contact{j}", model.obstacles[item.obstacle].body,
+                  contacts[(string.name, j - 1)])
             count += 1
         else:  # between the path points that bracket it in the MJCF (count, count + 1)
             wrap = ET.SubElement(wraps, "PathWrap", name=f"{string.name}_wrap{j}")
