@@ -18,7 +18,8 @@ MJCF, as an ``.osim`` model that OpenSim's IK, Static Optimization, CMC and Moco
   OpenSim constraints on points and ellipsoids; the two DEPENDENT coordinates (ac_tilt,
   ac_protraction) are instead coupled to the four other girdle coordinates by
   CoordinateCouplerConstraints with MultivariatePolynomialFunctions fitted (least squares) to
-  exact solutions of Φ = 0 over the girdle workspace of the standard motions (``coupling_fit``).
+  exact solutions of Φ = 0 over the girdle workspace of the standard motions and of our IK on
+  real trials (``coupling_fit``).
   The |Φ| this leaves is stated in the fit and in docs/opensim.md.
 """
 
@@ -38,11 +39,14 @@ from shoulder_mj.model.mjcf import mjcf_string, num
 from shoulder_mj.model.strings import muscle_strings
 
 OSIM_FILE = "shoulder_elbow.osim"
-COUPLING_ORDER = 5  # polynomial order of the dependent girdle coordinates; 4 gave |Φ| 7.1e-3
-# along the standard motions and 3.0e-2 over the workspace once TS sat on the spine root and the
-# rest posture became the rhythm's (issue 11); 5 gives 3.9e-3 and 1.4e-2
-WORKSPACE_MARGIN = np.radians(10.0)  # beyond the standard motions' girdle envelope [rad]
-WORKSPACE_SAMPLES = 1500
+COUPLING_ORDER = 10  # polynomial order of the dependent girdle coordinates (1001 terms): at the
+# 12 trials' IK postures order 5 left |Φ| up to 1.8e-1 (over a smaller workspace), 8 1.5e-3 (ABD02)
+REACHED_GIRDLE_DEG = {  # the girdle ranges `ik --scale auto` reaches on the 12 real trials of
+    # Seth et al. 2019 (benchmarks/osim_scapulothoracic.txt) [deg]
+    "sc_axial_rotation": (0.7, 34.2), "sc_elevation": (-6.2, 46.4),
+    "sc_protraction": (-23.3, 6.1), "ac_upward_rotation": (-20.4, 0.0)}
+WORKSPACE_MARGIN = np.radians(3.0)  # beyond the standard motions' and the trials' ranges [rad]
+WORKSPACE_SAMPLES = 14000
 WRAP_CYLINDER_LENGTH = 1.0  # [m]: MuJoCo wraps on infinite cylinders
 
 
@@ -73,8 +77,8 @@ def polynomial_terms(x: np.ndarray, order: int) -> np.ndarray:
 def coupling_fit(model: ShoulderModel, order: int = COUPLING_ORDER,
                  samples: int = WORKSPACE_SAMPLES, seed: int = 0) -> CouplingFit:
     """Fit the DEPENDENT coordinates to exact solutions of Φ_TS = Φ_AI = 0 (Newton, SPEC §1)
-    at random girdle postures in the standard motions' envelope widened by WORKSPACE_MARGIN,
-    plus the motions' own samples."""
+    at random girdle postures in the standard motions' envelope joined with REACHED_GIRDLE_DEG,
+    widened by WORKSPACE_MARGIN, plus the motions' own samples."""
     from shoulder_mj.kinematics.motion import DEPENDENT, INDEPENDENT, solve_dependent
     from shoulder_mj.names import COORDINATES
     from shoulder_mj.kinematics.rhythm import PRESETS, preset_motion
@@ -85,24 +89,32 @@ def coupling_fit(model: ShoulderModel, order: int = COUPLING_ORDER,
     dependent = [COORDINATES.index(c) for c in DEPENDENT]
     motions = np.vstack([preset_motion(name, samples=31, skeleton=skeleton).q
                          for name in PRESETS])
-    low = motions[:, girdle].min(axis=0) - WORKSPACE_MARGIN
-    high = motions[:, girdle].max(axis=0) + WORKSPACE_MARGIN
+    reached = np.radians([REACHED_GIRDLE_DEG[c] for c in INDEPENDENT[:4]])
+    low = np.minimum(motions[:, girdle].min(axis=0), reached[:, 0]) - WORKSPACE_MARGIN
+    high = np.maximum(motions[:, girdle].max(axis=0), reached[:, 1]) + WORKSPACE_MARGIN
     rng = np.random.default_rng(seed)
     ranges = np.array([c.range for c in model.coordinates])[dependent]
-    solved = [motions]
-    for point in rng.uniform(low, high, (samples, len(girdle))):
-        # continuation from the nearest motion sample keeps Newton on the anatomical branch
-        q = motions[np.argmin(np.linalg.norm(motions[:, girdle] - point, axis=1))].copy()
+    points = rng.uniform(low, high, (samples, len(girdle)))
+    envelope = (motions[:, girdle].min(axis=0), motions[:, girdle].max(axis=0))
+    points = points[np.argsort(np.linalg.norm(points - np.clip(points, *envelope), axis=1))]
+    solved = np.vstack([motions, np.empty((samples, motions.shape[1]))])
+    count = len(motions)
+    for point in points:
+        # continuation from the nearest solved posture keeps Newton on the anatomical branch;
+        # the points come nearest the motions first, so the solved set grows outwards
+        pool = solved[:count]
+        q = pool[np.argmin(np.linalg.norm(pool[:, girdle] - point, axis=1))].copy()
         start = q[girdle].copy()
         try:
-            for fraction in np.linspace(0.25, 1.0, 4):
+            for fraction in (0.5, 1.0):
                 q[girdle] = start + fraction * (point - start)
                 q = solve_dependent(skeleton, q)
         except SolverError:
             continue  # the scapula cannot reach the ribcage there: outside the workspace
         if np.all((q[dependent] >= ranges[:, 0]) & (q[dependent] <= ranges[:, 1])):
-            solved.append(q[None])
-    postures = np.vstack(solved)
+            solved[count] = q
+            count += 1
+    postures = solved[:count]
     terms = polynomial_terms(postures[:, girdle], order)
     coefficients = np.linalg.lstsq(terms, postures[:, dependent], rcond=None)[0].T
 
