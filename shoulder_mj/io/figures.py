@@ -71,4 +71,6 @@ def plot_coordinates(motion, path: Path, bands: np.ndarray | None = None) -> Pat
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
     fig.supylabel("angle [deg]")
-    return save_figure(fig, path, dpi=110)
+    # fixed margins (what tight_layout chose for these labels): laying out costs a draw
+    fig.subplots_adjust(left=0.075, right=0.985, bottom=0.06, top=0.97, wspace=0.2, hspace=0.3)
+    return save_figure(fig, path, dpi=110, tight=False)

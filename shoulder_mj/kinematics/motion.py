@@ -30,7 +30,7 @@ from shoulder_mj.io.markers import MarkerTrajectories
 from shoulder_mj.model.definition import ShoulderModel
 from shoulder_mj.names import COORDINATES
 from shoulder_mj.kinematics.scaling import Scaling, skeleton_of
-from shoulder_mj.model.skeleton import Skeleton
+from shoulder_mj.model.skeleton import Skeleton, minimum_norm_step
 from shoulder_mj.io.storage import Storage, in_radians, read_storage, write_storage
 from shoulder_mj.io.textfiles import read_toml, toml_number
 
@@ -235,9 +235,9 @@ def project_derivatives(skeleton: Skeleton, q: np.ndarray, qdot: np.ndarray,
     qdot, qddot = np.array(qdot, dtype=float), np.array(qddot, dtype=float)
     for i in range(q.shape[0]):
         jac = skeleton.constraint_jacobian(q[i])
-        qdot[i] -= np.linalg.lstsq(jac, jac @ qdot[i], rcond=None)[0]
+        qdot[i] -= minimum_norm_step(jac, jac @ qdot[i])
         bias = constraint_bias(skeleton, q[i], qdot[i])
-        qddot[i] -= np.linalg.lstsq(jac, jac @ qddot[i] + bias, rcond=None)[0]
+        qddot[i] -= minimum_norm_step(jac, jac @ qddot[i] + bias)
     return qdot, qddot
 
 
@@ -286,7 +286,7 @@ def _on_constraints(skeleton: Skeleton, q: np.ndarray, where: str,
         if np.max(np.abs(phi)) < CONSTRAINT_TOLERANCE:
             return q
         inside = np.flatnonzero((q > lower) & (q < upper))
-        step = np.linalg.lstsq(skeleton.constraint_jacobian(q)[:, inside], phi, rcond=None)[0]
+        step = minimum_norm_step(skeleton.constraint_jacobian(q)[:, inside], phi)
         q[inside] = np.clip(q[inside] - step, lower[inside], upper[inside])
     raise SolverError(f"{where}: the smoothed posture cannot be put back on the ribcage "
                       f"inside the coordinates' ranges "

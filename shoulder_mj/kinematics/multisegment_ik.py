@@ -34,12 +34,13 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from numba import njit
 
 from shoulder_mj.errors import InputFileError, InvalidParameterError, SolverError
 from shoulder_mj.kinematics.motion import Motion, smooth_motion
 from shoulder_mj.io.markers import (MarkerTrajectories, marker_definitions)
 from shoulder_mj.names import COORDINATES, LANDMARKS
-from shoulder_mj.model.skeleton import Skeleton
+from shoulder_mj.model.skeleton import Skeleton, minimum_norm_step
 
 THORAX_LANDMARKS: tuple[str, ...] = ("IJ", "PX", "C7", "T8")
 """Landmarks on the thorax: they fix the thorax pose, not q."""
@@ -170,44 +171,53 @@ class MultiSegmentIK:
         self._fixed = np.array([sum(w * skeleton.model.landmarks[c] for c, w in
                                     markers[m].items() if c in THORAX_LANDMARKS) + np.zeros(3)
                                 for m in self.markers])  # thorax part, constant (k, 3)
-        self._frames = [model.getFrameId(f"landmark_{c}") for c in (*moving, "TS", "AI")]
-        self._ellipsoids = (skeleton.model.ribcage_ts, skeleton.model.ribcage_ai)
-        self._columns = np.array([model.joints[model.getJointId(c)].idx_v for c in COORDINATES])
+        frames = [model.frames[model.getFrameId(f"landmark_{c}")]
+                  for c in (*moving, "TS", "AI")]
+        self._joints = sorted({f.parentJoint for f in frames})  # the bodies that carry them
+        self._body = np.array([self._joints.index(f.parentJoint) for f in frames])
+        self._local = np.array([f.placement.translation for f in frames])  # in their body
+        columns = [model.joints[model.getJointId(c)].idx_v for c in COORDINATES]
+        self._columns = np.array(columns)
+        self._support = np.array([[model.joints[model.getJointId(c)].id in
+                                   model.supports[f.parentJoint] for c in COORDINATES]
+                                  for f in frames])  # (codes + 2, 11): which q move the point
+        ellipsoids = (skeleton.model.ribcage_ts, skeleton.model.ribcage_ai)
+        self._centres = np.array([e.center for e in ellipsoids])
+        self._axes2 = np.array([e.semi_axes**2 for e in ellipsoids])
         self._w3 = np.repeat(self.weights, 3)
+        self._no_rows = np.zeros((6, len(COORDINATES)))
+        self._is_free = np.isin(np.arange(len(COORDINATES)), self.free)
 
     # -- evaluation -----------------------------------------------------------------------
 
     def _kinematics(self, q: np.ndarray, jacobians: bool
                     ) -> tuple[np.ndarray, np.ndarray | None]:
         """Model positions (k + 2, 3) of the markers (their landmark combinations), then TS
-        and AI; with ``jacobians`` also their Jacobians (3 (k + 2), 11) in COORDINATES order."""
+        and AI; with ``jacobians`` also their Jacobians (3 (k + 2), 11) in COORDINATES order
+        (``_jacobian``). One forward kinematics pass; the landmark points from the placements
+        of the few bodies that carry them."""
         model, data = self.skeleton.pin_model, self.skeleton.pin_data
-        if jacobians:
-            pin.computeJointJacobians(model, data, self.skeleton.to_pinocchio(q))
-            pin.updateFramePlacements(model, data)
-        else:
-            pin.framesForwardKinematics(model, data, self.skeleton.to_pinocchio(q))
-        points = np.array([data.oMf[f].translation for f in self._frames])
-        positions = np.vstack([self._combination @ points[:-2] + self._fixed, points[-2:]])
-        if not jacobians:
-            return positions, None
-        jac = np.stack([pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)[:3]
-                        for f in self._frames])[:, :, self._columns]  # (codes + 2, 3, 11)
-        combined = np.einsum("kc,cij->kij", self._combination, jac[:-2])
-        return positions, np.concatenate([combined, jac[-2:]]).reshape(-1, len(COORDINATES))
+        pin.forwardKinematics(model, data, self.skeleton.to_pinocchio(q))
+        bodies = np.array([data.oMi[j].homogeneous for j in self._joints])
+        self._points, positions = _marker_points(bodies, self._body, self._local,
+                                                 self._combination, self._fixed)
+        return positions, (self._jacobian() if jacobians else None)
+
+    def _jacobian(self) -> np.ndarray:
+        """Jacobians (3 (k + 2), 11) of ``_kinematics``' positions at the posture of its last
+        call: each point's velocity v_O + ω × x from the joints' world motion columns (the
+        frame Jacobian of Pinocchio, LOCAL_WORLD_ALIGNED), kept for the joints that carry it."""
+        model, data = self.skeleton.pin_model, self.skeleton.pin_data
+        return _marker_jacobians(pin.computeJointJacobians(model, data), self._columns,
+                                 self._points, self._support, self._combination)
 
     def _constraints(self, positions: np.ndarray, jac: np.ndarray | None = None
                      ) -> tuple[np.ndarray, np.ndarray | None]:
         """Φ (2,) and, given the Jacobians, ∂Φ/∂q (2, 11) from the TS and AI rows of
         ``_kinematics`` (SPEC §1, Eq 4.2)."""
-        values, rows = np.empty(2), np.empty((2, len(COORDINATES)))
-        for i, e in enumerate(self._ellipsoids):
-            point = positions[self._k + i]
-            scaled = (point - e.center) / e.semi_axes**2
-            values[i] = scaled @ (point - e.center) - 1.0
-            if jac is not None:
-                row = 3 * (self._k + i)
-                rows[i] = 2.0 * scaled @ jac[row:row + 3]
+        values, rows = _ellipsoid_constraints(positions[self._k:], self._centres, self._axes2,
+                                              jac is not None,
+                                              self._no_rows if jac is None else jac[-6:])
         return values, (rows if jac is not None else None)
 
     def _cost(self, positions: np.ndarray, targets: np.ndarray, q: np.ndarray,
@@ -227,13 +237,14 @@ class MultiSegmentIK:
         for _ in range(30):
             positions, _ = self._kinematics(q, False)
             phi, _ = self._constraints(positions)
-            if np.max(np.abs(phi)) < CONSTRAINT_TOLERANCE:
+            if abs(phi).max() < CONSTRAINT_TOLERANCE:
                 return q, positions
-            positions, jac = self._kinematics(q, True)
-            phi, rows = self._constraints(positions, jac)
-            inside = moving[(q[moving] > self.lower[moving]) & (q[moving] < self.upper[moving])]
-            q[inside] -= np.linalg.lstsq(rows[:, inside], phi, rcond=None)[0]
-            q[inside] = np.clip(q[inside], self.lower[inside], self.upper[inside])
+            phi, rows = self._constraints(positions, self._jacobian())
+            if not _newton_step(q, rows, phi, moving, self.lower, self.upper):
+                inside = moving[(q[moving] > self.lower[moving])
+                                & (q[moving] < self.upper[moving])]
+                q[inside] -= minimum_norm_step(rows[:, inside], phi)
+                q[inside] = np.clip(q[inside], self.lower[inside], self.upper[inside])
         raise SolverError(f"{where}: cannot put TS and AI back on the ribcage ellipsoids "
                           f"(|Φ| = {np.max(np.abs(phi)):.3g})")
 
@@ -264,21 +275,18 @@ class MultiSegmentIK:
         prior_target = np.zeros(len(COORDINATES)) if prior is None else np.nan_to_num(prior)
         damping = 1e-9
         rows = 3 * self._k
+        at_q = True  # Pinocchio's data holds the kinematics of q (project's last pass)
         for iteration in range(1, self.max_iterations + 1):
-            positions, jac = self._kinematics(q, True)
+            if at_q:
+                jac = self._jacobian()
+            else:
+                positions, jac = self._kinematics(q, True)
             phi, cjac = self._constraints(positions, jac)
-            a_all = jac[:rows] * self._w3[:, None]
-            gradient = a_all.T @ (positions[:self._k] - targets).ravel() \
-                + prior_mask * (q - prior_target)
-            blocked = ((q <= self.lower) & (gradient > 0)) | ((q >= self.upper) & (gradient < 0))
-            moving = self.free[~blocked[self.free]]
+            kkt, rhs, moving = _kkt_system(jac[:rows], (positions[:self._k] - targets).ravel(),
+                                           self._w3, cjac, phi, q, self.lower, self.upper,
+                                           self._is_free, prior_mask, prior_target, damping)
             n = moving.size
             a = jac[:rows, moving]
-            kkt = np.zeros((n + 2, n + 2))
-            kkt[:n, :n] = a.T @ (a * self._w3[:, None]) + np.diag(prior_mask[moving]) \
-                + damping * np.eye(n)
-            kkt[:n, n:], kkt[n:, :n] = cjac[:, moving].T, cjac[:, moving]
-            rhs = np.concatenate([-gradient[moving], -phi])
             try:
                 step = np.linalg.solve(kkt, rhs)[:n]
             except np.linalg.LinAlgError:  # e.g. the constraint rows lost rank at a bound
@@ -290,10 +298,11 @@ class MultiSegmentIK:
                 trial_cost = self._cost(trial_positions, targets, trial, prior)
             except SolverError:
                 trial_cost = np.inf
-            if trial_cost <= cost * (1 + 1e-14):  # equal up to rounding: keep the step
+            at_q = trial_cost <= cost * (1 + 1e-14)  # equal up to rounding: keep the step
+            if at_q:
                 moved = a @ (trial - q)[moving]
                 stalled = cost - trial_cost <= self.cost_tolerance * cost
-                q, cost = trial, trial_cost
+                q, cost, positions = trial, trial_cost, trial_positions
                 damping = max(damping / 10, 1e-12)
                 if np.max(np.abs(moved)) < self.displacement_tolerance or stalled:
                     return q, iteration, True
@@ -470,3 +479,141 @@ def humerothoracic_elevation(landmarks: Mapping[str, np.ndarray], skeleton: Skel
     axis = landmarks["GH"] - (landmarks["EM"] + landmarks["EL"]) / 2
     cosine = axis @ rest / (np.linalg.norm(axis, axis=1) * np.linalg.norm(rest))
     return np.arccos(np.clip(cosine, -1.0, 1.0))
+
+
+# -- compiled kernels of the evaluation (numba: the per-iteration arithmetic between Pinocchio's
+# kinematics passes, which numpy would spend in call overhead on these small arrays) ---------
+
+
+@njit(cache=True)
+def _marker_points(bodies: np.ndarray, body: np.ndarray, local: np.ndarray,
+                   combination: np.ndarray, fixed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Landmark points x = R p + t (points, 3) from their bodies' placements (bodies, 4, 4)
+    and local positions p; the marker positions: combinations of all but the last two points
+    plus their thorax part ``fixed``, then the last two (TS, AI)."""
+    n, k = body.size, combination.shape[0]
+    points = np.empty((n, 3))
+    for f in range(n):
+        b = bodies[body[f]]
+        for i in range(3):
+            points[f, i] = (b[i, 0] * local[f, 0] + b[i, 1] * local[f, 1]
+                            + b[i, 2] * local[f, 2]) + b[i, 3]
+    positions = np.empty((k + 2, 3))
+    for m in range(k):
+        for i in range(3):
+            total = 0.0
+            for c in range(n - 2):
+                total += combination[m, c] * points[c, i]
+            positions[m, i] = total + fixed[m, i]
+    positions[k:] = points[n - 2:]
+    return points, positions
+
+
+@njit(cache=True)
+def _marker_jacobians(world: np.ndarray, columns: np.ndarray, points: np.ndarray,
+                      support: np.ndarray, combination: np.ndarray) -> np.ndarray:
+    """∂x/∂q (3 (k + 2), len(columns)) of ``_marker_points``' positions: per point and joint
+    column of the world Jacobian (6, nv) (v_O; ω), v_O + ω × x where the joint carries the
+    point (``support``), zero elsewhere."""
+    n, m, k = points.shape[0], columns.size, combination.shape[0]
+    jac = np.zeros((n, 3, m))
+    for f in range(n):
+        x0, x1, x2 = points[f, 0], points[f, 1], points[f, 2]
+        for c in range(m):
+            if support[f, c]:
+                j = columns[c]
+                w0, w1, w2 = world[3, j], world[4, j], world[5, j]
+                jac[f, 0, c] = world[0, j] + (w1 * x2 - w2 * x1)
+                jac[f, 1, c] = world[1, j] + (w2 * x0 - w0 * x2)
+                jac[f, 2, c] = world[2, j] + (w0 * x1 - w1 * x0)
+    out = np.empty((3 * (k + 2), m))
+    for r in range(k):
+        for i in range(3):
+            for c in range(m):
+                total = 0.0
+                for p in range(n - 2):
+                    total += combination[r, p] * jac[p, i, c]
+                out[3 * r + i, c] = total
+    for t in range(2):
+        out[3 * (k + t):3 * (k + t) + 3] = jac[n - 2 + t]
+    return out
+
+
+@njit(cache=True)
+def _ellipsoid_constraints(points: np.ndarray, centres: np.ndarray, axes2: np.ndarray,
+                           with_rows: bool, jac: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Φ_i = Σ (x - c)² / a² - 1 of points (2, 3) on their ellipsoids (centres, squared
+    semi-axes (2, 3)) and, ``with_rows``, ∂Φ/∂q (2, nv) = 2 ((x - c) / a²) ∂x/∂q from the
+    points' Jacobian rows jac (6, nv)."""
+    values = np.empty(2)
+    rows = np.zeros((2, jac.shape[1]))
+    for i in range(2):
+        total = 0.0
+        for a in range(3):
+            offset = points[i, a] - centres[i, a]
+            scaled = offset / axes2[i, a]
+            total += scaled * offset
+            if with_rows:
+                rows[i] += 2.0 * scaled * jac[3 * i + a]
+        values[i] = total - 1.0
+    return values, rows
+
+
+@njit(cache=True)
+def _newton_step(q: np.ndarray, rows: np.ndarray, phi: np.ndarray, moving: np.ndarray,
+                 lower: np.ndarray, upper: np.ndarray) -> bool:
+    """One minimum-norm Newton step q -= rowsᵀ (rows rowsᵀ)⁻¹ Φ in the ``moving`` coordinates
+    strictly inside their bounds, clipped to them, in place; False (q untouched) where the two
+    rows are (nearly) parallel there (the caller's pseudo-inverse step, ``minimum_norm_step``)."""
+    inside = np.array([i for i in moving if lower[i] < q[i] < upper[i]], dtype=np.int64)
+    a = b = c = 0.0
+    for i in inside:
+        a += rows[0, i] * rows[0, i]
+        b += rows[0, i] * rows[1, i]
+        c += rows[1, i] * rows[1, i]
+    det = a * c - b * b
+    if inside.size < 2 or not det > 1e-12 * a * c:
+        return False
+    y0, y1 = (c * phi[0] - b * phi[1]) / det, (a * phi[1] - b * phi[0]) / det
+    for i in inside:
+        q[i] = min(max(q[i] - (rows[0, i] * y0 + rows[1, i] * y1), lower[i]), upper[i])
+    return True
+
+
+@njit(cache=True)
+def _kkt_system(jac: np.ndarray, residual: np.ndarray, w3: np.ndarray, cjac: np.ndarray,
+                phi: np.ndarray, q: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                free: np.ndarray, prior_mask: np.ndarray, prior_target: np.ndarray,
+                damping: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The damped Gauss-Newton KKT system [[AᵀWA + λ_p + μ I, ∇Φᵀ], [∇Φ, 0]] [Δq; ν] =
+    [-g; -Φ] of Eq 4.6 linearised at q (A = jac (3k, 11), g = AᵀW r + λ_p (q - q_prior)) in
+    the coordinates that move: free and not at a bound the gradient pushes them past; returns
+    the matrix, the right-hand side and those coordinates."""
+    m = q.size
+    gradient = np.zeros(m)
+    for j in range(m):
+        total = 0.0
+        for r in range(residual.size):
+            total += jac[r, j] * w3[r] * residual[r]
+        gradient[j] = total + prior_mask[j] * (q[j] - prior_target[j])
+    moving = np.array([j for j in range(m) if free[j]
+                       and not ((q[j] <= lower[j] and gradient[j] > 0)
+                                or (q[j] >= upper[j] and gradient[j] < 0))], dtype=np.int64)
+    n = moving.size
+    kkt = np.zeros((n + 2, n + 2))
+    rhs = np.empty(n + 2)
+    for u in range(n):
+        i = moving[u]
+        for v in range(n):
+            j = moving[v]
+            total = 0.0
+            for r in range(residual.size):
+                total += jac[r, i] * (jac[r, j] * w3[r])
+            kkt[u, v] = total
+        kkt[u, u] += prior_mask[i]
+        kkt[u, u] += damping
+        for t in range(2):
+            kkt[u, n + t] = kkt[n + t, u] = cjac[t, i]
+        rhs[u] = -gradient[i]
+    rhs[n:] = -phi
+    return kkt, rhs, moving

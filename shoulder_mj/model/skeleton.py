@@ -47,9 +47,8 @@ class Skeleton:
 
     def constraint_jacobian(self, q: np.ndarray) -> np.ndarray:
         """J = ∂Φ/∂q (2 × 11) analytically: 2 (p - c)ᵀ E · ∂p/∂q with Pinocchio frame Jacobians."""
-        qp = self.to_pinocchio(q)
-        pin.computeJointJacobians(self.pin_model, self.pin_data, qp)
-        pin.framesForwardKinematics(self.pin_model, self.pin_data, qp)
+        pin.computeJointJacobians(self.pin_model, self.pin_data, self.to_pinocchio(q))
+        pin.updateFramePlacements(self.pin_model, self.pin_data)  # of that pass's kinematics
         rows = []
         for code in ("TS", "AI"):
             e = self._ellipsoids[code]
@@ -59,3 +58,13 @@ class Skeleton:
             grad = 2.0 * (p - e.center) / e.semi_axes**2
             rows.append(self.from_pinocchio(grad @ jac))
         return np.array(rows)
+
+
+def minimum_norm_step(rows: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """The least-norm x with rows x = phi for rows (2, m): rowsᵀ (rows rowsᵀ)⁻¹ phi, the
+    pseudo-inverse's (``numpy.linalg.lstsq``) where the rows are (nearly) parallel or m < 2."""
+    (a, b), (_, c) = rows @ rows.T
+    det = a * c - b * b
+    if rows.shape[1] < 2 or not det > 1e-12 * a * c:
+        return np.linalg.lstsq(rows, phi, rcond=None)[0]
+    return rows.T @ (np.array([c * phi[0] - b * phi[1], a * phi[1] - b * phi[0]]) / det)
