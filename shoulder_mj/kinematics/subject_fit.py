@@ -14,7 +14,7 @@ and the clavicle spans the measured IJ/C7-AA distances. The result is a Subject 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -94,7 +94,10 @@ def fit_subject(model: ShoulderModel, markers: MarkerTrajectories,
     start = np.clip(start, lower + 1e-6, upper - 1e-6)
     before_x = np.r_[factors["thorax"].mean(), factors["scapula"], np.zeros(3), np.ones(3)]
     warm: dict[str, np.ndarray] = {}  # each solve starts from the last one's postures
-    before = _residuals(_scaling(model, factors, before_x), sample, mapping, weights, warm)
+    # the inner IK sees the skeleton only: its evaluations scale the model without muscles
+    # and obstacles (most of a scaling's cost), whose kinematics are the same
+    skeletal = replace(model, muscles={}, obstacles={})
+    before = _residuals(_scaling(skeletal, factors, before_x), sample, mapping, weights, warm)
     if before is None:
         raise InputFileError(f"{source}: the scaled generic model cannot place the scapula on "
                              "the ribcage in the frames of the fit")
@@ -102,7 +105,7 @@ def fit_subject(model: ShoulderModel, markers: MarkerTrajectories,
 
     def residuals(x: np.ndarray) -> np.ndarray:
         count[0] += 1
-        found = _residuals(_scaling(model, factors, x), sample, mapping, weights, warm)
+        found = _residuals(_scaling(skeletal, factors, x), sample, mapping, weights, warm)
         return np.full(before[0].size, FAILED_RESIDUAL) if found is None else found[0]
 
     solution = least_squares(residuals, start, bounds=(lower, upper), diff_step=1e-3,
