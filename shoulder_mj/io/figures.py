@@ -65,7 +65,7 @@ def plot_coordinates(motion, path: Path, bands: np.ndarray | None = None) -> Pat
         if bands is not None:
             spread = np.degrees(bands[:, j])
             ax.fill_between(motion.time, angle - spread, angle + spread, color="C0", alpha=0.3)
-        ax.set_title(name, fontsize=9)
+        ax.set_title(name, fontsize=9, y=1.0)  # placed, not fitted around the ticks
         ax.grid(alpha=0.3)
     axes.flat[-1].axis("off")
     for ax in axes[-1]:

@@ -40,7 +40,7 @@ from shoulder_mj.errors import InputFileError, InvalidParameterError, SolverErro
 from shoulder_mj.kinematics.motion import Motion, smooth_motion
 from shoulder_mj.io.markers import (MarkerTrajectories, marker_definitions)
 from shoulder_mj.names import COORDINATES, LANDMARKS
-from shoulder_mj.model.skeleton import Skeleton, minimum_norm_step
+from shoulder_mj.model.skeleton import Skeleton, least_norm, minimum_norm_step
 
 THORAX_LANDMARKS: tuple[str, ...] = ("IJ", "PX", "C7", "T8")
 """Landmarks on the thorax: they fix the thorax pose, not q."""
@@ -562,21 +562,16 @@ def _ellipsoid_constraints(points: np.ndarray, centres: np.ndarray, axes2: np.nd
 @njit(cache=True)
 def _newton_step(q: np.ndarray, rows: np.ndarray, phi: np.ndarray, moving: np.ndarray,
                  lower: np.ndarray, upper: np.ndarray) -> bool:
-    """One minimum-norm Newton step q -= rowsᵀ (rows rowsᵀ)⁻¹ Φ in the ``moving`` coordinates
-    strictly inside their bounds, clipped to them, in place; False (q untouched) where the two
-    rows are (nearly) parallel there (the caller's pseudo-inverse step, ``minimum_norm_step``)."""
+    """One minimum-norm Newton step q -= rowsᵀ (rows rowsᵀ)⁻¹ Φ (``least_norm``) in the
+    ``moving`` coordinates strictly inside their bounds, clipped to them, in place; False (q
+    untouched) where the two rows are (nearly) parallel there (the caller's pseudo-inverse
+    step, ``minimum_norm_step``)."""
     inside = np.array([i for i in moving if lower[i] < q[i] < upper[i]], dtype=np.int64)
-    a = b = c = 0.0
-    for i in inside:
-        a += rows[0, i] * rows[0, i]
-        b += rows[0, i] * rows[1, i]
-        c += rows[1, i] * rows[1, i]
-    det = a * c - b * b
-    if inside.size < 2 or not det > 1e-12 * a * c:
+    step, solved = least_norm(np.ascontiguousarray(rows[:, inside]), phi)
+    if not solved:
         return False
-    y0, y1 = (c * phi[0] - b * phi[1]) / det, (a * phi[1] - b * phi[0]) / det
-    for i in inside:
-        q[i] = min(max(q[i] - (rows[0, i] * y0 + rows[1, i] * y1), lower[i]), upper[i])
+    for u, i in enumerate(inside):
+        q[i] = min(max(q[i] - step[u], lower[i]), upper[i])
     return True
 
 

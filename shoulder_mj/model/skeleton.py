@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+from numba import njit
 
 from shoulder_mj.model.urdf import urdf_string
 from shoulder_mj.model.definition import ShoulderModel
@@ -61,10 +62,28 @@ class Skeleton:
 
 
 def minimum_norm_step(rows: np.ndarray, phi: np.ndarray) -> np.ndarray:
-    """The least-norm x with rows x = phi for rows (2, m): rowsᵀ (rows rowsᵀ)⁻¹ phi, the
-    pseudo-inverse's (``numpy.linalg.lstsq``) where the rows are (nearly) parallel or m < 2."""
-    (a, b), (_, c) = rows @ rows.T
+    """The least-norm x with rows x = phi for rows (2, m): rowsᵀ (rows rowsᵀ)⁻¹ phi
+    (``least_norm``), the pseudo-inverse's (``numpy.linalg.lstsq``) where the rows are (nearly)
+    parallel or m < 2."""
+    x, solved = least_norm(np.ascontiguousarray(rows, dtype=float),
+                           np.asarray(phi, dtype=float))
+    return x if solved else np.linalg.lstsq(rows, phi, rcond=None)[0]
+
+
+@njit(cache=True)
+def least_norm(rows: np.ndarray, phi: np.ndarray) -> tuple[np.ndarray, bool]:
+    """rowsᵀ (rows rowsᵀ)⁻¹ phi for two rows (2, m), and whether they are independent enough
+    (m >= 2, |rows rowsᵀ| > 1e-12 of the product of its diagonal); zeros where not."""
+    a = b = c = 0.0
+    for i in range(rows.shape[1]):
+        a += rows[0, i] * rows[0, i]
+        b += rows[0, i] * rows[1, i]
+        c += rows[1, i] * rows[1, i]
     det = a * c - b * b
+    x = np.zeros(rows.shape[1])
     if rows.shape[1] < 2 or not det > 1e-12 * a * c:
-        return np.linalg.lstsq(rows, phi, rcond=None)[0]
-    return rows.T @ (np.array([c * phi[0] - b * phi[1], a * phi[1] - b * phi[0]]) / det)
+        return x, False
+    y0, y1 = (c * phi[0] - b * phi[1]) / det, (a * phi[1] - b * phi[0]) / det
+    for i in range(rows.shape[1]):
+        x[i] = rows[0, i] * y0 + rows[1, i] * y1
+    return x, True
