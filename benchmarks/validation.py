@@ -11,9 +11,10 @@ the Seth et al. 2019 thoracoscapular model (TSM; its moment arms from
 benchmarks/moment_arms_tsm.txt, posed on our landmarks: rerun that in the OpenSim venv when the
 landmarks change), the GH reaction
 beside the thesis (Fig 2.5) and the TSM in OpenSim (benchmarks/gh_reaction_side_by_side.json),
-the issue-25 band, the real subject's marker residuals (`shoulder-mj ik` on Seth 2019 ABD02; needs
-../shared), scapula and EMG agreement (pending until issue 24's code is on main) and the six-DOF
-head translation (SPEC §6 scenario). A row whose reference is absent says so; nothing is guessed.
+the issue-25 band, the real subject's marker residuals and scapula turn (`shoulder-mj ik --scale
+auto` on Seth 2019 ABD02; needs ../shared), the EMG agreement over its 12 trials (read from
+benchmarks/real_subject.txt, issue 24) and the six-DOF head translation (SPEC §6 scenario). A
+row whose reference is absent says so; nothing is guessed.
 """
 
 from __future__ import annotations
@@ -56,17 +57,8 @@ TSM_DISTANCES_MM = {("AA", "TS"): 132.0, ("TS", "AI"): 117.0, ("AA", "AI"): 176.
 THESIS_JRF = "276 N at 20°, 422 N at 60°, peak 585 N (69.8 % BW) at 122° (thesis Fig 2.5, SPEC §3)"
 GH_BAND_BW = (0.40, 0.80)  # issue 25: unloaded scapular abduction at 90°
 ELEVATIONS = (20, 60, 90, 120, 150)
-SETH_MAPPING = """[markers]
-ij = "IJ"
-aa = "AA"
-ts = "TS"
-ai = "AI"
-gu = "GH"
-EpL = "EL"
-centijc7 = { IJ = 0.5, C7 = 0.5 }
-centpxt8 = { PX = 0.5, T8 = 0.5 }
-centelbow = { EM = 0.5, EL = 0.5 }
-"""
+SETH_MARKER_SET = HERE.parent / "examples" / "marker_sets" / "seth2019.toml"
+REAL_SUBJECT = HERE / "real_subject.txt"  # benchmarks/real_subject.py (issue 24)
 # SPEC §6: the thesis's six-DOF scenario
 THESIS_HHT = "IS range ≈ 2.5 mm (up to 90°, then down), PA < 0.5 mm, ML < 1.2 mm; 660 N at 90°"
 
@@ -203,31 +195,46 @@ def gh_reaction_rows(ctx: Context) -> list[Row]:
 
 
 def marker_rows(ctx: Context) -> list[Row]:
+    """`shoulder-mj ik --scale auto` on Seth 2019 ABD02 with examples/marker_sets/seth2019.toml:
+    the RMS residual per marker and the scapula's turn from the measured AA-TS-AI triangle."""
     trial = SETH / "markers" / "ABD02.trc"
     if not trial.exists():
         return [Row("real subject: marker residuals", "—", "skipped: no ../shared/data/seth2019",
                     "Seth et al. 2019")]
     with tempfile.TemporaryDirectory() as folder:
-        mapping = Path(folder) / "seth2019.toml"
-        mapping.write_text(SETH_MAPPING)
         out = Path(folder) / "abd02.mot"
         subprocess.run([sys.executable, "-m", "shoulder_mj.cli.main", "ik", str(trial),
-                        "--mapping", str(mapping), "--scale", "auto", "--out", str(out)],
+                        "--mapping", str(SETH_MARKER_SET), "--scale", "auto", "--out", str(out)],
                        check=True, capture_output=True, env={**os.environ, "MPLBACKEND": "Agg"})
         report = (Path(folder) / "abd02_report.txt").read_text()
     residuals = {m.group(1): float(m.group(2)) for m in re.finditer(
         r"^\s+(\S+)\s+([\d.]+)\s+[\d.]+$", report.split("residual per marker")[1], re.M)}
+    turn = re.search(r"scapula turn .*: rms ([\d.]+), max ([\d.]+)", report)
     listed = ", ".join(f"{k} {v:.1f}" for k, v in residuals.items())
     return [Row("real subject ABD02 (`ik --scale auto`): RMS marker residual [mm]", listed,
-                "OpenSim IK of the subject-scaled TSM: 2–20 mm per marker (ai largest)",
-                "Seth et al. 2019 data; TOOLCHAIN.md")]
+                "OpenSim IK of the subject-scaled TSM on ABD02: GH 6.8, TS 10.9, AA 8.6, AI 21.0, "
+                "EL 4.0, elbow centre 4.5", "benchmarks/real_subject_ik.txt (OpenSim 4.6)"),
+            Row("real subject ABD02: scapula turn from the measured AA–TS–AI triangle, RMS [deg]",
+                f"{turn.group(1)} (max {turn.group(2)})",
+                "OpenSim IK of the TSM, same measure: 11.3; target ≤ 5 (issue 24)",
+                "benchmarks/real_subject_ik.txt (OpenSim 4.6)", float(turn.group(1)) <= 5.0)]
 
 
-def pending_rows(ctx: Context) -> list[Row]:
-    return [Row("real subject: scapula orientation vs OpenSim IK", "—",
-                "pending: subject-ik (issue 24) not on main", "Seth et al. 2019 ik_opensim/"),
-            Row("real subject: EMG agreement (EALS vs measured)", "—",
-                "pending: subject-emg (issue 24) not on main", "Seth et al. 2019 emg/")]
+def emg_agreement_rows(ctx: Context) -> list[Row]:
+    """The 12 trials' EMG agreement from benchmarks/real_subject.py's last output (that run takes
+    about 6 CPU-minutes and OpenSim's SO about an hour: read, not rerun, here)."""
+    if not REAL_SUBJECT.exists():
+        return [Row("real subject: EMG agreement", "—", "absent: run benchmarks/real_subject.py",
+                    "Seth et al. 2019 emg/")]
+    found = re.search(r"Over the (\d+) trials with both tools, the median of the trials' median "
+                      r"r: SLS ([-\d.]+), EALS ([-\d.]+), OpenSim SO ([-\d.]+)",
+                      " ".join(REAL_SUBJECT.read_text().split()))
+    n, sls, eals, so = found.groups()
+    return [Row(f"real subject: EMG agreement, median over {n} trials of the median Pearson r "
+                "over 14 channels: SLS / EALS", f"{sls} / {eals}",
+                f"OpenSim SO of the subject-scaled TSM: {so}; goal SLS above it (issue 24)",
+                "benchmarks/real_subject.txt (Seth et al. 2019 emg/; OpenSim 4.6)",
+                float(sls) > float(so))]
 
 
 def head_translation_rows(ctx: Context) -> list[Row]:
@@ -249,7 +256,7 @@ ROWS: dict[str, Callable[[Context], list[Row]]] = {
     "moment-arms": moment_arm_rows,
     "gh-reaction": gh_reaction_rows,
     "markers": marker_rows,
-    "subject": pending_rows,
+    "emg": emg_agreement_rows,
     "head-translation": head_translation_rows,
 }
 
