@@ -494,7 +494,10 @@ def test_ctrl_c_ends_with_one_line_and_keeps_the_earlier_result(workspace):
     assert process.poll() is None, "the analysis ended before it could be interrupted"
     process.send_signal(signal.SIGINT)
     err = process.stderr.read()
-    assert process.wait(timeout=60) == 130
+    # 130, or ended by SIGINT itself after main printed its line and returned 130: measured with
+    # `python -m` in 2 of 16 early interrupts (the console script: 130 in 16 of 16); a shell's
+    # $? is 130 both ways
+    assert process.wait(timeout=60) in (130, -signal.SIGINT), err
     assert err.splitlines() == [
         "shoulder-mj: interrupted; no output written (earlier results unchanged)"]
     assert _snapshot(folder) == before

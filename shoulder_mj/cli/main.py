@@ -312,6 +312,37 @@ def _staged_run(args, argv: list[str]):
     return run
 
 
+INTERRUPTED = "shoulder-mj: interrupted; no output written (earlier results unchanged)"
+
+
+class _InterruptWatch:
+    """Ctrl-C raises KeyboardInterrupt as usual and is remembered, so that an error an extension
+    module made of it (a C import or callback interrupted) still ends as an interruption."""
+
+    def __init__(self) -> None:
+        self.received = False
+        self.previous = None
+
+    def _handler(self, signum, frame) -> None:
+        self.received = True
+        raise KeyboardInterrupt
+
+    def __enter__(self) -> _InterruptWatch:
+        import signal
+
+        try:
+            self.previous = signal.signal(signal.SIGINT, self._handler)
+        except ValueError:  # not the main thread: Python's own handling
+            self.previous = None
+        return self
+
+    def __exit__(self, *exc) -> None:
+        import signal
+
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run one command; a bad input ends with one line on stderr and exit code 2, Ctrl-C with
     one line and 130, and neither leaves a new or truncated output file (run_files.py); a
@@ -322,19 +353,25 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:  # a usage error (one line, OneLineParser) or --help
         return int(exc.code or 0)
     run = None
+    interrupted = _InterruptWatch()
     try:
-        run = _staged_run(args, argv)
-        with redirect_stdout(PathRewriter(sys.stdout, run)), \
-                redirect_stderr(PathRewriter(sys.stderr, run)):
-            code = args.func(args) or 0
-        run.commit()
+        with interrupted:
+            run = _staged_run(args, argv)
+            with redirect_stdout(PathRewriter(sys.stdout, run)), \
+                    redirect_stderr(PathRewriter(sys.stderr, run)):
+                code = args.func(args) or 0
+            run.commit()
     except ShoulderModelError as exc:
         message = run.final_text(str(exc)) if run else str(exc)
         print(f"shoulder-mj: error: {' '.join(message.split())}", file=sys.stderr)
         return 2
+    except Exception:
+        if not interrupted.received:
+            raise
+        print(INTERRUPTED, file=sys.stderr)  # Ctrl-C inside an extension's import or call,
+        return 130  # which turned it into its own error (e.g. ImportError: initialization failed)
     except KeyboardInterrupt:
-        print("shoulder-mj: interrupted; no output written (earlier results unchanged)",
-              file=sys.stderr)
+        print(INTERRUPTED, file=sys.stderr)
         return 130
     except OSError as exc:  # e.g. the disk filled up while staging: nothing was moved in place
         print(f"shoulder-mj: error: {run.final_text(str(exc)) if run else exc}", file=sys.stderr)
