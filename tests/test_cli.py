@@ -13,8 +13,9 @@ from shoulder_mj.cli.main import main
 def test_export_writes_the_three_files(tmp_path, capsys):
     assert main(["export", "--out", str(tmp_path), "--strings", "2"]) == 0
     m = mujoco.MjModel.from_xml_path(str(tmp_path / "shoulder_elbow.xml"))
-    # + the scapulothoracic equality tendons, their reach limits, the two backstops
-    assert m.nu == 2 * 42 and m.ntendon == m.nu + 6
+    # + the scapulothoracic equality tendons, their reach limits, the two backstops and their
+    # brakes
+    assert m.nu == 2 * 42 and m.ntendon == m.nu + 8
     for name in ("shoulder_elbow.urdf", "shoulder_elbow_gh6.xml", "shoulder_elbow_muscles.xml",
                  "scene.xml", "meshes/scapula.stl", "meshes/NOTICE"):
         assert (tmp_path / name).is_file()

@@ -108,9 +108,11 @@ def test_mjcf_contracts(mj_model, generic_model):
     assert [m.joint(i).name for i in range(m.njnt)] == list(COORDINATES)
     assert m.nu == sum(generic_model.string_counts().values())
     # the strings first, in actuator order, then the scapulothoracic equality tendons with
-    # their reach limits and the backstops behind the passive stops (issue 27)
+    # their reach limits and the backstops behind the passive stops with their brakes (issue 27)
     extra = ["scapulothoracic_TS", "scapulothoracic_TS_reach", "scapulothoracic_AI",
-             "scapulothoracic_AI_reach", "elbow_flexion_backstop", "forearm_pronation_backstop"]
+             "scapulothoracic_AI_reach", "elbow_flexion_backstop",
+             "elbow_flexion_backstop_brake", "forearm_pronation_backstop",
+             "forearm_pronation_backstop_brake"]
     assert m.ntendon == m.nu + len(extra) and list(m.actuator_trnid[:, 0]) == list(range(m.nu))
     assert [m.tendon(m.nu + i).name for i in range(len(extra))] == extra
     for i in range(m.nu):
@@ -177,10 +179,13 @@ def test_gh6_at_zero_translation_is_the_3dof_model(exported):
         mujoco.mj_forward(m3, d3)
         mujoco.mj_forward(m6, d6)
         np.testing.assert_allclose(d6.site_xpos, d3.site_xpos, atol=1e-14)
-        np.testing.assert_allclose(d6.ten_length, d3.ten_length, atol=1e-12)
+        # the six-DOF file's tendons: the 3-DOF file's, then the slides' brakes
+        np.testing.assert_allclose(d6.ten_length[:m3.ntendon], d3.ten_length, atol=1e-12)
         np.testing.assert_allclose(d6.qfrc_bias[idx6], d3.qfrc_bias, atol=1e-10)
     names = ("gh_tx", "gh_ty", "gh_tz")
     assert all(m6.joint(n).type == mujoco.mjtJoint.mjJNT_SLIDE for n in names)
+    assert [m6.tendon(i).name for i in range(m3.ntendon, m6.ntendon)] == [
+        f"{n}_brake" for n in names]
 
 
 def test_urdf_loads_in_yourdfpy_and_pinocchio(exported):

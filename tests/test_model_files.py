@@ -110,21 +110,17 @@ def test_mjcf_simulates_natively(key):
 
 
 HELD_HOLDS = (0.001, 0.02, 0.1)  # [s] the benchmark's 1 and 100 ms and one between
-# the six-DOF file's GH head hits its slide limits at up to 3-7 m/s under random tensions and
-# passes them by about one step's travel: measured up to 7.1 mm here (seed 0, 20 ms hold) and in
-# benchmarks/mjcf_held_controls.txt; the issue's target, within the limits, is not met there
-GH6_SLIDE_EXCESS = 0.01  # [m]
 
 
 @pytest.mark.parametrize("key", MJCFS)
 @pytest.mark.parametrize("hold", HELD_HOLDS)
 def test_mjcf_holds_under_held_random_controls(key, hold):
     """The benchmark's check, short (issue 27): 3 s of random controls held `hold`, no MuJoCo
-    warning, TS and AI within |Φ| 0.05 of the ribcage, the elbow and forearm within 15 deg of
-    their stops (benchmarks/mjcf_held_controls.py runs 20 seeds x 60 s)."""
+    warning, TS and AI within |Φ| 0.05 of the ribcage, the GH head (six-DOF file) within 1 mm
+    of its slide limits (their brakes, shoulder_mj.model.mjcf; without them 4-8 mm), the elbow
+    and forearm within 15 deg of their stops (benchmarks/mjcf_held_controls.py runs more)."""
     m = mujoco.MjModel.from_xml_path(str(FILES[key]))
-    run = held_random_controls(m, hold, seed=0, duration=3.0,
-                               slide_excess=GH6_SLIDE_EXCESS if key == "mjcf_gh6" else 0.001)
+    run = held_random_controls(m, hold, seed=0, duration=3.0)
     assert run.failure is None, f"{key} hold {hold} s: {run.failure} at {run.time} s"
     assert run.time == pytest.approx(3.0)
 

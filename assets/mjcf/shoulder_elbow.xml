@@ -783,7 +783,13 @@
     <fixed name="elbow_flexion_backstop" range="-0.1745329252 2.792526803" solreflimit="0.002 1" solimplimit="0.99 0.999 0.001 0.5 2">
       <joint joint="elbow_flexion" coef="1" />
     </fixed>
+    <fixed name="elbow_flexion_backstop_brake" range="-0.1745329252 2.792526803" margin="0.0872664626" solreflimit="0 -1000" solimplimit="0.0001 0.999 0.0872664626 0.5 2">
+      <joint joint="elbow_flexion" coef="1" />
+    </fixed>
     <fixed name="forearm_pronation_backstop" range="-1.570796327 1.570796327" solreflimit="0.002 1" solimplimit="0.99 0.999 0.001 0.5 2">
+      <joint joint="forearm_pronation" coef="1" />
+    </fixed>
+    <fixed name="forearm_pronation_backstop_brake" range="-1.570796327 1.570796327" margin="0.0872664626" solreflimit="0 -1000" solimplimit="0.0001 0.999 0.0872664626 0.5 2">
       <joint joint="forearm_pronation" coef="1" />
     </fixed>
   </tendon>

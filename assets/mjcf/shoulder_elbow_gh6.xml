@@ -43,9 +43,9 @@
           <geom name="scapula_bone_mesh" type="mesh" mesh="scapula_mesh" pos="-0.1218890928 0.1013173387 0.01709819664" quat="0.9639244494 0.00829913358 0.118421725 -0.2382374349" rgba="0.9 0.87 0.78 1" />
           <body name="humerus" pos="-0.00114625234 -0.004447544851 -0.03916729675" quat="0.9667546955 0.02701821182 0.1361538227 -0.2147498811">
             <inertial pos="0 0 -0.1637682712" mass="2.052" fullinertia="0.01639099614 0.01639099614 0.003237727633 0 0 0" />
-            <joint name="gh_tx" type="slide" axis="-0.03600207585 0.02706095966 0.9989852627" range="-0.01 0.01" stiffness="2000" damping="100" solreflimit="0.002 1" solimplimit="0.99 0.999 0.001 0.5 2" />
-            <joint name="gh_ty" type="slide" axis="-0.5347597479 0.8439530728 -0.0421333954" range="-0.01 0.01" stiffness="2000" damping="100" solreflimit="0.002 1" solimplimit="0.99 0.999 0.001 0.5 2" />
-            <joint name="gh_tz" type="slide" axis="-0.8442368522 -0.5357339969 -0.01591295057" range="-0.005 0.003" stiffness="2000" damping="100" solreflimit="0.002 1" solimplimit="0.99 0.999 0.001 0.5 2" />
+            <joint name="gh_tx" type="slide" axis="-0.03600207585 0.02706095966 0.9989852627" range="-0.01 0.01" stiffness="2000" damping="100" solreflimit="-1000000 -1000" solimplimit="0.99 0.999 0.001 0.5 2" />
+            <joint name="gh_ty" type="slide" axis="-0.5347597479 0.8439530728 -0.0421333954" range="-0.01 0.01" stiffness="2000" damping="100" solreflimit="-1000000 -1000" solimplimit="0.99 0.999 0.001 0.5 2" />
+            <joint name="gh_tz" type="slide" axis="-0.8442368522 -0.5357339969 -0.01591295057" range="-0.005 0.003" stiffness="2000" damping="100" solreflimit="-1000000 -1000" solimplimit="0.99 0.999 0.001 0.5 2" />
             <joint name="gh_plane_of_elevation" type="hinge" axis="0 0 1" range="-1.570796327 2.792526803" armature="0.0001" damping="0.003" />
             <joint name="gh_elevation" type="hinge" axis="0 -1 0" range="-0.1745329252 2.967059728" armature="0.0001" />
             <joint name="gh_axial_rotation" type="hinge" axis="0 0 1" range="-2.094395102 1.570796327" armature="0.0001" damping="0.003" />
@@ -786,8 +786,23 @@
     <fixed name="elbow_flexion_backstop" range="-0.1745329252 2.792526803" solreflimit="0.002 1" solimplimit="0.99 0.999 0.001 0.5 2">
       <joint joint="elbow_flexion" coef="1" />
     </fixed>
+    <fixed name="elbow_flexion_backstop_brake" range="-0.1745329252 2.792526803" margin="0.0872664626" solreflimit="0 -1000" solimplimit="0.0001 0.999 0.0872664626 0.5 2">
+      <joint joint="elbow_flexion" coef="1" />
+    </fixed>
     <fixed name="forearm_pronation_backstop" range="-1.570796327 1.570796327" solreflimit="0.002 1" solimplimit="0.99 0.999 0.001 0.5 2">
       <joint joint="forearm_pronation" coef="1" />
+    </fixed>
+    <fixed name="forearm_pronation_backstop_brake" range="-1.570796327 1.570796327" margin="0.0872664626" solreflimit="0 -1000" solimplimit="0.0001 0.999 0.0872664626 0.5 2">
+      <joint joint="forearm_pronation" coef="1" />
+    </fixed>
+    <fixed name="gh_tx_brake" range="-0.01 0.01" margin="0.008" solreflimit="0 -1000" solimplimit="0.0001 0.999 0.008 0.5 2">
+      <joint joint="gh_tx" coef="1" />
+    </fixed>
+    <fixed name="gh_ty_brake" range="-0.01 0.01" margin="0.008" solreflimit="0 -1000" solimplimit="0.0001 0.999 0.008 0.5 2">
+      <joint joint="gh_ty" coef="1" />
+    </fixed>
+    <fixed name="gh_tz_brake" range="-0.005 0.003" margin="0.004" solreflimit="0 -1000" solimplimit="0.0001 0.999 0.004 0.5 2">
+      <joint joint="gh_tz" coef="1" />
     </fixed>
   </tendon>
   <equality>

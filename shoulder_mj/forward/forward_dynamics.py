@@ -93,9 +93,10 @@ def welded_model(mjcf_path, free: Sequence[str] = GH_TRANSLATIONS) -> mujoco.MjM
     if missing:
         raise InvalidParameterError(f"{mjcf_path}: no joint {', '.join(missing)}; known: "
                                     + ", ".join(sorted(names)))
-    # a backstop (fixed tendon on a stopped joint) goes with its joint
-    backstops = [t for t in spec.tendons if t.name.endswith("_backstop")
-                 and t.name.removesuffix("_backstop") not in free]
+    # a backstop or brake (fixed tendons on one joint, `<joint>_backstop`, `<joint>_brake`,
+    # `<joint>_backstop_brake`) goes with its joint
+    backstops = [t for t in spec.tendons if t.name.endswith(("_backstop", "_brake"))
+                 and t.name.removesuffix("_brake").removesuffix("_backstop") not in free]
     for element in [j for j in spec.joints if j.name not in free] + backstops + list(spec.keys):
         spec.delete(element)
     return package_dynamics(spec.compile())

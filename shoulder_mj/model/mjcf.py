@@ -80,8 +80,12 @@ RIGID_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2)
 # full moments exceed 70 N m); a stiff fixed-tendon limit `<coordinate>_backstop` at 10° holds it.
 BACKSTOP = np.radians(10.0)  # [rad] past the stop's angle
 BACKSTOP_SOLREF = (0.002, 1.0)  # [s, -]
+# the elbow hit its backstop at up to 77 rad/s under held random tensions and went 15.3° past its
+# stop (1 of 20 runs, 4 seeds x 5 s): a brake `<coordinate>_backstop_brake` (as the GH slides')
+# from 5° before it
+BACKSTOP_BRAKE_MARGIN = np.radians(5.0)  # [rad]
 # name endings of the tendons whose limits are for plain MuJoCo only (forward.package_dynamics)
-PLAIN_MUJOCO_LIMITS = ("_reach", "_backstop")
+PLAIN_MUJOCO_LIMITS = ("_reach", "_backstop", "_brake")
 SCAPULOTHORACIC_LANDMARKS = ("TS", "AI")
 # GH slide limits [m] (glenoid axes inferior→superior, posterior→anterior, lateral→medial): the
 # head centre stays inside the fossa (half-height 19.5, half-width 14.5 mm), separates at most
@@ -90,9 +94,28 @@ SCAPULOTHORACIC_LANDMARKS = ("TS", "AI")
 GH_SLIDE_RANGES = {"gh_tx": (-0.01, 0.01), "gh_ty": (-0.01, 0.01), "gh_tz": (-0.005, 0.003)}
 GH_SLIDE_STIFFNESS = 2000.0  # [N/m] capsule-like spring about the centred head
 GH_SLIDE_DAMPING = 100.0  # [N s/m]
-# stiff limits (2 timesteps, near-rigid): with 4 ms and MuJoCo's default impedance the head went
-# 8.7 mm beyond them under held random tensions, with these 4.2 mm (one step's travel at impact)
-GH_SLIDE_LIMIT_SOLREF = (0.002, 1.0)  # [s, -]
+# Held random tensions (issue 27) drive the head across its nearly free range (the capsule spring
+# holds 20 N at 10 mm; the muscles' resultant is kN on a head of effective mass 0.24-0.44 kg,
+# dof_invweight0 2.3-4.2 /kg) into its limits at 3-8 m/s. A limit acts only once crossed, one
+# step's travel (3-8 mm) late, and then relaxes with its reference dynamics (2 timesteps, the
+# least MuJoCo allows in the time-constant form, adds about v τ / e): the head went 4.3-7.7 mm
+# beyond the limits in 4 of 4 seeds (benchmarks/mjcf_held_controls.txt). Two changes hold it:
+# - a brake, the fixed tendon `<slide>_brake` limited at the slide's range with margin
+#   GH_BRAKE_MARGIN (half the range for gh_tz): zero stiffness, damping 1 / timestep (an
+#   approach speed gone in one step), its impedance rising from 1e-4 at the margin's edge to
+#   near-rigid at the limit, so it slows the head's approach to the limit and does not hold it
+#   off (a passive drop of the arm from 90°, elbow 90°: over 1 s the head reaches 9.4 mm of the
+#   inferior-superior 10 mm, was 10.2, and 4.5 mm of the lateral 5 mm, was 5.1; humerothoracic
+#   elevation at 0.25 s 0.5° lower, assets/README.md);
+# - the limits in MuJoCo's direct form, stiffness 1 / timestep², damping 1 / timestep: a
+#   penetration and its speed gone in one step (the time-constant form's 2-step floor does not
+#   apply); with the brakes and 2 ms limits the head went up to 0.97 mm beyond them (4 seeds
+#   x 5 s per hold), with these 0.81 mm.
+TIMESTEP = 0.001  # [s] the files' MuJoCo timestep
+GH_SLIDE_LIMIT_SOLREF = (-1.0 / TIMESTEP**2, -1.0 / TIMESTEP)  # [1/s², 1/s] direct form
+GH_BRAKE_MARGIN = 0.008  # [m]
+BRAKE_SOLREF = (0.0, -1.0 / TIMESTEP)  # [1/s², 1/s] direct form: damping only
+BRAKE_IMPEDANCE = (1e-4, 0.999, 0.5, 2.0)  # d at the margin's edge, at the limit; midpoint, power
 # Passive girdle tissues for plain MuJoCo: without them zero controls let the girdle fall to its
 # joint limits (13 cm, off the fitted patch). A spring of 50 N m/rad about the rest posture holds
 # it within 6° under the arm's weight; 0.5 N m s/rad damps it. The package's own simulations
@@ -164,7 +187,8 @@ def mjcf_string(model: ShoulderModel, counts: dict[str, int], gh_translations: b
         asset = ET.SubElement(root, "asset")
         for body in BODIES:
             ET.SubElement(asset, "mesh", name=f"{body}_mesh", file=f"{body}.stl")
-    ET.SubElement(root, "option", timestep="0.001", gravity="0 0 -9.81", integrator="implicitfast")
+    ET.SubElement(root, "option", timestep=num(TIMESTEP), gravity="0 0 -9.81",
+                  integrator="implicitfast")
     default = ET.SubElement(root, "default")
     ET.SubElement(default, "geom", contype="0", conaffinity="0", group="1")
     ET.SubElement(default, "site", size="0.003", group="2")
@@ -267,6 +291,10 @@ def mjcf_string(model: ShoulderModel, counts: dict[str, int], gh_translations: b
         _actuator(actuator, string, actuators)
     _scapulothoracic_equalities(model, root, elements, tendon)
     _joint_stops(model, root)
+    if gh_translations:
+        for slide, limits in GH_SLIDE_RANGES.items():
+            _brake(root.find("tendon"), slide, f"{slide}_brake", limits,
+                   min(GH_BRAKE_MARGIN, (limits[1] - limits[0]) / 2))
     keyframe = ET.SubElement(root, "keyframe")
     nq = len(model.coordinates) + (3 if gh_translations else 0)
     ET.SubElement(keyframe, "key", name="rest", qpos=num(np.zeros(nq)))
@@ -372,6 +400,18 @@ def _joint_stops(model: ShoulderModel, root: ET.Element) -> None:
                               range=num([stop.lower - BACKSTOP, stop.upper + BACKSTOP]),
                               solreflimit=num(BACKSTOP_SOLREF), solimplimit=num(RIGID_SOLIMP))
         ET.SubElement(fixed, "joint", joint=stop.coordinate, coef="1")
+        _brake(tendon, stop.coordinate, f"{stop.coordinate}_backstop_brake",
+               [stop.lower - BACKSTOP, stop.upper + BACKSTOP], BACKSTOP_BRAKE_MARGIN)
+
+
+def _brake(tendon: ET.Element, joint: str, name: str, limits, margin: float) -> None:
+    """A fixed tendon `name` on `joint` limited at `limits` with `margin`, BRAKE_SOLREF and
+    BRAKE_IMPEDANCE over the margin (GH_SLIDE_LIMIT_SOLREF comment): it slows the joint's
+    approach to those limits."""
+    fixed = ET.SubElement(tendon, "fixed", name=name, range=num(limits), margin=num(margin),
+                          solreflimit=num(BRAKE_SOLREF),
+                          solimplimit=num([*BRAKE_IMPEDANCE[:2], margin, *BRAKE_IMPEDANCE[2:]]))
+    ET.SubElement(fixed, "joint", joint=joint, coef="1")
 
 
 def _site(elements, frames, name, body, point, group="2") -> None:
