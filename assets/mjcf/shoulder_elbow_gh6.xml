@@ -795,10 +795,10 @@
     <fixed name="forearm_pronation_backstop_brake" range="-1.570796327 1.570796327" margin="0.0872664626" solreflimit="0 -1000" solimplimit="0.0001 0.999 0.0872664626 0.5 2">
       <joint joint="forearm_pronation" coef="1" />
     </fixed>
-    <fixed name="gh_tx_brake" range="-0.01 0.01" margin="0.008" solreflimit="0 -1000" solimplimit="0.0001 0.999 0.008 0.5 2">
+    <fixed name="gh_tx_brake" range="-0.01 0.01" margin="0.01" solreflimit="0 -1000" solimplimit="0.0001 0.999 0.01 0.5 2">
       <joint joint="gh_tx" coef="1" />
     </fixed>
-    <fixed name="gh_ty_brake" range="-0.01 0.01" margin="0.008" solreflimit="0 -1000" solimplimit="0.0001 0.999 0.008 0.5 2">
+    <fixed name="gh_ty_brake" range="-0.01 0.01" margin="0.01" solreflimit="0 -1000" solimplimit="0.0001 0.999 0.01 0.5 2">
       <joint joint="gh_ty" coef="1" />
     </fixed>
     <fixed name="gh_tz_brake" range="-0.005 0.003" margin="0.004" solreflimit="0 -1000" solimplimit="0.0001 0.999 0.004 0.5 2">

@@ -82,7 +82,7 @@ BACKSTOP = np.radians(10.0)  # [rad] past the stop's angle
 BACKSTOP_SOLREF = (0.002, 1.0)  # [s, -]
 # the elbow hit its backstop at up to 77 rad/s under held random tensions and went 15.3° past its
 # stop (1 of 20 runs, 4 seeds x 5 s): a brake `<coordinate>_backstop_brake` (as the GH slides')
-# from 5° before it
+# from 5° before it (the backstop's half-range margin would brake the elbow within the stops)
 BACKSTOP_BRAKE_MARGIN = np.radians(5.0)  # [rad]
 # name endings of the tendons whose limits are for plain MuJoCo only (forward.package_dynamics)
 PLAIN_MUJOCO_LIMITS = ("_reach", "_backstop", "_brake")
@@ -100,20 +100,19 @@ GH_SLIDE_DAMPING = 100.0  # [N s/m]
 # step's travel (3-8 mm) late, and then relaxes with its reference dynamics (2 timesteps, the
 # least MuJoCo allows in the time-constant form, adds about v τ / e): the head went 4.3-7.7 mm
 # beyond the limits in 4 of 4 seeds (benchmarks/mjcf_held_controls.txt). Two changes hold it:
-# - a brake, the fixed tendon `<slide>_brake` limited at the slide's range with margin
-#   GH_BRAKE_MARGIN (half the range for gh_tz): zero stiffness, damping 1 / timestep (an
-#   approach speed gone in one step), its impedance rising from 1e-4 at the margin's edge to
-#   near-rigid at the limit, so it slows the head's approach to the limit and does not hold it
-#   off (a passive drop of the arm from 90°, elbow 90°: over 1 s the head reaches 9.4 mm of the
-#   inferior-superior 10 mm, was 10.2, and 4.5 mm of the lateral 5 mm, was 5.1; humerothoracic
-#   elevation at 0.25 s 0.5° lower, assets/README.md);
+# - a brake, the fixed tendon `<slide>_brake` limited at the slide's range with a margin of
+#   half the range (from the centre on): zero stiffness, damping 1 / timestep (an approach speed
+#   gone in one step), its impedance rising from 1e-4 at the centre to near-rigid at the limit,
+#   so it slows the head's approach to the limit and does not hold it off (a passive drop of the
+#   arm from 90°, elbow 90°: over 1 s the head reaches 9.1 mm of the inferior-superior 10 mm,
+#   was 10.2, and 4.5 mm of the lateral 5 mm, was 5.1; humerothoracic elevation at 0.25 s 0.65°
+#   lower, assets/README.md; a margin of 8 mm let the head 1.3 mm past in one 60 s run);
 # - the limits in MuJoCo's direct form, stiffness 1 / timestep², damping 1 / timestep: a
 #   penetration and its speed gone in one step (the time-constant form's 2-step floor does not
 #   apply); with the brakes and 2 ms limits the head went up to 0.97 mm beyond them (4 seeds
 #   x 5 s per hold), with these 0.81 mm.
 TIMESTEP = 0.001  # [s] the files' MuJoCo timestep
 GH_SLIDE_LIMIT_SOLREF = (-1.0 / TIMESTEP**2, -1.0 / TIMESTEP)  # [1/s², 1/s] direct form
-GH_BRAKE_MARGIN = 0.008  # [m]
 BRAKE_SOLREF = (0.0, -1.0 / TIMESTEP)  # [1/s², 1/s] direct form: damping only
 BRAKE_IMPEDANCE = (1e-4, 0.999, 0.5, 2.0)  # d at the margin's edge, at the limit; midpoint, power
 # Passive girdle tissues for plain MuJoCo: without them zero controls let the girdle fall to its
@@ -294,7 +293,7 @@ def mjcf_string(model: ShoulderModel, counts: dict[str, int], gh_translations: b
     if gh_translations:
         for slide, limits in GH_SLIDE_RANGES.items():
             _brake(root.find("tendon"), slide, f"{slide}_brake", limits,
-                   min(GH_BRAKE_MARGIN, (limits[1] - limits[0]) / 2))
+                   (limits[1] - limits[0]) / 2)
     keyframe = ET.SubElement(root, "keyframe")
     nq = len(model.coordinates) + (3 if gh_translations else 0)
     ET.SubElement(keyframe, "key", name="rest", qpos=num(np.zeros(nq)))
