@@ -191,13 +191,15 @@ def test_page_in_headless_chromium_has_its_frames_and_is_not_blank(generic_model
              "</script></body>")
     page = tmp_path / "probe.html"
     page.write_text(html.replace("</body>", probe, 1))
-    flags = [*headless_chromium(tmp_path / "profile"), "--virtual-time-budget=10000"]
-    dom = subprocess.run([*flags, "--dump-dom", str(page)], capture_output=True, text=True,
-                         timeout=300).stdout
+    flags = headless_chromium(tmp_path / "profile")
+    dom = subprocess.run([*flags, "--virtual-time-budget=10000", "--dump-dom", str(page)],
+                         capture_output=True, text=True, timeout=300).stdout
     state = json.loads(re.search(r"<title>(.*?)</title>", dom).group(1))
     assert state["frames"] == 9 and state["duration"] == pytest.approx(1.0, abs=1e-6)
     shot = tmp_path / "shot.png"
-    subprocess.run([*flags, f"--screenshot={shot}", str(page)], capture_output=True,
-                   timeout=300, check=True)
+    # 3 s of the page's virtual time: the seek above is at 1.5 s; the 10 s of the first run,
+    # each frame drawn by SwiftShader on the CPU, outlasted the 300 s timeout on a loaded machine
+    subprocess.run([*flags, "--virtual-time-budget=3000", f"--screenshot={shot}", str(page)],
+                   capture_output=True, timeout=300, check=True)
     pixels = pyplot().imread(shot)[..., :3]
     assert pixels.std() > 0.05  # not one flat colour

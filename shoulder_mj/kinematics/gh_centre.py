@@ -114,7 +114,8 @@ def robust_spline_fit(time: np.ndarray, values: np.ndarray, knot_spacing: float,
 def smooth_pose(pose: ThoraxPose, time: np.ndarray, knot_spacing: float) -> ThoraxPose:
     """The thorax pose fitted over the trial: rotation vectors about the trial's mean rotation
     and translations by ``robust_spline_fit``; residuals kept from the per-frame fit."""
-    rotations = Rotation.from_matrix(pose.rotation)
+    # a copy: SciPy before 1.14 refuses a read-only array (a broadcast pose, say)
+    rotations = Rotation.from_matrix(np.array(pose.rotation))
     mean = rotations.mean()
     vectors, _ = robust_spline_fit(time, (mean.inv() * rotations).as_rotvec(), knot_spacing)
     translation, _ = robust_spline_fit(time, pose.translation, knot_spacing)
