@@ -169,10 +169,14 @@ def gh_reaction_rows(ctx: Context) -> list[Row]:
                 THESIS_JRF, "thesis Fig 2.5")]
     side = HERE / "gh_reaction_side_by_side.json"
     if side.exists():
-        tsm = json.loads(side.read_text())["tsm_so"]
-        rows.append(Row("GH reaction vs TSM, OpenSim SO + JointReaction, same postures [N]",
-                        " / ".join(f"{v:.0f}" for v in values),
-                        " / ".join("failed" if v is None else f"{v:.0f}" for v in tsm),
+        columns = json.loads(side.read_text())["columns"]
+        listed = lambda name: " / ".join(  # noqa: E731
+            "failed" if v is None else f"{v:.0f}" for v in columns[name])
+        rows.append(Row("GH reaction vs TSM, quasi-static, same postures 20/60/90/120/150°: "
+                        "our SLS; our .osim in OpenSim SO + JointReaction [N]",
+                        f"{listed('shoulder_mj SLS (force-length)')}; "
+                        f"{listed('OpenSim SO + JR, our .osim')}",
+                        f"TSM in OpenSim SO + JointReaction: {listed('OpenSim SO + JR, TSM')}",
                         "benchmarks/gh_reaction_side_by_side.json (OpenSim 4.6)"))
     else:
         rows.append(Row("GH reaction vs TSM (OpenSim SO)", "—", "pending",
