@@ -25,11 +25,15 @@ Columns (all with the fitted subject unless said):
 - functional: ``sphere_fit`` of EM and EL in the AA–TS–AI frame (no model);
 - reference reading, uses `gu`: the scapula point on the circle at `gu`'s own distances from EM
   and EL (what a known humerus length would give).
-Below the table, a second reading for the shrugs (whose humerus hardly turns about the scapula,
-so the trial cannot tell the humerus length): the humerus circle at the distances ik's estimator
-took on the abduction trial of the same load and repetition (ABD02 for SHRUG02, ...), i.e. the
-subject's humerus length measured where the motion shows it and carried over. Not what `ik`
-does today (it takes each trial alone).
+Lab protocol (the second table): the subject fitted once, on the abduction trial ABD02 without
+`gu`, exactly as `shoulder-mj ik ABD02.trc --scale auto` does (``fitted_subject``: the fit, then
+the subject file with the GH-EM, GH-EL distances ik's estimator took on ABD02, its
+``[gh_estimate]`` table), written and read back; then every trial as `ik --subject` does:
+``prepare_markers`` on the model of that file, the tracked-scapula estimate on the humerus circle
+at the file's distances. One trial for all twelve: the humerus length is the subject's, not the
+load's, and one calibration trial is what a lab records (ABD02 and ABD22 gave 249.6, 240.4 and
+248.3, 239.2 mm); ABD02, the first abduction, because in abduction the humerus turns most about
+the scapula, so the distances are observed there. `gu` is never used by the estimate.
 
 Run: python benchmarks/real_subject_gh.py [DATA] [--out FILE]   (DATA: the seth2019 folder;
 about 1 CPU minute: one subject fit per trial)
@@ -38,6 +42,7 @@ about 1 CPU minute: one subject fit per trial)
 from __future__ import annotations
 
 import argparse
+import tempfile
 import time
 from pathlib import Path
 
@@ -51,12 +56,16 @@ from shoulder_mj.kinematics.gh_estimation import (estimate_gh_tracked_scapula, s
                                                   sphere_intersection)
 from shoulder_mj.kinematics.motion_capture import read_weights
 from shoulder_mj.kinematics.reconstruction import prepare_markers
-from shoulder_mj.kinematics.scaling import scale_to_markers
-from shoulder_mj.kinematics.subject_fit import fit_subject
+from shoulder_mj.kinematics.scaling import scale_model, scale_to_markers
+from shoulder_mj.kinematics.subject_fit import fit_subject, with_measured_humerus
 from shoulder_mj.model.definition import ShoulderModel, load_model
 from shoulder_mj.model.skeleton import Skeleton
+from shoulder_mj.model.subject import Subject, read_subject, write_subject
 
 MARKER_SET = Path(__file__).resolve().parents[1] / "examples" / "marker_sets" / "seth2019.toml"
+CALIBRATION = "ABD02"
+"""The trial the lab protocol fits the subject on (module docstring)."""
+TARGET_MM = 15.0
 
 ESTIMATORS = {
     "ik": "ik's estimator",
@@ -68,14 +77,30 @@ ESTIMATORS = {
 }
 
 
-def fitted_subject(markers: MarkerTrajectories, generic: ShoulderModel) -> ShoulderModel:
-    """The subject `ik --scale auto` fits to ``markers`` (without `gu`): markers prepared on the
-    generic model first, then ``fit_subject`` with the marker set's mapping and weights."""
+def fitted_subject(markers: MarkerTrajectories, generic: ShoulderModel, trial: str
+                   ) -> tuple[ShoulderModel, Subject]:
+    """The model and the subject file `ik --scale auto` fits to ``markers`` (without `gu`):
+    markers prepared on the generic model first, ``fit_subject`` with the marker set's mapping
+    and weights, then the humerus distances ik's GH estimate takes on the trial with that model
+    (``with_measured_humerus``)."""
     mapping = read_marker_mapping(MARKER_SET)
     weights = read_weights(MARKER_SET, (*marker_definitions(markers.names, mapping),
                                         "AA", "TS", "AI"))
     clean = prepare_markers(markers, Skeleton(generic), mapping=mapping).lab
-    return fit_subject(generic, clean.subset(markers.names), mapping, weights).scaling.model
+    fit = fit_subject(generic, clean.subset(markers.names), mapping, weights, source=trial)
+    model = fit.scaling.model
+    prepared = prepare_markers(markers, Skeleton(model), mapping=mapping)
+    return model, with_measured_humerus(fit.subject, prepared, trial)
+
+
+def protocol_estimate(markers: MarkerTrajectories, subject_file: Path) -> np.ndarray:
+    """ik's GH estimate (n, 3) [m, thorax frame] of ``markers`` with `ik --subject
+    subject_file`: the model of the file, the humerus distances of its [gh_estimate] table."""
+    generic = load_model()
+    subject = read_subject(subject_file, generic)
+    return prepare_markers(markers, Skeleton(scale_model(generic, subject)),
+                           mapping=read_marker_mapping(MARKER_SET),
+                           humerus_distances=subject.gh_estimate.distances).gh_estimate
 
 
 def rigid_point(aa: np.ndarray, ts: np.ndarray, ai: np.ndarray, model: ShoulderModel
@@ -96,14 +121,14 @@ def on_circle(point: np.ndarray, em: np.ndarray, el: np.ndarray,
     return sphere_intersection(em, el, *distances).closest(point[:, None])[1][:, 0]
 
 
-def trial_estimates(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
+def trial_estimates(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray], Subject]:
     """`gu` (n, 3) [m], every estimator's GH (n, 3) for one trial (thorax frame), and the
-    scapula point, EM and EL stacked (3, n, 3)."""
+    subject file `ik --scale auto` writes for the trial."""
     mapping = read_marker_mapping(MARKER_SET)
     markers = read_markers(path, mapping)
     without = markers.subset(tuple(m for m in markers.names if m != "GH"))
     generic = load_model()
-    subject = fitted_subject(without, generic)
+    subject, subject_file = fitted_subject(without, generic, path.name)
     prepared = prepare_markers(markers, Skeleton(subject), mapping=mapping)
     p = prepared.landmarks
     tracked = [p[c] for c in ("AA", "TS", "AI")]
@@ -122,7 +147,13 @@ def trial_estimates(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray], np.n
         "distance_scaled": estimate_gh_tracked_scapula(*tracked, em, el, scaled),
         "functional": p["TS"] + frame @ centre,
         "gu_humerus": on_circle(point, em, el, gu_distances),
-    }, np.stack([point, em, el])
+    }, subject_file
+
+
+def distances_mm(gh: np.ndarray, gu: np.ndarray) -> tuple[float, float]:
+    """RMS and largest distance [mm] of ``gh`` from ``gu`` (n, 3) [m]."""
+    distance = 1e3 * np.linalg.norm(gh - gu, axis=1)
+    return float(np.sqrt(np.mean(distance**2))), float(distance.max())
 
 
 def main() -> None:
@@ -134,41 +165,51 @@ def main() -> None:
     if not trials:
         parser.error(f"no markers/*.trc under {args.data}")
     start = time.process_time()
-    lines = ["RMS / largest distance to gu [mm] per trial; met: ik's estimator within 15 mm RMS",
+    lines = [f"Per-trial rule (`ik --scale auto` on each trial): RMS / largest distance to gu "
+             f"[mm]; met: ik's estimator within {TARGET_MM:g} mm RMS",
              "", "| trial | frames | " + " | ".join(ESTIMATORS.values()) + " | met |",
              "|---|---|" + "---|" * (len(ESTIMATORS) + 1)]
     worst = dict.fromkeys(ESTIMATORS, 0.0)
-    seen: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    seen: dict[str, np.ndarray] = {}
+    subjects: dict[str, Subject] = {}
     for path in trials:
         try:
-            gu, estimates, inputs = trial_estimates(path)
+            gu, estimates, subjects[path.stem] = trial_estimates(path)
         except InputFileError as exc:  # the other trials still run
             lines.append(f"| {path.stem} | not read: {exc} |")
             continue
-        seen[path.stem] = gu, inputs
+        seen[path.stem] = gu
         cells = []
         for name, gh in estimates.items():
-            distance = 1e3 * np.linalg.norm(gh - gu, axis=1)
-            rms = float(np.sqrt(np.mean(distance**2)))
+            rms, largest = distances_mm(gh, gu)
             worst[name] = max(worst[name], rms)
-            cells.append(f"{rms:.1f} / {distance.max():.1f}")
-        met = "met" if float(cells[0].split(" / ")[0]) <= 15.0 else "not met"
+            cells.append(f"{rms:.1f} / {largest:.1f}")
+        met = "met" if distances_mm(estimates["ik"], gu)[0] <= TARGET_MM else "not met"
         lines.append(f"| {path.stem} | {gu.shape[0]} | " + " | ".join(cells) + f" | {met} |")
         print(lines[-1], flush=True)
     lines.append("| worst RMS | | " + " | ".join(f"{v:.1f}" for v in worst.values()) + " | |")
-    lines += ["", "Shrugs with the humerus distances of the abduction trial of the same load and "
-              "repetition (not ik's path):", "", "| trial | from | GH-EM, GH-EL [mm] | "
-              "RMS / largest [mm] |", "|---|---|---|---|"]
-    for name, (gu, (point, em, el)) in seen.items():
-        source = name.replace("SHRUG", "ABD")
-        if not name.startswith("SHRUG") or source not in seen:
-            continue
-        abd_point, abd_em, abd_el = seen[source][1]
-        distances = tuple(float(np.mean(np.linalg.norm(x - abd_point, axis=1)))
-                          for x in (abd_em, abd_el))
-        distance = 1e3 * np.linalg.norm(on_circle(point, em, el, distances) - gu, axis=1)
-        lines.append(f"| {name} | {source} | {1e3 * distances[0]:.1f}, {1e3 * distances[1]:.1f}"
-                     f" | {np.sqrt(np.mean(distance**2)):.1f} / {distance.max():.1f} |")
+    if CALIBRATION in subjects:
+        humerus = subjects[CALIBRATION].gh_estimate
+        lines += ["", f"Lab protocol: the subject fitted on {CALIBRATION} without gu (`ik "
+                  f"{CALIBRATION}.trc --scale auto`; GH-EM, GH-EL {1e3 * humerus.gh_em_m:.1f}, "
+                  f"{1e3 * humerus.gh_el_m:.1f} mm), every trial with `ik --subject` of it: "
+                  f"RMS / largest distance to gu [mm], met: within {TARGET_MM:g} mm RMS", "",
+                  "| trial | RMS / largest [mm] | met |", "|---|---|---|"]
+        with tempfile.TemporaryDirectory() as folder:
+            subject_file = write_subject(Path(folder) / f"{CALIBRATION}_subject.toml",
+                                         subjects[CALIBRATION])
+            protocol_worst = 0.0
+            for path in trials:
+                if path.stem not in seen:
+                    continue
+                markers = read_markers(path, read_marker_mapping(MARKER_SET))
+                rms, largest = distances_mm(protocol_estimate(markers, subject_file),
+                                            seen[path.stem])
+                protocol_worst = max(protocol_worst, rms)
+                lines.append(f"| {path.stem} | {rms:.1f} / {largest:.1f} | "
+                             f"{'met' if rms <= TARGET_MM else 'not met'} |")
+                print(lines[-1], flush=True)
+        lines.append(f"| worst RMS | {protocol_worst:.1f} | |")
     lines += ["", f"CPU {time.process_time() - start:.0f} s"]
     print("\n".join(lines))
     if args.out:

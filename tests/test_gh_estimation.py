@@ -5,6 +5,7 @@ scapula's GH (exact, then on a real trial against its GH marker) and the sphere 
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +19,7 @@ from shoulder_mj.kinematics.gh_estimation import (SHIFT_BOUND, Circle, SubjectGe
                                                   estimate_gh_tracked_scapula, estimation_errors,
                                                   predict_gh_rab, scapula_frame, scapula_point,
                                                   soft_tissue_artefact, sphere_fit,
-                                                  sphere_intersection)
+                                                  sphere_intersection, trial_humerus_distances)
 from shoulder_mj.kinematics.motion import landmark_trajectories
 from shoulder_mj.kinematics.reconstruction import prepare_markers
 from shoulder_mj.kinematics.rhythm import preset_motion
@@ -271,3 +272,37 @@ def test_real_subject_gh_without_gu_within_15_mm(generic_model):
                                mapping=mapping, cutoff=None)
     assert prepared.estimated == ("GH",) and prepared.estimate is None
     np.testing.assert_allclose(prepared.lab.marker("GH"), gh, atol=1e-9)
+
+
+def test_subject_humerus_distances_replace_the_trials(generic_model, tmp_path):
+    """Issue 28: a subject file's [gh_estimate] GH-EM, GH-EL distances (measured on another
+    trial) round-trip through the file, and `ik`'s tracked-scapula estimate then puts GH at
+    those distances from EM and EL instead of at the trial's mean ones."""
+    from shoulder_mj.kinematics.scaling import scale_model
+    from shoulder_mj.model.subject import (HumerusDistances, generic_subject, read_subject,
+                                           write_subject)
+
+    markers = read_markers(DATA / "seth2019_FLX02_every5.trc")
+    mapping = read_marker_mapping(EXAMPLES / "marker_sets" / "thorax_fixed_midpoints.toml")
+    without = markers.subset(tuple(m for m in marker_definitions(markers.names, mapping)
+                                   if m != "GH"))
+    humerus = HumerusDistances(0.262, 0.251, "ABD02.trc")
+    subject = replace(generic_subject(generic_model), gh_estimate=humerus)
+    read = read_subject(write_subject(tmp_path / "s.toml", subject), generic_model)
+    assert read.gh_estimate == humerus
+    skeleton = Skeleton(scale_model(generic_model, read))
+    own = prepare_markers(without, skeleton, mapping=mapping, cutoff=None)
+    given = prepare_markers(without, skeleton, mapping=mapping, cutoff=None,
+                            humerus_distances=read.gh_estimate.distances)
+    p = own.landmarks
+    assert own.humerus_distances == pytest.approx(trial_humerus_distances(
+        *(p[c] for c in ("AA", "TS", "AI", "EM", "EL")), skeleton.model))
+    assert given.humerus_distances == humerus.distances
+    gh = given.landmarks["GH"]
+    for code, distance in zip(("EM", "EL"), humerus.distances):
+        np.testing.assert_allclose(np.linalg.norm(gh - p[code], axis=1), distance, atol=1e-9)
+        assert abs(np.mean(np.linalg.norm(own.landmarks["GH"] - p[code], axis=1))
+                   - distance) > 0.005  # the trial's own circle is elsewhere
+    with pytest.raises(InvalidParameterError, match="GH-EM, GH-EL"):
+        prepare_markers(without, skeleton, mapping=mapping, cutoff=None,
+                        humerus_distances=(float("nan"), 0.25))

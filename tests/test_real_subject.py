@@ -72,6 +72,16 @@ def test_chain_ik_scale_auto_analyze_view_on_the_excerpt(tmp_path, capsys):
     turn = float(report.split("AA-TS-AI triangle [deg]: rms ")[1].split(",")[0])
     assert turn <= 7.5  # the target is 5 deg: not met, 6.8 deg on this second
     assert "0 frames not converged" in capsys.readouterr().out
+    # the humerus distances ik's GH estimate took on this trial go into the subject file ...
+    humerus = read_subject(subject).gh_estimate
+    assert humerus.trial == str(TRC) and 0.2 < humerus.gh_el_m < humerus.gh_em_m < 0.3
+    assert "GH-EM, GH-EL" in report and "this trial's mean distances" in report
+    # ... and `ik --subject` of that file uses them (the report says so)
+    assert main(["ik", str(TRC), "--mapping", str(MARKER_SET), "--weights", str(MARKER_SET),
+                 "--subject", str(subject), "--out", str(tmp_path / "again.mot")]) == 0
+    again = (tmp_path / "again_report.txt").read_text()
+    assert (f"GH-EM, GH-EL {1e3 * humerus.gh_em_m:.1f}, {1e3 * humerus.gh_el_m:.1f} mm: the "
+            f"subject's (--subject {subject}, measured on {TRC})") in again
 
     out = tmp_path / "analysis"
     assert main(["analyze", "--motion", str(motion), "--subject", str(subject), "--out",

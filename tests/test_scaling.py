@@ -469,6 +469,12 @@ def test_omitted_keys_take_the_generic_values(generic_model, tmp_path):
     ("[pcsa_cm2]\nsupraspinatus = -3.0", "supraspinatus"), ("pcsa_cm2 = 5", "pcsa_cm2"),
     ("heigth_m = 1.8", "heigth_m"), ('static_trial = "missing.trc"', "static_trial"),
     ("height_m = ", "TOML"),
+    ('[gh_estimate]\ngh_em_m = -0.25\ngh_el_m = 0.24\ntrial = "ABD02.trc"', "gh_estimate.gh_em_m"),
+    ('[gh_estimate]\ngh_em_m = 0.25\ngh_el_m = nan\ntrial = "ABD02.trc"', "gh_estimate.gh_el_m"),
+    ('[gh_estimate]\ngh_em_m = 0.25\ngh_el_m = "long"\ntrial = "A.trc"', "gh_estimate.gh_el_m"),
+    ('[gh_estimate]\ngh_em_m = 0.25\ntrial = "ABD02.trc"', "gh_estimate.gh_el_m"),
+    ("[gh_estimate]\ngh_em_m = 0.25\ngh_el_m = 0.24", "gh_estimate.trial"),
+    ("gh_estimate = 0.25", "gh_estimate"),
 ])
 def test_bad_subject_files_name_the_field_and_the_file(generic_model, tmp_path, text, field):
     path = tmp_path / "bad_subject.toml"
@@ -476,6 +482,7 @@ def test_bad_subject_files_name_the_field_and_the_file(generic_model, tmp_path, 
     with pytest.raises(InputFileError) as info:
         read_subject(path, generic_model)
     assert str(path) in str(info.value) and field in str(info.value)
+    assert "\n" not in str(info.value)  # one line
 
 
 def _summary(model, subject) -> dict:

@@ -65,16 +65,22 @@ def export_formats(args: argparse.Namespace) -> tuple[str, ...]:
 
 def model_from_args(args: argparse.Namespace):
     """The model of --model, scaled to --subject when given (SPEC §3)."""
+    return model_and_subject(args)[0]
+
+
+def model_and_subject(args: argparse.Namespace):
+    """The model of ``model_from_args`` and the --subject it was scaled to (None without)."""
     from shoulder_mj.model.definition import load_model
 
     model = load_model(getattr(args, "model", None))
-    subject = getattr(args, "subject", None)
-    if subject:
-        from shoulder_mj.kinematics.scaling import scale_model
-        from shoulder_mj.model.subject import read_subject
+    path = getattr(args, "subject", None)
+    if not path:
+        return model, None
+    from shoulder_mj.kinematics.scaling import scale_model
+    from shoulder_mj.model.subject import read_subject
 
-        model = scale_model(model, read_subject(subject, model))
-    return model
+    subject = read_subject(path, model)
+    return scale_model(model, subject), subject
 
 
 def motion_from_argument(text: str, skeleton, duration: float | None = None,

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from shoulder_mj.choices import CLAVICLE_ROTATIONS, DEFAULT_CUTOFF, GH_ESTIMATORS, PRESETS
-from shoulder_mj.cli.common import add_model_options, model_from_args, number
+from shoulder_mj.cli.common import add_model_options, model_and_subject, model_from_args, number
 from shoulder_mj.errors import InputFileError, InvalidParameterError
 from shoulder_mj.io.progress import progress_bar
 from shoulder_mj.names import COORDINATES
@@ -83,7 +83,8 @@ def cmd_ik(args: argparse.Namespace) -> None:
     from shoulder_mj.model.skeleton import Skeleton
     from shoulder_mj.io.storage import Storage, write_storage
 
-    model = model_from_args(args)
+    model, subject = model_and_subject(args)
+    humerus = subject.gh_estimate if subject is not None else None
     mapping = read_marker_mapping(args.mapping) if args.mapping else None
     markers = read_markers(args.markers, mapping)
     for name, gaps in markers.gaps().items():
@@ -119,7 +120,8 @@ def cmd_ik(args: argparse.Namespace) -> None:
                    "scapula and ribcage fitted to the trial (shoulder_mj.kinematics.subject_fit)",
                    *fit.summary(), ""]
     skeleton = Skeleton(model)
-    prepared = _prepared(args, markers, skeleton, mapping)
+    prepared = _prepared(args, markers, skeleton, mapping,
+                         humerus.distances if humerus is not None else None)
     report.append("markers used: " + ", ".join(
         name if d == {name: 1.0} else f"{name} = " + " + ".join(f"{w:g} {c}" for c, w in d.items())
         for name, d in prepared.definitions.items() if name not in prepared.estimated))
@@ -130,6 +132,13 @@ def cmd_ik(args: argparse.Namespace) -> None:
         report.append("low-pass cut-off [Hz] per marker (x, y, z):")
         report += [f"  {name:10s} " + " ".join(f"{c:6.2f}" for c in cutoffs)
                    for name, cutoffs in zip(prepared.thorax.names, prepared.cutoffs)]
+    if prepared.humerus_distances is not None:
+        line = ("GH from the tracked scapula on the humerus circle at GH-EM, GH-EL " + ", ".join(
+            f"{1e3 * d:.1f}" for d in prepared.humerus_distances) + " mm: " + (
+            f"the subject's (--subject {args.subject}, measured on {humerus.trial})"
+            if humerus is not None else "this trial's mean distances"))
+        print(line)
+        report.append(line)
     if prepared.estimate is not None:
         print(prepared.estimate.summary())
         report.append(prepared.estimate.summary())
@@ -154,9 +163,12 @@ def cmd_ik(args: argparse.Namespace) -> None:
     motion = result.motion(skeleton, args.smooth)
     write_motion(out, motion, name="shoulder_mj ik")
     if fit is not None:
+        from shoulder_mj.kinematics.subject_fit import with_measured_humerus
         from shoulder_mj.model.subject import write_subject
 
-        subject_path = write_subject(out.with_name(out.stem + "_subject.toml"), fit.subject, (
+        subject_path = write_subject(out.with_name(out.stem + "_subject.toml"),
+                                     with_measured_humerus(fit.subject, prepared,
+                                                           str(args.markers)), (
             f"The subject of {args.markers}, fitted by `shoulder-mj ik --scale auto`\n"
             f"(scales {'the model ' + args.model if args.model else 'the generic model'}): give "
             f"it to every command as --subject {out.stem}_subject.toml"))
@@ -213,15 +225,17 @@ def cmd_ik(args: argparse.Namespace) -> None:
     print(f"wrote {plot_coordinates(motion, out.with_suffix('.png'), bands)}")
 
 
-def _prepared(args: argparse.Namespace, markers, skeleton, mapping):
-    """``prepare_markers`` with the options of `ik`; a marker problem names the file."""
+def _prepared(args: argparse.Namespace, markers, skeleton, mapping, humerus_distances=None):
+    """``prepare_markers`` with the options of `ik` (and the subject's GH-EM, GH-EL distances
+    [m] when given); a marker problem names the file."""
     from shoulder_mj.kinematics.reconstruction import check_cutoff, prepare_markers
 
     cutoff = _cutoff(args.filter)
     check_cutoff(cutoff)  # an option error, not the file's
     try:
         return prepare_markers(markers, skeleton, mapping=mapping, cutoff=cutoff,
-                               max_gap_frames=args.max_gap, gh_estimator=args.gh_estimator)
+                               max_gap_frames=args.max_gap, gh_estimator=args.gh_estimator,
+                               humerus_distances=humerus_distances)
     except InvalidParameterError as exc:
         raise InputFileError(f"{args.markers}: {exc}") from None
 

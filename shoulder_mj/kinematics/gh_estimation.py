@@ -246,10 +246,25 @@ def estimate_gh_tracked_scapula(aa: np.ndarray, ts: np.ndarray, ai: np.ndarray, 
         raise InvalidParameterError("AA, TS, AI, EM, EL contain NaN: fill the marker gaps first")
     on_scapula = scapula_point(aa, ts, ai, model)
     if humerus_distances is None:
-        humerus_distances = tuple(float(np.mean(np.linalg.norm(p - on_scapula, axis=1)))
-                                  for p in (em, el))
+        humerus_distances = _mean_distances(on_scapula, em, el)
+    elif not all(np.isfinite(d) and d > 0 for d in humerus_distances):
+        raise InvalidParameterError(f"GH-EM, GH-EL distances must be positive, got "
+                                    f"{humerus_distances} m")
     humerus = sphere_intersection(em, el, *humerus_distances)
     return humerus.closest(on_scapula[:, None])[1][:, 0]
+
+
+def trial_humerus_distances(aa: np.ndarray, ts: np.ndarray, ai: np.ndarray, em: np.ndarray,
+                            el: np.ndarray, model: ShoulderModel) -> tuple[float, float]:
+    """The GH-EM, GH-EL distances [m] ``estimate_gh_tracked_scapula`` takes by default: the
+    trial's mean distances from EM and EL (n, 3) to the scapula's point."""
+    return _mean_distances(scapula_point(*(np.atleast_2d(np.asarray(p, dtype=float))
+                                           for p in (aa, ts, ai)), model), em, el)
+
+
+def _mean_distances(point: np.ndarray, em: np.ndarray, el: np.ndarray) -> tuple[float, float]:
+    return tuple(float(np.mean(np.linalg.norm(np.atleast_2d(p) - point, axis=1)))
+                 for p in (em, el))
 
 
 def sphere_fit(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

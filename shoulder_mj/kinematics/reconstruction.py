@@ -19,7 +19,8 @@ from shoulder_mj.io.markers import (MarkerMapping, MarkerTrajectories, lowpass_m
                                     marker_definitions, resolved_landmarks)
 from shoulder_mj.kinematics.gh_centre import TrialGHEstimate, estimate_missing_gh
 from shoulder_mj.kinematics.gh_estimation import (GHEstimate, SubjectGeometry,
-                                                  estimate_gh_tracked_scapula, scapula_landmarks)
+                                                  estimate_gh_tracked_scapula, scapula_landmarks,
+                                                  trial_humerus_distances)
 from shoulder_mj.kinematics.motion import INDEPENDENT
 from shoulder_mj.kinematics.multisegment_ik import (BOUND_TOLERANCE, DEFAULT_PRESCRIBED,
                                                     ESTIMATED_LANDMARKS, MARKER_RESIDUAL_WARNING,
@@ -35,21 +36,26 @@ from shoulder_mj.names import COORDINATES, LANDMARKS
 
 def estimated_landmarks(thorax: MarkerTrajectories, landmarks: Mapping[str, np.ndarray],
                         measured: set[str], pose: ThoraxPose, skeleton: Skeleton,
-                        estimator: str | None = "trial-model"
+                        estimator: str | None = "trial-model",
+                        humerus_distances: tuple[float, float] | None = None
                         ) -> tuple[dict[str, np.ndarray], np.ndarray | None,
-                                   GHEstimate | TrialGHEstimate | None]:
+                                   GHEstimate | TrialGHEstimate | None,
+                                   tuple[float, float] | None]:
     """Whichever of GH, TS, AI no marker measures, from the ``landmarks`` the markers
     determine (thorax frame, on the time base of ``thorax``): GH by ``estimator``
     (``gh_centre.estimate_missing_gh``, choices.GH_ESTIMATORS; "trial-model" needs AC, AA,
     EM, EL, US, RS, with AC, AA, EM, EL only "per-frame" is used; without AC but with TS and AI
-    measured, any estimator is ``estimate_gh_tracked_scapula`` of AA, TS, AI, EM, EL), then TS
-    and AI from AC, AA, GH (``scapula_landmarks``). A measured GH, TS or AI is used as it is;
-    GH is then also estimated, only to compare. What the markers cannot give is left out.
-    Returns the added landmarks, GH estimated without any GH marker (n, 3) [m] (None when not
-    estimated) and the estimator's result (None for the tracked scapula). This is the one call
-    into the GH estimators."""
+    measured, any estimator is ``estimate_gh_tracked_scapula`` of AA, TS, AI, EM, EL, its
+    humerus circle at ``humerus_distances`` (GH-EM, GH-EL [m], the subject's) or, when None,
+    at the trial's own (``trial_humerus_distances``)), then TS and AI from AC, AA, GH
+    (``scapula_landmarks``). A measured GH, TS or AI is used as it is; GH is then also
+    estimated, only to compare. What the markers cannot give is left out. Returns the added
+    landmarks, GH estimated without any GH marker (n, 3) [m] (None when not estimated), the
+    estimator's result (None for the tracked scapula) and the GH-EM, GH-EL distances the
+    tracked-scapula estimate used (None when it did not run). This is the one call into the
+    GH estimators."""
     added: dict[str, np.ndarray] = {}
-    gh_estimate = estimate = None
+    gh_estimate = estimate = used = None
     if estimator is None and "GH" not in measured:
         raise InvalidParameterError("GH is not measured: choose a GH estimator")
     if estimator is not None and {"AC", "AA", "EM", "EL"} <= landmarks.keys():
@@ -70,8 +76,9 @@ def estimated_landmarks(thorax: MarkerTrajectories, landmarks: Mapping[str, np.n
             estimator)
     elif estimator is not None and {"TS", "AI"} <= measured \
             and {"AA", "EM", "EL"} <= landmarks.keys():
-        gh_estimate = estimate_gh_tracked_scapula(
-            *(landmarks[c] for c in ("AA", "TS", "AI", "EM", "EL")), skeleton.model)
+        tracked = [landmarks[c] for c in ("AA", "TS", "AI", "EM", "EL")]
+        used = humerus_distances or trial_humerus_distances(*tracked, skeleton.model)
+        gh_estimate = estimate_gh_tracked_scapula(*tracked, skeleton.model, used)
     gh = landmarks.get("GH") if "GH" in measured else gh_estimate
     if "GH" not in measured and gh is not None:
         added["GH"] = gh
@@ -79,7 +86,7 @@ def estimated_landmarks(thorax: MarkerTrajectories, landmarks: Mapping[str, np.n
         ts, ai = scapula_landmarks(landmarks["AC"], landmarks["AA"], gh,
                                    SubjectGeometry.from_model(skeleton.model))
         added.update({c: v for c, v in (("TS", ts), ("AI", ai)) if c not in measured})
-    return added, gh_estimate, estimate
+    return added, gh_estimate, estimate, used
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,7 +98,9 @@ class PreparedMarkers:
     when not estimated] and the estimator's result (``estimated_landmarks``),
     ``definitions`` (marker -> landmark weights, for every marker of ``thorax``),
     ``landmarks``: the trajectories (n, 3) [m, thorax frame] of every landmark the markers
-    determine or the estimation added, and ``estimated``: the codes the estimation added."""
+    determine or the estimation added, ``estimated``: the codes the estimation added, and
+    ``humerus_distances``: the GH-EM, GH-EL distances [m] the tracked-scapula GH estimate used
+    (None when it did not run)."""
 
     thorax: MarkerTrajectories
     lab: MarkerTrajectories
@@ -102,6 +111,7 @@ class PreparedMarkers:
     definitions: dict[str, dict[str, float]]
     landmarks: dict[str, np.ndarray]
     estimated: tuple[str, ...]
+    humerus_distances: tuple[float, float] | None = None
 
 
 def check_cutoff(cutoff: float | None | str) -> None:
@@ -115,13 +125,14 @@ def check_cutoff(cutoff: float | None | str) -> None:
 
 def prepare_markers(markers: MarkerTrajectories, skeleton: Skeleton, *,
                     mapping: MarkerMapping | None = None, cutoff: float | None | str = "auto",
-                    max_gap_frames: int = 10, gh_estimator: str | None = "trial-model"
-                    ) -> PreparedMarkers:
+                    max_gap_frames: int = 10, gh_estimator: str | None = "trial-model",
+                    humerus_distances: tuple[float, float] | None = None) -> PreparedMarkers:
     """Keep the markers the model can match (landmark codes and ``mapping`` combinations; other
     labels are ignored), fill gaps of up to ``max_gap_frames`` (longer ones are an error naming
     marker and frames), low-pass (``cutoff`` [Hz], "auto" = residual analysis per coordinate,
     None = no filter), carry into the thorax frame and estimate whichever of GH, TS, AI is
-    missing where the markers allow, GH by ``gh_estimator`` (``estimated_landmarks``; SPEC §4).
+    missing where the markers allow, GH by ``gh_estimator`` (``estimated_landmarks``, with the
+    subject's ``humerus_distances`` [m] when given; SPEC §4).
     The cutoff is checked by ``check_cutoff``."""
     check_cutoff(cutoff)
     definitions = marker_definitions(markers.names, mapping)
@@ -138,9 +149,9 @@ def prepare_markers(markers: MarkerTrajectories, skeleton: Skeleton, *,
     pose = thorax_pose(markers, skeleton, definitions)
     thorax = replace(markers, positions=pose.to_thorax(markers.positions))
     landmarks = resolved_landmarks(thorax, definitions)
-    added, gh_estimate, estimate = estimated_landmarks(
+    added, gh_estimate, estimate, used = estimated_landmarks(
         thorax, landmarks, {c for d in definitions.values() for c in d}, pose, skeleton,
-        gh_estimator)
+        gh_estimator, humerus_distances)
     if added:
         thorax = replace(thorax, names=thorax.names + tuple(added), positions=np.concatenate(
             [thorax.positions, np.stack(list(added.values()), axis=1)], axis=1))
@@ -148,7 +159,7 @@ def prepare_markers(markers: MarkerTrajectories, skeleton: Skeleton, *,
         landmarks = {**landmarks, **added}
     lab = replace(thorax, positions=pose.to_lab(thorax.positions))
     return PreparedMarkers(thorax, lab, pose, cutoffs, gh_estimate, estimate, definitions,
-                           landmarks, tuple(added))
+                           landmarks, tuple(added), used)
 
 
 @dataclass(frozen=True, eq=False)

@@ -22,11 +22,11 @@ from scipy.optimize import least_squares
 from shoulder_mj.errors import InputFileError, SolverError
 from shoulder_mj.io.markers import (MarkerMapping, MarkerTrajectories, marker_definitions,
                                     resolved_landmarks)
-from shoulder_mj.kinematics.reconstruction import prepare_markers, reconstruct
+from shoulder_mj.kinematics.reconstruction import PreparedMarkers, prepare_markers, reconstruct
 from shoulder_mj.kinematics.scaling import Scaling, marker_scale_factors, scale_with_factors
 from shoulder_mj.model.definition import Ellipsoid, ShoulderModel
 from shoulder_mj.model.skeleton import Skeleton
-from shoulder_mj.model.subject import Subject, generic_subject
+from shoulder_mj.model.subject import HumerusDistances, Subject, generic_subject
 
 FIT_FRAMES = 12
 """Frames (evenly spread over the trial) the outer fit solves Eq 4.6 on."""
@@ -69,6 +69,15 @@ class SubjectFit:
                 f"{name} {1e3 * self.before[name]:.1f} -> {1e3 * self.after[name]:.1f}"
                 for name in self.after),
         ]
+
+
+def with_measured_humerus(subject: Subject, prepared: PreparedMarkers, trial: str) -> Subject:
+    """``subject`` carrying the GH-EM, GH-EL distances the tracked-scapula GH estimate of
+    ``prepared`` took on ``trial`` (its ``[gh_estimate]`` table; unchanged when that estimate
+    did not run), so that every later trial of the subject uses them (issue 28)."""
+    if prepared.humerus_distances is None:
+        return subject
+    return replace(subject, gh_estimate=HumerusDistances(*prepared.humerus_distances, trial))
 
 
 def fit_subject(model: ShoulderModel, markers: MarkerTrajectories,

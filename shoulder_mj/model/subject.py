@@ -17,6 +17,10 @@ A subject file is flat TOML; every key is optional (omitted keys take the generi
     [ribcage]                      # optional ribcage ellipsoid of the scaled model [m], thorax
     center = [0.0, -0.03, -0.17]   # frame (TS and AI keep their dilations through the rest
     semi_axes = [0.14, 0.09, 0.15] # posture, SPEC §3)
+    [gh_estimate]                  # optional: the subject's GH-EM and GH-EL distances [m] for
+    gh_em_m = 0.2496               # GH estimated from a tracked scapula (SPEC §4), measured on
+    gh_el_m = 0.2404               # `trial`; all three keys needed
+    trial = "ABD02.trc"
 
 `shoulder-mj ik --scale auto` writes such a file (``write_subject``) for the subject it fits to a
 trial: every command then rebuilds that model with ``--subject``.
@@ -44,11 +48,39 @@ SHOULDER_WIDTH_RANGE_M = (0.2, 0.6)
 SEGMENT_FACTOR_RANGE = (0.3, 3.0)
 """Plausible scale factor of one body against the generic model's (exclusive)."""
 BODIES: tuple[str, ...] = ("thorax", *PARENT)
+HUMERUS_DISTANCE_RANGE_M = (0.0, 1.0)
+"""GH-EM and GH-EL distances [m] of ``HumerusDistances`` (exclusive)."""
 GLENOID_ANGLE_LIMIT_DEG = 90.0  # |alpha| below it: the fossa still faces laterally
 SUBJECT_KEYS: tuple[str, ...] = (
     "gender", "height_m", "weight_kg", "shoulder_width_m", "glenoid_inclination_deg",
     "glenoid_version_deg", "pcsa_cm2", "static_trial", "segment_factors", "ribcage",
+    "gh_estimate",
 )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class HumerusDistances:
+    """GH's distances [m] from EM and EL, the humerus circle of the tracked-scapula GH estimate
+    (``kinematics.gh_estimation.estimate_gh_tracked_scapula``), and the marker trial they were
+    measured on."""
+
+    gh_em_m: float
+    gh_el_m: float
+    trial: str
+
+    def __post_init__(self) -> None:
+        for name in ("gh_em_m", "gh_el_m"):
+            _check_range(f"gh_estimate.{name}", getattr(self, name), *HUMERUS_DISTANCE_RANGE_M,
+                         "m", low_inclusive=False, high_inclusive=False)
+            object.__setattr__(self, name, float(getattr(self, name)))
+        if not isinstance(self.trial, str) or not self.trial:
+            raise InvalidParameterError(f"subject field 'gh_estimate.trial' must name the "
+                                        f"marker trial, got {self.trial!r}")
+
+    @property
+    def distances(self) -> tuple[float, float]:
+        """(GH-EM, GH-EL) [m]."""
+        return self.gh_em_m, self.gh_el_m
 
 
 @dataclass(frozen=True)
@@ -58,7 +90,9 @@ class Subject:
     replaces the r_m scaling of that group; `static_trial` is a marker file (TRC or C3D);
     `segment_factors` body -> 3 factors along the thorax axes (given: they replace Eq 2.13;
     bodies left out take their parent's); `ribcage` the scaled model's ribcage ellipsoid
-    (None: the generic one carried by the thorax scaling)."""
+    (None: the generic one carried by the thorax scaling); `gh_estimate` the humerus
+    distances a tracked-scapula GH estimate takes instead of the trial's own (None: the
+    trial's)."""
 
     gender: str
     height_m: float
@@ -70,6 +104,7 @@ class Subject:
     static_trial: Path | None = None
     segment_factors: Mapping[str, tuple[float, float, float]] = field(default_factory=dict)
     ribcage: Ellipsoid | None = None
+    gh_estimate: HumerusDistances | None = None
     source: str = ""
 
     def __post_init__(self) -> None:
@@ -152,7 +187,8 @@ def subject_from_table(table: dict, path: str | Path, model: ShoulderModel | Non
         return Subject(**values, **angles, pcsa_cm2=table.get("pcsa_cm2", {}),
                        static_trial=_static_trial(path, table.get("static_trial")),
                        segment_factors=table.get("segment_factors", {}),
-                       ribcage=_ribcage(table.get("ribcage")), source=str(path))
+                       ribcage=_ribcage(table.get("ribcage")),
+                       gh_estimate=_gh_estimate(table.get("gh_estimate")), source=str(path))
     except InvalidParameterError as exc:
         raise InputFileError(f"{path}: {exc}") from None
 
@@ -180,6 +216,10 @@ def write_subject(path: str | Path, subject: Subject, comment: str = "") -> Path
         lines += ["", "[ribcage]",
                   *(f"{key} = [{', '.join(repr(float(v)) for v in getattr(subject.ribcage, key))}]"
                     for key in ("center", "semi_axes"))]
+    if subject.gh_estimate is not None:
+        g = subject.gh_estimate
+        lines += ["", "[gh_estimate]", f"gh_em_m = {g.gh_em_m!r}", f"gh_el_m = {g.gh_el_m!r}",
+                  f"trial = {_toml_string(g.trial)}"]
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
 
@@ -232,6 +272,29 @@ def _ribcage(table) -> Ellipsoid | None:
                                         f"[m], got {vector!r}")
         values[key] = [float(v) for v in vector]
     return Ellipsoid(np.array(values["center"]), np.array(values["semi_axes"]))
+
+
+def _gh_estimate(table) -> HumerusDistances | None:
+    """The `[gh_estimate]` table of a subject file (None when absent): all three keys."""
+    if table is None:
+        return None
+    keys = ("gh_em_m", "gh_el_m", "trial")
+    if not isinstance(table, Mapping):
+        raise InvalidParameterError(f"subject field 'gh_estimate' must be a table of "
+                                    f"{', '.join(keys)}, got {table!r}")
+    for key in (*keys, *table):
+        if key not in keys:
+            raise InvalidParameterError(f"subject field 'gh_estimate.{key}': unknown key; "
+                                        f"known: {', '.join(keys)}")
+        if key not in table:
+            raise InvalidParameterError(f"subject field 'gh_estimate.{key}' is missing "
+                                        f"(needed: {', '.join(keys)})")
+    return HumerusDistances(table["gh_em_m"], table["gh_el_m"], table["trial"])
+
+
+def _toml_string(text: str) -> str:
+    """``text`` as a TOML basic string."""
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
 def _check_ribcage(ribcage: Ellipsoid) -> None:
