@@ -74,16 +74,20 @@ class StagedRun:
         self.command = command
         self.ancestors = [_existing_ancestor(o) for o in outputs]
         self.staging: list[Path] = []
-        for k, ancestor in enumerate(self.ancestors):
-            folder = ancestor / f"{STAGING_PREFIX}{os.getpid()}-{k}"
-            try:
-                shutil.rmtree(folder, ignore_errors=True)
-                folder.mkdir()
-            except OSError as exc:
-                self.discard()
-                raise InvalidParameterError(f"{outputs[k].option} {outputs[k].path}: cannot "
-                                            f"write in {ancestor}: {exc.strerror}") from None
-            self.staging.append(folder)
+        try:
+            for k, ancestor in enumerate(self.ancestors):
+                folder = ancestor / f"{STAGING_PREFIX}{os.getpid()}-{k}"
+                try:
+                    shutil.rmtree(folder, ignore_errors=True)
+                    folder.mkdir()
+                except OSError as exc:
+                    raise InvalidParameterError(f"{outputs[k].option} {outputs[k].path}: "
+                                                f"cannot write in {ancestor}: {exc.strerror}"
+                                                ) from None
+                self.staging.append(folder)
+        except BaseException:  # a bad path, or Ctrl-C before the caller holds the run
+            self.discard()
+            raise
 
     def staged(self, k: int) -> Path:
         """Where output k is written during the run."""
@@ -128,9 +132,11 @@ class StagedRun:
         os.replace(temporary, folder / RUN_MANIFEST)
 
     def discard(self) -> None:
-        """Remove the staging folders (the targets are untouched)."""
-        for folder in self.staging:
-            shutil.rmtree(folder, ignore_errors=True)
+        """Remove the staging folders (the targets are untouched); a Ctrl-C meanwhile (a
+        second one, say, after the one that stopped the run) is raised after them."""
+        with _deferred_interrupt():
+            for folder in self.staging:
+                shutil.rmtree(folder, ignore_errors=True)
 
 
 class PathRewriter(io.TextIOBase):
