@@ -224,6 +224,10 @@ def contact_sums(surface: tuple, rotation: np.ndarray, center: np.ndarray, veloc
     r20, r21, r22 = rotation[2, 0], rotation[2, 1], rotation[2, 2]
     v0, v1, v2 = velocity[0], velocity[1], velocity[2]
     any_u, any_contact = False, False
+    # bounds of the cheap test below, with a margin far beyond rounding: |p|² below this
+    # means |p| < r_g; ρ² |p|² above beyond · |p|² means ρ > 1 (window_scalar)
+    inside_square, beyond = glenoid_radius**2 * (1.0 - 1e-9), 1.0 + 1e-9
+    scale0, scale1 = scale[0], scale[1]
     peak = -np.inf
     out[25] = count.sum()
     for k in range(count.size):
@@ -237,7 +241,19 @@ def contact_sums(surface: tuple, rotation: np.ndarray, center: np.ndarray, veloc
             a1 = head_radius * (r10 * n0 + r11 * n1 + r12 * n2)
             a2 = head_radius * (r20 * n0 + r21 * n1 + r22 * n2)
             p0, p1, p2 = a0 + c0, a1 + c1, a2 + c2  # from the glenoid-sphere centre
-            radius = math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
+            square = p0 * p0 + p1 * p1 + p2 * p2
+            inside = square < inside_square  # certainly u = 0
+            if inside or (scale0 * p0) ** 2 + (scale1 * p1) ** 2 > beyond * square:
+                # certainly no force (u = 0, or ρ > 1: window and its gradient 0): the
+                # exact path's bookkeeping without its arithmetic
+                if not (inside or any_u) and math.sqrt(square) > glenoid_radius:
+                    any_u = True
+                if peak < 0.0:
+                    radius = math.sqrt(square)
+                    peak = 0.0
+                    out[14], out[15], out[16] = p0 / radius, p1 / radius, p2 / radius
+                continue
+            radius = math.sqrt(square)
             u = max(radius - glenoid_radius, 0.0)
             e0, e1, e2 = p0 / radius, p1 / radius, p2 / radius
             if u == 0.0:  # no penetration: nothing to add, but pressure 0 may be the peak

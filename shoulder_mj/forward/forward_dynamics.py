@@ -26,6 +26,7 @@ paths there), i.e. the ball joint's force, or with the slides the contact force 
 
 from __future__ import annotations
 
+import gc
 import math
 from collections.abc import Callable, Sequence
 from contextlib import nullcontext
@@ -38,6 +39,7 @@ import numpy as np
 from numba import njit
 from scipy.interpolate import CubicSpline
 
+from shoulder_mj.forward import mujoco_c
 from shoulder_mj.forward.capsule import CapsuleResult
 from shoulder_mj.forward.contact import ContactResult, HumeralHeadContact
 from shoulder_mj.forward.contact_kernel import capsule_sums, contact_sums
@@ -163,6 +165,74 @@ def contact_wrench(xmat: np.ndarray, xaxis: np.ndarray, qpos: np.ndarray, qvel: 
     return wrench, values, status, strings, True
 
 
+@njit(cache=True, error_model="numpy")
+def apply_contact(model: int, data: int, arrays: tuple, index: tuple, glenoid_axes: np.ndarray,
+                  surface: tuple, constants: tuple, capsule: tuple, latest: tuple) -> bool:
+    """`contact_wrench` from MjData's `arrays` (xmat, xaxis, qpos, qvel, xpos, qfrc_passive)
+    added to qfrc_passive with MuJoCo's mj_applyFT at the head centre (humerus +, scapula -;
+    `model`, `data`: the C pointers, `mujoco_c`); the kernel's values, status and capsule
+    values into `latest` (arrays of 35, 1, 7). False, and nothing applied, where the GH
+    translation or velocity is not finite."""
+    xmat, xaxis, qpos, qvel, xpos, passive = arrays
+    wrench, values, status, strings, finite = contact_wrench(
+        xmat, xaxis, qpos, qvel, index, glenoid_axes, surface, constants, capsule)
+    if not finite:
+        return False
+    humerus, scapula = index[0][1], index[0][0]
+    center, opposite = xpos[humerus].copy(), -wrench
+    mujoco_c.mj_applyFT(model, data, wrench.ctypes.data, wrench[3:].ctypes.data,
+                        center.ctypes.data, humerus, passive.ctypes.data)
+    mujoco_c.mj_applyFT(model, data, opposite.ctypes.data, opposite[3:].ctypes.data,
+                        center.ctypes.data, scapula, passive.ctypes.data)
+    latest[0][:] = values
+    latest[1][0] = status
+    latest[2][:] = strings
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def accelerate(model: int, data: int) -> None:
+    """MuJoCo's actuation, acceleration and constraint stages (C pointers, `mujoco_c`)."""
+    mujoco_c.mj_fwdActuation(model, data)
+    mujoco_c.mj_fwdAcceleration(model, data)
+    mujoco_c.mj_fwdConstraint(model, data)
+
+
+@njit(cache=True, error_model="numpy")
+def step_start(model: int, data: int, applied: np.ndarray, prescribed_dof: np.ndarray,
+               contact: tuple | None) -> bool:
+    """`ForwardSimulation._forward` without RK4: zero torque on the prescribed joints,
+    mj_step1, the contact (`apply_contact`, contact = its arguments after the pointers, or None
+    without a contact model) and the accelerations. False where the contact found a
+    non-finite state."""
+    for dof in prescribed_dof:
+        applied[dof] = 0.0
+    mujoco_c.mj_step1(model, data)
+    if contact is not None:
+        if not apply_contact(model, data, *contact):
+            return False
+    accelerate(model, data)
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def prescribed_torque(model: int, data: int, recompute: bool, inverse_rows: np.ndarray,
+                      unit_rows: np.ndarray, dofs: np.ndarray, qpos: np.ndarray,
+                      qvel: np.ndarray, qpos_index: np.ndarray, qacc: np.ndarray,
+                      applied: np.ndarray, pieces: np.ndarray, breaks: np.ndarray, t: float,
+                      rate: float, timestep: float) -> None:
+    """The prescribed joints' computed torque into `applied` (qfrc_applied): the
+    accelerations recomputed first if `recompute` (new tensions), the rows `dofs` of M⁻¹ by
+    mj_solveM, then `computed_torque`."""
+    if recompute:
+        accelerate(model, data)
+    mujoco_c.mj_solveM(model, data, inverse_rows.ctypes.data, unit_rows.ctypes.data, dofs.size)
+    torque = computed_torque(inverse_rows, dofs, qpos, qvel, qpos_index, qacc, pieces, breaks,
+                             t, rate, timestep)
+    for i in range(dofs.size):
+        applied[dofs[i]] = torque[i]
+
+
 def _joint_id(mj_model: mujoco.MjModel, name: str, what: str) -> int:
     joint = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, name)
     if joint < 0:
@@ -204,15 +274,17 @@ class ContactForce:
         self._index = (np.array([self.scapula, self.humerus]), self.hinges.astype(np.intp),
                        self.hinge_dof.astype(np.intp), self.slide_qpos.astype(np.intp),
                        self.slide_dof.astype(np.intp))
-        self._latest: tuple | None = None  # the kernel's values of the latest evaluation
+        self._latest = (np.zeros(35), np.zeros(1, dtype=np.intp), np.zeros(7))
+        self._evaluated = False  # `_latest` holds an evaluation
+        self._bound: tuple = (None, None)  # (data, the compiled call's arguments for it)
 
     @property
     def last(self) -> ContactResult | None:
         """The latest evaluation (None before the first)."""
-        if self._latest is None:
+        if not self._evaluated:
             return None
-        values, status, capsule = self._latest
-        return self.contact.result(values, status, CapsuleResult(
+        values, status, capsule = (latest.copy() for latest in self._latest)
+        return self.contact.result(values, int(status[0]), CapsuleResult(
             capsule[:3], float(capsule[3]), float(capsule[4]), int(capsule[5]),
             float(capsule[6])))
 
@@ -222,23 +294,30 @@ class ContactForce:
         return glenoid_frame_state(data.xmat, data.xaxis, data.qpos, data.qvel, self._index,
                                    self.glenoid_axes)[1:]
 
+    def arguments(self, data: mujoco.MjData) -> tuple:
+        """`apply_contact`'s arguments after the C pointers, for `data` (its arrays' views,
+        made once per data)."""
+        if self._bound[0] is not data:
+            c = self.contact
+            arrays = (data.xmat, data.xaxis, data.qpos, data.qvel, data.xpos, data.qfrc_passive)
+            self._bound = data, (arrays, self._index, self.glenoid_axes, c.kernel_surface,
+                                 c.kernel_constants, c.kernel_capsule, self._latest)
+        return self._bound[1]
+
     def apply(self, data: mujoco.MjData) -> None:
         """Evaluate the contact (`contact_wrench`) and add its wrench to data.qfrc_passive
         (humerus +, scapula -); `last` has the evaluation."""
-        c = self.contact
-        wrench, values, status, capsule, finite = contact_wrench(
-            data.xmat, data.xaxis, data.qpos, data.qvel, self._index, self.glenoid_axes,
-            c.kernel_surface, c.kernel_constants, c.kernel_capsule)
+        finite = apply_contact(*mujoco_c.addresses(self.mj_model, data), *self.arguments(data))
+        self.check(finite, data)
+
+    def check(self, finite: bool, data: mujoco.MjData) -> None:
+        """Raise the SolverError of an evaluation that found a non-finite state, or record
+        that `last` holds the evaluation."""
         if not finite:
             raise SolverError(f"contact at t = {data.time:.6g} s: non-finite GH translation "
                               f"{data.qpos[self.slide_qpos]} m or velocity "
                               f"{data.qvel[self.slide_dof]} m/s")
-        force, moment, center = wrench[:3], wrench[3:], data.xpos[self.humerus]
-        mujoco.mj_applyFT(self.mj_model, data, force, moment, center, self.humerus,
-                          data.qfrc_passive)
-        mujoco.mj_applyFT(self.mj_model, data, -force, -moment, center, self.scapula,
-                          data.qfrc_passive)
-        self._latest = values, status, capsule
+        self._evaluated = True
 
     def _passive(self, mj_model: mujoco.MjModel, data: mujoco.MjData) -> None:
         if mj_model is self.mj_model:
@@ -480,6 +559,13 @@ class ForwardSimulation:
                                         "of the shoulder model")
         self._unit_rows = np.eye(mj_model.nv)[self.prescribed_dof]
         self._inverse_rows = np.empty_like(self._unit_rows)
+        self._pointers = mujoco_c.addresses(mj_model, self.data)
+        d = self.data  # views of MjData's arrays, made once: the step's compiled calls
+        self._contact_arguments = None if self.contact_force is None \
+            else self.contact_force.arguments(d)
+        self._ctrl, self._applied = d.ctrl, d.qfrc_applied
+        self._torque_arguments = (self._inverse_rows, self._unit_rows, self.prescribed_dof,
+                                  d.qpos, d.qvel, self.prescribed_qpos, d.qacc, d.qfrc_applied)
 
     def reset(self, translation: Sequence[float] = (0.0, 0.0, 0.0),
               translation_velocity: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
@@ -519,6 +605,8 @@ class ForwardSimulation:
                 f"[{self.motion.time[0]:.6g}, {self.motion.time[-1]:.6g}] s")
         rows: list[tuple] = []
         report = max(1, steps // 50)
+        collecting = gc.isenabled()
+        gc.disable()  # the loop makes no reference cycles: no collector passes over the rows
         try:
             # RK4 evaluates the contact at every stage, inside mj_forward: as a passive callback
             with self.contact_force if self._rk4 and self.contact_force else nullcontext():
@@ -534,6 +622,9 @@ class ForwardSimulation:
         except SolverError as exc:
             exc.partial = self._result(rows) if rows else None
             raise
+        finally:
+            if collecting:
+                gc.enable()
         return self._result(rows)
 
     def _forward(self) -> None:
@@ -541,21 +632,17 @@ class ForwardSimulation:
         prescribed joints; Euler and implicitfast stop before integrating (`mj_step1`, whose
         last force stage is the passive one) and add the contact wrench to qfrc_passive there,
         once per step, as the passive callback would."""
-        m, d = self.mj_model, self.data
-        d.qfrc_applied[self.prescribed_dof] = 0.0
         if self._rk4:
-            mujoco.mj_forward(m, d)
+            self.data.qfrc_applied[self.prescribed_dof] = 0.0
+            mujoco.mj_forward(self.mj_model, self.data)
             return
-        mujoco.mj_step1(m, d)
+        finite = step_start(*self._pointers, self._applied, self.prescribed_dof,
+                            self._contact_arguments)
         if self.contact_force is not None:
-            self.contact_force.apply(d)
-        self._accelerate()
+            self.contact_force.check(finite, self.data)
 
     def _accelerate(self) -> None:
-        m, d = self.mj_model, self.data
-        mujoco.mj_fwdActuation(m, d)
-        mujoco.mj_fwdAcceleration(m, d)
-        mujoco.mj_fwdConstraint(m, d)
+        accelerate(*self._pointers)
 
     def _step(self) -> None:
         if self._rk4:
@@ -568,22 +655,20 @@ class ForwardSimulation:
         acceleration is recomputed in between). mj_step2 recomputes the step's acceleration
         from these forces; `_record` does it for the record."""
         m, d = self.mj_model, self.data
+        time = d.time
         if self.controller is not None:
-            tensions = np.asarray(self.controller.tensions(d.time, m, d), dtype=float)
+            tensions = np.asarray(self.controller.tensions(time, m, d), dtype=float)
             if tensions.shape != (m.nu,) or not math.isfinite(tensions.sum()):
                 raise InvalidParameterError(
-                    f"controller at t = {d.time:.6g} s: need {m.nu} finite tensions [N] (one "
+                    f"controller at t = {time:.6g} s: need {m.nu} finite tensions [N] (one "
                     f"per actuator), got shape {tensions.shape}")
-            d.ctrl[:] = tensions
-            if self.motion is not None:
-                self._accelerate()
+            self._ctrl[:] = tensions
         if self.motion is None:
             return
         motion = self.motion
-        mujoco.mj_solveM(m, d, self._inverse_rows, self._unit_rows)
-        d.qfrc_applied[self.prescribed_dof] = computed_torque(  # SPEC §6, Eq 3.12 form
-            self._inverse_rows, self.prescribed_dof, d.qpos, d.qvel, self.prescribed_qpos,
-            d.qacc, motion._pieces, motion.time, d.time, self.tracking_rate, m.opt.timestep)
+        prescribed_torque(*self._pointers, self.controller is not None,  # SPEC §6, Eq 3.12
+                          *self._torque_arguments, motion._pieces, motion.time, time,
+                          self.tracking_rate, m.opt.timestep)
 
     def _record(self) -> tuple:
         m, d = self.mj_model, self.data

@@ -24,7 +24,7 @@ The Z-Y-Z singularity. At the hanging arm (gh_elevation = 0) plane of elevation 
 rotation turn about one axis: their rows of W_g coincide and muscles cannot move the coordinates
 apart. The exporter's armature A (1e-6 kg m² per GH hinge) keeps M invertible there; it is
 driven by its own hinge torque A v (qfrc_applied, ≤ 1e-5 N m), not by the muscles, so the
-equality stays consistent, and `_solve` orthonormalises its rows so that ProxSuite does not
+equality stays consistent, and `_proxsuite` orthonormalises its rows so that ProxSuite does not
 crawl on the nearly equal ones. The tracking error is also reported as the humerus orientation
 error (`gh_orientation_error`), which the coordinates' undefined split near the singularity
 does not inflate.
@@ -56,6 +56,7 @@ from numba import njit
 from scipy.optimize import linprog
 from scipy.spatial.transform import Rotation
 
+from shoulder_mj.forward import mujoco_c
 from shoulder_mj.forward.contact import HumeralHeadContact
 from shoulder_mj.errors import InvalidParameterError, SolverError
 from shoulder_mj.forward.forward_dynamics import (GH_TRANSLATIONS, ForwardSimulation,
@@ -127,7 +128,7 @@ class MuscleTracking:
     tracking_rate λ [1/s] (Eq 3.12); prescribed_rate [1/s]: the girdle and forearm feedback
     (as `ForwardSimulation.tracking_rate`); stability_margin (module docstring; None: Eq 3.13
     without the cone); min_activation: f_min as a fraction of f_max; tolerance [N]: ProxSuite's
-    eps_abs on the orthonormalised equality rows (`_solve`) and the cone rows; control_period
+    eps_abs on the orthonormalised equality rows (`_proxsuite`) and the cone rows; control_period
     [s]: the QP is solved every control_period (a whole number of time steps; None: every step)
     and its tensions held in between (`choices.CONTROL_PERIOD`). Build the
     simulation with `simulation` and its initial state with `start`, so that the prescribed
@@ -202,6 +203,10 @@ class MuscleTracking:
         self._qp: proxsuite.proxqp.dense.QP | None = None
         self._bounds_state = np.full(len(self.actuators), FREE)  # the active set, warm
         self._stats = [0, 0, 0, 0, 0.0]
+        self._commands = np.zeros(mj_model.nu)  # the compiled solve's outputs
+        self._rows = (np.zeros((len(GH_ROTATIONS), len(self.actuators))),
+                      np.zeros(len(GH_ROTATIONS)))
+        self._bound: tuple = (None, None)  # (data, `tracked_commands`' arguments for it)
         self._hold = control_period - 0.5 * step  # hold while t < last update + this
         self._held: np.ndarray | None = None  # the actuator commands of the last update
         self._updated = -np.inf
@@ -255,12 +260,45 @@ class MuscleTracking:
     def _solved_commands(self, time: float, mj_model: mujoco.MjModel, data: mujoco.MjData
                          ) -> np.ndarray:
         """The tension QP solved at the current state: actuator commands, and the hinges' rotor
-        torques set in data.qfrc_applied."""
+        torques set in data.qfrc_applied. Without the cone in one compiled call
+        (`tracked_commands`: the problem, the rotors, the active-set solver), ProxSuite where
+        that does not converge or with qp_solver "proxsuite"."""
+        if self._cone is None:
+            active_set = self.qp_solver == "active-set"
+            iterations, last, converged, residual, restarts = tracked_commands(
+                *mujoco_c.addresses(mj_model, data), *self._arguments(data), time,
+                mj_model.opt.timestep, active_set)
+            stats = self._stats
+            stats[1] += iterations
+            stats[3] += restarts
+            if converged:
+                stats[0] += 1
+                stats[2] = max(stats[2], last)
+                stats[4] = max(stats[4], residual)
+                return self._commands
+            return self._proxsuite_commands(time, *self._rows, None, None)
         v, a_p, moment_arms, required = self._problem(time, data)
-        cone, cone_bound = (None, None) if self._cone is None else self._cone_rows(
-            data, self._arm_load(data, v, a_p), self.strings_on_arm(data))
+        cone, cone_bound = self._cone_rows(data, self._arm_load(data, v, a_p),
+                                           self.strings_on_arm(data))
         data.qfrc_applied[self._rotation_dof] = self._armature * v  # the hinges' own rotors
-        return self._solve(time, moment_arms, required, cone, cone_bound)
+        return self._proxsuite_commands(time, moment_arms, required, cone, cone_bound)
+
+    def _arguments(self, data: mujoco.MjData) -> tuple:
+        """`tracked_commands`' arguments after the C pointers, for `data` (views of its arrays,
+        made once per data)."""
+        if self._bound[0] is not data:
+            m, desired, prescribed = self.mj_model, self.desired, self.prescribed
+            self._bound = data, (
+                self._mass, (data.ten_J, m.ten_J_rownnz, m.ten_J_rowadr, m.ten_J_colind),
+                (data.qpos, data.qvel, data.qfrc_smooth, data.qfrc_actuator,
+                 data.qfrc_constraint, data.qfrc_applied),
+                (desired._pieces, desired.time, prescribed._pieces, prescribed.time,
+                 self.tracking_rate, self.prescribed_rate, self._tendons, self._rotation_qpos,
+                 self._rotation_dof, self._prescribed_qpos, self._prescribed_dof,
+                 self._armature),
+                (self._stress_weight, self.min_tension, self.max_tension, self.actuators,
+                 self._bounds_state), self._commands, self._rows)
+        return self._bound[1]
 
     def predicted_joint_load(self, time: float, data: mujoco.MjData, tensions: np.ndarray
                              ) -> np.ndarray:
@@ -318,26 +356,10 @@ class MuscleTracking:
         normals = self._cone.normals @ self.glenoid_in(d).T
         return normals @ strings.T, normals @ load
 
-    def _solve(self, time: float, moment_arms: np.ndarray, required: np.ndarray,
-               cone: np.ndarray | None, cone_bound: np.ndarray | None) -> np.ndarray:
-        """The actuator commands of the tension QP's solution: without the cone the exact
-        active-set solver (`tension_qp`, warm-started from the previous step's active set, once
-        more from no active set if that does not converge), ProxSuite where it still does not,
-        with the cone, or with qp_solver "proxsuite" (the reference)."""
-        if self.qp_solver == "active-set" and cone is None:
-            stats = self._stats
-            for _ in range(2):
-                commands, iterations, converged, residual = active_set_commands(
-                    self._stress_weight, moment_arms, required, self.min_tension,
-                    self.max_tension, self._bounds_state, self.actuators, self.mj_model.nu)
-                stats[1] += iterations
-                if converged:
-                    stats[0] += 1
-                    stats[2] = max(stats[2], iterations)
-                    stats[4] = max(stats[4], residual)
-                    return commands
-                stats[3] += 1
-                self._bounds_state[:] = FREE
+    def _proxsuite_commands(self, time: float, moment_arms: np.ndarray, required: np.ndarray,
+                            cone: np.ndarray | None, cone_bound: np.ndarray | None
+                            ) -> np.ndarray:
+        """The actuator commands of the tension QP solved by ProxSuite (`_proxsuite`)."""
         commands = np.zeros(self.mj_model.nu)
         commands[self.actuators] = self._proxsuite(time, moment_arms, required, cone,
                                                    cone_bound)
@@ -454,6 +476,51 @@ def tension_problem(mass: np.ndarray, tendon_jacobian: np.ndarray, rownnz: np.nd
         others = smooth[dof] - actuator[dof] + constraint[dof] - applied[dof]
         required[r] = total + coupling - others
     return v, a_p, moment_arms, required
+
+
+@njit(cache=True, error_model="numpy")
+def tracked_commands(model: int, data: int, mass: np.ndarray, jacobian: tuple, state: tuple,
+                     motion: tuple, qp: tuple, commands: np.ndarray, rows: tuple, time: float,
+                     timestep: float, active_set: bool) -> tuple[int, int, bool, float, int]:
+    """`MuscleTracking._solved_commands` without the cone, in one call (`model`, `data`: the C
+    pointers, `mujoco_c`): M by mj_fullM into `mass`, the problem (`tension_problem`; jacobian
+    = ten_J and its sparsity, state = qpos, qvel, qfrc_smooth, qfrc_actuator,
+    qfrc_constraint, qfrc_applied, motion = the splines, rates, indices and armature), into
+    `rows` (W_g, right-hand side); the hinges' rotor torques A v into qfrc_applied; with
+    `active_set`, `active_set_commands` (qp = weights, bounds, actuators, the active set),
+    warm and, where that does not converge, once more from no active set, into `commands`.
+    Returns (iterations, iterations of the last solve, converged, largest residual [N m],
+    restarts)."""
+    mujoco_c.mj_fullM(model, data, mass.ctypes.data)
+    ten_j, rownnz, rowadr, colind = jacobian
+    qpos, qvel, smooth, actuator, constraint, applied = state
+    desired_pieces, desired_breaks, prescribed_pieces, prescribed_breaks, rate, \
+        prescribed_rate, tendons, rotation_qpos, rotation, prescribed_qpos, prescribed, \
+        armature = motion
+    v, _, moment_arms, required = tension_problem(
+        mass, ten_j, rownnz, rowadr, colind, qpos, qvel, smooth, actuator, constraint, applied,
+        time, timestep, desired_pieces, desired_breaks, prescribed_pieces, prescribed_breaks,
+        rate, prescribed_rate, tendons, rotation_qpos, rotation, prescribed_qpos, prescribed,
+        armature)
+    for r in range(rotation.size):
+        applied[rotation[r]] = armature[r] * v[r]  # the hinges' own rotors
+    rows[0][:, :] = moment_arms
+    rows[1][:] = required
+    total, restarts = 0, 0
+    if not active_set:
+        return total, 0, False, 0.0, restarts
+    weight, lower, upper, actuators, bounds_state = qp
+    for _ in range(2):
+        solved, iterations, converged, residual = active_set_commands(
+            weight, moment_arms, required, lower, upper, bounds_state, actuators,
+            commands.size)
+        total += iterations
+        if converged:
+            commands[:] = solved
+            return total, iterations, True, residual, restarts
+        restarts += 1
+        bounds_state[:] = FREE
+    return total, 0, False, 0.0, restarts
 
 
 @njit(cache=True, error_model="numpy")
