@@ -39,6 +39,7 @@ mj_step1 = _function("mj_step1")
 mj_fwdActuation = _function("mj_fwdActuation")
 mj_fwdAcceleration = _function("mj_fwdAcceleration")
 mj_fwdConstraint = _function("mj_fwdConstraint")
+mj_rnePostConstraint = _function("mj_rnePostConstraint")
 mj_fullM = _function("mj_fullM", _POINTER)
 """(m, d, dst)"""
 mj_solveM = _function("mj_solveM", _POINTER, _POINTER, _INT)

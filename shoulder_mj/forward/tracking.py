@@ -198,14 +198,14 @@ class MuscleTracking:
         self.glenoid_axes = rest.xmat[self._scapula].reshape(3, 3).T @ model.glenoid.axes
         self._cone = None if stability_margin is None else _narrowed_cone(model,
                                                                            stability_margin)
-        self._jacobian = np.zeros((mj_model.ntendon, mj_model.nv))
         self._mass = np.zeros((mj_model.nv, mj_model.nv))
         self._qp: proxsuite.proxqp.dense.QP | None = None
         self._bounds_state = np.full(len(self.actuators), FREE)  # the active set, warm
         self._stats = [0, 0, 0, 0, 0.0]
         self._commands = np.zeros(mj_model.nu)  # the compiled solve's outputs
         self._rows = (np.zeros((len(GH_ROTATIONS), len(self.actuators))),
-                      np.zeros(len(GH_ROTATIONS)))
+                      np.zeros(len(GH_ROTATIONS)), np.zeros(len(GH_ROTATIONS)),
+                      np.zeros(len(PRESCRIBED)))  # W_g, right-hand side, v, a_p
         self._bound: tuple = (None, None)  # (data, `tracked_commands`' arguments for it)
         self._hold = control_period - 0.5 * step  # hold while t < last update + this
         self._held: np.ndarray | None = None  # the actuator commands of the last update
@@ -260,27 +260,24 @@ class MuscleTracking:
     def _solved_commands(self, time: float, mj_model: mujoco.MjModel, data: mujoco.MjData
                          ) -> np.ndarray:
         """The tension QP solved at the current state: actuator commands, and the hinges' rotor
-        torques set in data.qfrc_applied. Without the cone in one compiled call
-        (`tracked_commands`: the problem, the rotors, the active-set solver), ProxSuite where
-        that does not converge or with qp_solver "proxsuite"."""
-        if self._cone is None:
-            active_set = self.qp_solver == "active-set"
-            iterations, last, converged, residual, restarts = tracked_commands(
-                *mujoco_c.addresses(mj_model, data), *self._arguments(data), time,
-                mj_model.opt.timestep, active_set)
-            stats = self._stats
-            stats[1] += iterations
-            stats[3] += restarts
-            if converged:
-                stats[0] += 1
-                stats[2] = max(stats[2], last)
-                stats[4] = max(stats[4], residual)
-                return self._commands
-            return self._proxsuite_commands(time, *self._rows, None, None)
-        v, a_p, moment_arms, required = self._problem(time, data)
+        torques set in data.qfrc_applied: the problem, the rotors and, without the cone, the
+        active-set solver in one compiled call (`tracked_commands`); ProxSuite with the cone,
+        where the active set does not converge, or with qp_solver "proxsuite"."""
+        active_set = self.qp_solver == "active-set" and self._cone is None
+        iterations, last, converged, residual, restarts = tracked_commands(
+            *mujoco_c.addresses(mj_model, data), *self._arguments(data), time,
+            mj_model.opt.timestep, active_set)
+        stats = self._stats
+        stats[1] += iterations
+        stats[3] += restarts
+        if converged:
+            stats[0] += 1
+            stats[2] = max(stats[2], last)
+            stats[4] = max(stats[4], residual)
+            return self._commands
+        moment_arms, required, v, a_p = self._rows
         cone, cone_bound = self._cone_rows(data, self._arm_load(data, v, a_p),
                                            self.strings_on_arm(data))
-        data.qfrc_applied[self._rotation_dof] = self._armature * v  # the hinges' own rotors
         return self._proxsuite_commands(time, moment_arms, required, cone, cone_bound)
 
     def _arguments(self, data: mujoco.MjData) -> tuple:
@@ -330,31 +327,24 @@ class MuscleTracking:
         world frame, after MuJoCo's tendon stage at the current state (module docstring)."""
         if self._slides is None:
             return self._arm_forces(data).force[self.actuators]  # rows: actuators
-        mujoco.mju_sparse2dense(self._jacobian, data.ten_J, self.mj_model.ten_J_rownnz,
-                                self.mj_model.ten_J_rowadr, self.mj_model.ten_J_colind)
-        dofs = self.mj_model.jnt_dofadr[self._slides]
-        return -self._jacobian[np.ix_(self._tendons, dofs)] @ data.xaxis[self._slides]
+        m = self.mj_model
+        return slide_string_forces(data.ten_J, m.ten_J_rownnz, m.ten_J_rowadr, m.ten_J_colind,
+                                   self._tendons, m.jnt_dofadr[self._slides],
+                                   data.xaxis[self._slides])
 
     def _arm_load(self, d: mujoco.MjData, v: np.ndarray, a_p: np.ndarray) -> np.ndarray:
         """F_arm = m a_com - m g - F_external of the arm [N], world: mj_rnePostConstraint's
         cfrc_int of the humerus at q̈ = (v, a_p, 0) without actuator forces."""
-        m = self.mj_model
-        saved_acceleration, saved_force = d.qacc.copy(), d.actuator_force.copy()
-        d.qacc[:] = 0.0
-        d.qacc[self._rotation_dof] = v
-        d.qacc[self._prescribed_dof] = a_p
-        d.actuator_force[:] = 0.0
-        mujoco.mj_rnePostConstraint(m, d)
-        load = d.cfrc_int[self._humerus, 3:].copy()
-        d.qacc[:], d.actuator_force[:] = saved_acceleration, saved_force
-        return load
+        return arm_load(*mujoco_c.addresses(self.mj_model, d), d.qacc, d.actuator_force,
+                        d.cfrc_int, self._rotation_dof, v, self._prescribed_dof, a_p,
+                        self._humerus)
 
     def _cone_rows(self, d: mujoco.MjData, load: np.ndarray, strings: np.ndarray):
         """N Rᵀ (U f - F_arm) ≥ 0 as C f ≥ l (no rows without a cone)."""
         if self._cone is None:
             return None, None
-        normals = self._cone.normals @ self.glenoid_in(d).T
-        return normals @ strings.T, normals @ load
+        return cone_rows(self._cone.normals, d.xmat[self._scapula].reshape(3, 3),
+                         self.glenoid_axes, strings, load)
 
     def _proxsuite_commands(self, time: float, moment_arms: np.ndarray, required: np.ndarray,
                             cone: np.ndarray | None, cone_bound: np.ndarray | None
@@ -486,7 +476,7 @@ def tracked_commands(model: int, data: int, mass: np.ndarray, jacobian: tuple, s
     pointers, `mujoco_c`): M by mj_fullM into `mass`, the problem (`tension_problem`; jacobian
     = ten_J and its sparsity, state = qpos, qvel, qfrc_smooth, qfrc_actuator,
     qfrc_constraint, qfrc_applied, motion = the splines, rates, indices and armature), into
-    `rows` (W_g, right-hand side); the hinges' rotor torques A v into qfrc_applied; with
+    `rows` (W_g, right-hand side, v, a_p); the hinges' rotor torques A v into qfrc_applied; with
     `active_set`, `active_set_commands` (qp = weights, bounds, actuators, the active set),
     warm and, where that does not converge, once more from no active set, into `commands`.
     Returns (iterations, iterations of the last solve, converged, largest residual [N m],
@@ -497,7 +487,7 @@ def tracked_commands(model: int, data: int, mass: np.ndarray, jacobian: tuple, s
     desired_pieces, desired_breaks, prescribed_pieces, prescribed_breaks, rate, \
         prescribed_rate, tendons, rotation_qpos, rotation, prescribed_qpos, prescribed, \
         armature = motion
-    v, _, moment_arms, required = tension_problem(
+    v, a_p, moment_arms, required = tension_problem(
         mass, ten_j, rownnz, rowadr, colind, qpos, qvel, smooth, actuator, constraint, applied,
         time, timestep, desired_pieces, desired_breaks, prescribed_pieces, prescribed_breaks,
         rate, prescribed_rate, tendons, rotation_qpos, rotation, prescribed_qpos, prescribed,
@@ -506,6 +496,8 @@ def tracked_commands(model: int, data: int, mass: np.ndarray, jacobian: tuple, s
         applied[rotation[r]] = armature[r] * v[r]  # the hinges' own rotors
     rows[0][:, :] = moment_arms
     rows[1][:] = required
+    rows[2][:] = v
+    rows[3][:] = a_p
     total, restarts = 0, 0
     if not active_set:
         return total, 0, False, 0.0, restarts
@@ -521,6 +513,54 @@ def tracked_commands(model: int, data: int, mass: np.ndarray, jacobian: tuple, s
         restarts += 1
         bounds_state[:] = FREE
     return total, 0, False, 0.0, restarts
+
+
+@njit(cache=True, error_model="numpy")
+def slide_string_forces(tendon_jacobian: np.ndarray, rownnz: np.ndarray, rowadr: np.ndarray,
+                        colind: np.ndarray, tendons: np.ndarray, slide_dofs: np.ndarray,
+                        slide_axes: np.ndarray) -> np.ndarray:
+    """U (n, 3): the net force on the arm per newton of each of the `tendons`, -∂L/∂q_t along
+    the slides' world axes `slide_axes` (rows), from MuJoCo's sparse ten_J (module
+    docstring)."""
+    forces = np.zeros((tendons.size, 3))
+    for j in range(tendons.size):
+        start = rowadr[tendons[j]]
+        for entry in range(start, start + rownnz[tendons[j]]):
+            for s in range(slide_dofs.size):
+                if colind[entry] == slide_dofs[s]:
+                    for c in range(3):
+                        forces[j, c] += -tendon_jacobian[entry] * slide_axes[s, c]
+    return forces
+
+
+@njit(cache=True, error_model="numpy")
+def arm_load(model: int, data: int, qacc: np.ndarray, actuator_force: np.ndarray,
+             cfrc_int: np.ndarray, rotation: np.ndarray, v: np.ndarray, prescribed: np.ndarray,
+             a_p: np.ndarray, humerus: int) -> np.ndarray:
+    """F_arm [N], world: mj_rnePostConstraint's cfrc_int of the humerus at q̈ = (v, a_p, 0)
+    without actuator forces (`model`, `data`: the C pointers, `mujoco_c`; qacc,
+    actuator_force, cfrc_int: MjData's), both restored after."""
+    saved_acceleration, saved_force = qacc.copy(), actuator_force.copy()
+    qacc[:] = 0.0
+    for r in range(rotation.size):
+        qacc[rotation[r]] = v[r]
+    for p in range(prescribed.size):
+        qacc[prescribed[p]] = a_p[p]
+    actuator_force[:] = 0.0
+    mujoco_c.mj_rnePostConstraint(model, data)
+    load = cfrc_int[humerus, 3:].copy()
+    qacc[:], actuator_force[:] = saved_acceleration, saved_force
+    return load
+
+
+@njit(cache=True, error_model="numpy")
+def cone_rows(normals: np.ndarray, scapula: np.ndarray, glenoid_axes: np.ndarray,
+              strings: np.ndarray, load: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The cone rows C f ≥ l of N Rᵀ (U f - F_arm) ≥ 0: the cone's facet `normals` (glenoid
+    frame) turned to the world by the scapula's rotation and the glenoid axes, times the
+    strings' forces U (n, 3) and the arm load F_arm (world)."""
+    world = normals @ (scapula @ glenoid_axes).T
+    return world @ strings.T, world @ load
 
 
 @njit(cache=True, error_model="numpy")
