@@ -167,6 +167,35 @@ def test_penetration_sign_and_fossa_restriction(contact):
     assert searched < 0.2 * contact.surface.areas.size
 
 
+def test_skipped_elements_leave_the_sums_as_every_element_gives(generic_model):
+    """Issue 26: the element loop skips, by a squared-distance test, the searched elements
+    certainly without force (|p| < r_g, or beyond the socket window); the scenario's states
+    (the head off-centre by 2 mm, most of the penetrating cap beyond the socket) and a
+    penetration outside the socket only give what the sum over every head element gives: the
+    same elements, status and maxima exactly, the sums to round-off."""
+    contact = HumeralHeadContact(generic_model.glenoid, ContactParameters(damping=1e6,
+                                                                          elements=5000))
+    rng = np.random.default_rng(11)
+    states = [(-1.6e-3, 0.0, -0.3e-3), (0.3e-3, -2.1e-3, -0.1e-3), (1.9e-3, -0.3e-3, 0.0),
+              (0.1e-3, 0.1e-3, 0.4e-3), (-35e-3, 0.0, -10e-3)]
+    statuses = set()
+    for t in states:
+        rotation = Rotation.random(random_state=len(statuses)).as_matrix()
+        v, w = rng.normal(scale=3e-3, size=3), rng.normal(scale=0.5, size=3)
+        culled, status = contact.sums(t, rotation, v, w)
+        every, every_status = contact.sums(t, rotation, v, w, search=False)
+        assert status == every_status
+        statuses.add(status)
+        assert culled[25] < 0.3 * every[25]  # searched
+        if status < 2:  # (the whole sphere's lateral half then adds rim terms: not searched)
+            continue
+        for k in (13, 21, 24):  # peak pressure, deepest window·u, elements in contact
+            assert culled[k] == every[k]
+        scale = np.abs(every[:12]).max()
+        assert np.abs(culled[:12] - every[:12]).max() <= 1e-12 * scale
+    assert statuses == {1, 2}
+
+
 @pytest.mark.parametrize("field, value", [("aggregate_modulus", 0.0), ("layer_thickness", -1.0),
                                           ("damping", -1.0), ("elements", 10),
                                           ("elements", 2.5e4), ("strain_limit", 1.0),

@@ -79,10 +79,11 @@ def _scenario_xml(model, six_dof: bool) -> str:
     return mjcf_string(model, model.string_counts(None), gh_translations=six_dof)
 
 
-def run_case(stored, gh: str, margin: float | None, steps: int, **controller) -> tuple:
-    """Seat the head at the window's start and run `steps` 1 ms steps, recording each; the
-    controller keyword arguments go to MuscleTracking (qp_solver "proxsuite" for the
-    reference)."""
+def run_case(stored, gh: str, margin: float | None, steps: int, record_every: int = 1,
+             **controller) -> tuple:
+    """Seat the head at the window's start and run `steps` 1 ms steps, recording each (or every
+    `record_every`-th); the controller keyword arguments go to MuscleTracking (qp_solver
+    "proxsuite" for the reference)."""
     model = load_model()
     glenoid = Glenoid(**{k: np.asarray(stored[f"glenoid_{k}"]) for k in GLENOID_VECTORS},
                       **dict(zip(GLENOID_SCALARS, map(float, stored["glenoid_scalars"]))))
@@ -109,7 +110,7 @@ def run_case(stored, gh: str, margin: float | None, steps: int, **controller) ->
                               stability_margin=margin, **controller)
     simulation = tracking.simulation(contact)
     tracking.start(simulation)
-    result = simulation.run(steps * mj_model.opt.timestep, 1)
+    result = simulation.run(steps * mj_model.opt.timestep, record_every)
     return result, tracking.statistics
 
 
@@ -164,6 +165,29 @@ def test_the_active_set_solver_is_proxsuite_within_its_tolerance(stored, gh):
 
 if __name__ == "__main__" and "--write" in sys.argv:
     _write()
+
+
+@pytest.mark.parametrize("gh, qp_solver", [("6dof", "active-set"), ("6dof", "proxsuite"),
+                                           ("3dof", "active-set")])
+def test_compiled_steps_are_the_stepwise_ones_to_the_bit(stored, gh, qp_solver):
+    """Issue 26: between recorded samples the steps run in one compiled call
+    (`tracking.tracked_steps`; with ProxSuite it hands every step back for the solve): the
+    samples of a run recording every 10th step equal those of the run recording each, where
+    every step goes through ForwardSimulation's Python loop, bit for bit (with ProxSuite to
+    round-off: it is not always bit for bit reproducible,
+    test_held_tensions_change_once_per_control_period_and_runs_repeat)."""
+    each, statistics = run_case(stored, gh, None, 60, qp_solver=qp_solver)
+    tenth, tenth_statistics = run_case(stored, gh, None, 60, 10, qp_solver=qp_solver)
+    for field in FIELDS:
+        a, b = getattr(each, field)[::10], getattr(tenth, field)
+        if qp_solver == "active-set":
+            assert np.array_equal(a, b, equal_nan=True), field
+        else:
+            a, b = np.nan_to_num(a), np.nan_to_num(b)
+            assert np.abs(a - b).max() <= 1e-9 * max(1.0, np.abs(a).max()), field
+    assert statistics.solves == tenth_statistics.solves == 60 + 1 + 2 * (gh == "6dof")
+    if qp_solver == "active-set":
+        assert statistics == tenth_statistics
 
 
 def test_a_control_period_of_one_step_is_the_reference(stored):

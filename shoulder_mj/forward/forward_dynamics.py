@@ -610,8 +610,19 @@ class ForwardSimulation:
         try:
             # RK4 evaluates the contact at every stage, inside mj_forward: as a passive callback
             with self.contact_force if self._rk4 and self.contact_force else nullcontext():
-                for step in range(steps + 1):
-                    self._forward()
+                step = 0
+                while step <= steps:
+                    marks = [steps, step + record_every - step % record_every]
+                    if progress is not None:
+                        marks.append(step + report - step % report)
+                    started = False  # the step's forward done by `_advance`
+                    if step % record_every and (progress is None or step % report):
+                        done, started = self._advance(min(marks) - step)
+                        step += done
+                        if done and not started:
+                            continue
+                    if not started:
+                        self._forward()
                     self._drive()
                     if step % record_every == 0 or step == steps:
                         rows.append(self._record())
@@ -619,6 +630,7 @@ class ForwardSimulation:
                         self._step()
                     if progress is not None and (step % report == 0 or step == steps):
                         progress(step, steps)
+                    step += 1
         except SolverError as exc:
             exc.partial = self._result(rows) if rows else None
             raise
@@ -626,6 +638,26 @@ class ForwardSimulation:
             if collecting:
                 gc.enable()
         return self._result(rows)
+
+    def _advance(self, steps: int) -> tuple[int, bool]:
+        """Up to `steps` whole steps (forward, drive, step) by the controller's compiled
+        `advance` where it has one (not with RK4 or without prescribed motion): the steps
+        done and whether the next one has started (its forward done, its tensions held for
+        its drive). Otherwise none, and the next one not started."""
+        advance = getattr(self.controller, "advance", None)
+        if advance is None or self._rk4 or self.motion is None:
+            return 0, False
+        return advance(self, steps)
+
+    def start_arguments(self) -> tuple:
+        """`step_start`'s arguments after the C pointers."""
+        return self._applied, self.prescribed_dof, self._contact_arguments
+
+    def torque_arguments(self) -> tuple:
+        """ctrl, then `prescribed_torque`'s arguments after `recompute` but for the time and
+        step: for a compiled controller's steps (`tracking.tracked_steps`)."""
+        return (self._ctrl, *self._torque_arguments, self.motion._pieces, self.motion.time,
+                self.tracking_rate)
 
     def _forward(self) -> None:
         """Everything mj_forward computes at the current state, with zero torque on the

@@ -36,6 +36,7 @@ def _function(name: str, *arguments) -> types.ExternalFunction:
 
 
 mj_step1 = _function("mj_step1")
+mj_step2 = _function("mj_step2")
 mj_fwdActuation = _function("mj_fwdActuation")
 mj_fwdAcceleration = _function("mj_fwdAcceleration")
 mj_fwdConstraint = _function("mj_fwdConstraint")

@@ -60,7 +60,8 @@ from shoulder_mj.forward import mujoco_c
 from shoulder_mj.forward.contact import HumeralHeadContact
 from shoulder_mj.errors import InvalidParameterError, SolverError
 from shoulder_mj.forward.forward_dynamics import (GH_TRANSLATIONS, ForwardSimulation,
-                                                  PrescribedMotion, spline_feedback)
+                                                  PrescribedMotion, prescribed_torque,
+                                                  spline_feedback, step_start)
 from shoulder_mj.forward.tension_qp import FREE, solve_tension_qp
 from shoulder_mj.dynamics.joint_reaction import ArmStringForces, StabilityCone
 from shoulder_mj.kinematics.motion import Motion
@@ -201,19 +202,20 @@ class MuscleTracking:
         self._mass = np.zeros((mj_model.nv, mj_model.nv))
         self._qp: proxsuite.proxqp.dense.QP | None = None
         self._bounds_state = np.full(len(self.actuators), FREE)  # the active set, warm
-        self._stats = [0, 0, 0, 0, 0.0]
+        self._stats = np.zeros(5)  # QPStatistics' fields, kept by compiled code too
         self._commands = np.zeros(mj_model.nu)  # the compiled solve's outputs
         self._rows = (np.zeros((len(GH_ROTATIONS), len(self.actuators))),
                       np.zeros(len(GH_ROTATIONS)), np.zeros(len(GH_ROTATIONS)),
                       np.zeros(len(PRESCRIBED)))  # W_g, right-hand side, v, a_p
         self._bound: tuple = (None, None)  # (data, `tracked_commands`' arguments for it)
-        self._hold = control_period - 0.5 * step  # hold while t < last update + this
-        self._held: np.ndarray | None = None  # the actuator commands of the last update
-        self._updated = -np.inf
+        # (time of the last update, hold): the commands are held while t < the sum
+        self._clock = np.array([-np.inf, control_period - 0.5 * step])
 
     @property
     def statistics(self) -> QPStatistics:
-        return QPStatistics(*self._stats)
+        solves, iterations, largest, restarts, residual = self._stats
+        return QPStatistics(int(solves), int(iterations), int(largest), int(restarts),
+                            float(residual))
 
     def simulation(self, contact: HumeralHeadContact | None) -> ForwardSimulation:
         """A ForwardSimulation of this controller's model: the girdle and forearm prescribed
@@ -227,7 +229,7 @@ class MuscleTracking:
         a contact model, the head seated where the cartilage carries the predicted joint load
         (`seat_head`) at rest relative to the glenoid."""
         simulation.reset()
-        self._held = None  # the first step solves afresh, from no active set
+        self._clock[0] = -np.inf  # the first step solves afresh, from no active set
         self._bounds_state[:] = FREE
         m, d = self.mj_model, simulation.data
         t0 = float(self.desired.time[0])
@@ -253,9 +255,30 @@ class MuscleTracking:
         """Actuator commands: the QP's string tensions [N] on `muscles`, zero elsewhere; solved
         every `control_period` and held in between (zero-order hold, with the hinges' rotor
         torques)."""
-        if self._held is None or time >= self._updated + self._hold:
-            self._held, self._updated = self._solved_commands(time, mj_model, data), time
-        return self._held
+        if time >= self._clock[0] + self._clock[1]:
+            self._solved_commands(time, mj_model, data)
+            self._clock[0] = time
+        return self._commands
+
+    def advance(self, simulation: ForwardSimulation, steps: int) -> tuple[int, bool]:
+        """Up to `steps` whole steps of `simulation` (its `_forward`, `_drive` with these
+        tensions, `_step`) in one compiled call (`tracked_steps`); returns the steps done and
+        whether the next one has started: its tensions needed ProxSuite (the active set did
+        not converge, or qp_solver "proxsuite"), solved here and held for its drive (with
+        the cone nothing is done)."""
+        if self._cone is not None:
+            return 0, False
+        data, m = simulation.data, self.mj_model
+        done, status = tracked_steps(
+            *mujoco_c.addresses(m, data), steps, data.time, m.opt.timestep,
+            simulation.start_arguments(), self._arguments(data), self._clock,
+            self.qp_solver == "active-set", simulation.torque_arguments())
+        if status == NOT_FINITE:
+            simulation.contact_force.check(False, data)
+        if status == UNSOLVED:
+            self._fallback(data.time, data)
+            self._clock[0] = data.time
+        return done, status == UNSOLVED
 
     def _solved_commands(self, time: float, mj_model: mujoco.MjModel, data: mujoco.MjData
                          ) -> np.ndarray:
@@ -264,21 +287,19 @@ class MuscleTracking:
         active-set solver in one compiled call (`tracked_commands`); ProxSuite with the cone,
         where the active set does not converge, or with qp_solver "proxsuite"."""
         active_set = self.qp_solver == "active-set" and self._cone is None
-        iterations, last, converged, residual, restarts = tracked_commands(
-            *mujoco_c.addresses(mj_model, data), *self._arguments(data), time,
-            mj_model.opt.timestep, active_set)
-        stats = self._stats
-        stats[1] += iterations
-        stats[3] += restarts
-        if converged:
-            stats[0] += 1
-            stats[2] = max(stats[2], last)
-            stats[4] = max(stats[4], residual)
-            return self._commands
+        if not tracked_commands(*mujoco_c.addresses(mj_model, data), *self._arguments(data),
+                                time, mj_model.opt.timestep, active_set):
+            self._fallback(time, data)
+        return self._commands
+
+    def _fallback(self, time: float, data: mujoco.MjData) -> None:
+        """ProxSuite on the problem `tracked_commands` left in its buffers, with the cone rows
+        at the current state, into the commands."""
         moment_arms, required, v, a_p = self._rows
         cone, cone_bound = self._cone_rows(data, self._arm_load(data, v, a_p),
                                            self.strings_on_arm(data))
-        return self._proxsuite_commands(time, moment_arms, required, cone, cone_bound)
+        self._commands[:] = self._proxsuite_commands(time, moment_arms, required, cone,
+                                                     cone_bound)
 
     def _arguments(self, data: mujoco.MjData) -> tuple:
         """`tracked_commands`' arguments after the C pointers, for `data` (views of its arrays,
@@ -294,7 +315,7 @@ class MuscleTracking:
                  self._rotation_dof, self._prescribed_qpos, self._prescribed_dof,
                  self._armature),
                 (self._stress_weight, self.min_tension, self.max_tension, self.actuators,
-                 self._bounds_state), self._commands, self._rows)
+                 self._bounds_state, self._stats), self._commands, self._rows)
         return self._bound[1]
 
     def predicted_joint_load(self, time: float, data: mujoco.MjData, tensions: np.ndarray
@@ -471,16 +492,15 @@ def tension_problem(mass: np.ndarray, tendon_jacobian: np.ndarray, rownnz: np.nd
 @njit(cache=True, error_model="numpy")
 def tracked_commands(model: int, data: int, mass: np.ndarray, jacobian: tuple, state: tuple,
                      motion: tuple, qp: tuple, commands: np.ndarray, rows: tuple, time: float,
-                     timestep: float, active_set: bool) -> tuple[int, int, bool, float, int]:
-    """`MuscleTracking._solved_commands` without the cone, in one call (`model`, `data`: the C
+                     timestep: float, active_set: bool) -> bool:
+    """`MuscleTracking._solved_commands` but for ProxSuite, in one call (`model`, `data`: the C
     pointers, `mujoco_c`): M by mj_fullM into `mass`, the problem (`tension_problem`; jacobian
     = ten_J and its sparsity, state = qpos, qvel, qfrc_smooth, qfrc_actuator,
     qfrc_constraint, qfrc_applied, motion = the splines, rates, indices and armature), into
-    `rows` (W_g, right-hand side, v, a_p); the hinges' rotor torques A v into qfrc_applied; with
-    `active_set`, `active_set_commands` (qp = weights, bounds, actuators, the active set),
-    warm and, where that does not converge, once more from no active set, into `commands`.
-    Returns (iterations, iterations of the last solve, converged, largest residual [N m],
-    restarts)."""
+    `rows` (W_g, right-hand side, v, a_p); the hinges' rotor torques A v into qfrc_applied;
+    with `active_set`, `active_set_commands` (qp = weights, bounds, actuators, the active set,
+    the statistics as `MuscleTracking._stats`, updated), warm and, where that does not
+    converge, once more from no active set, into `commands`. Returns whether it converged."""
     mujoco_c.mj_fullM(model, data, mass.ctypes.data)
     ten_j, rownnz, rowadr, colind = jacobian
     qpos, qvel, smooth, actuator, constraint, applied = state
@@ -498,21 +518,58 @@ def tracked_commands(model: int, data: int, mass: np.ndarray, jacobian: tuple, s
     rows[1][:] = required
     rows[2][:] = v
     rows[3][:] = a_p
-    total, restarts = 0, 0
     if not active_set:
-        return total, 0, False, 0.0, restarts
-    weight, lower, upper, actuators, bounds_state = qp
+        return False
+    weight, lower, upper, actuators, bounds_state, stats = qp
     for _ in range(2):
         solved, iterations, converged, residual = active_set_commands(
             weight, moment_arms, required, lower, upper, bounds_state, actuators,
             commands.size)
-        total += iterations
+        stats[1] += iterations
         if converged:
             commands[:] = solved
-            return total, iterations, True, residual, restarts
-        restarts += 1
+            stats[0] += 1
+            stats[2] = max(stats[2], iterations)
+            stats[4] = max(stats[4], residual)
+            return True
+        stats[3] += 1
         bounds_state[:] = FREE
-    return total, 0, False, 0.0, restarts
+    return False
+
+
+DONE, UNSOLVED, NOT_FINITE = 0, 1, 2
+"""How `tracked_steps` ended."""
+
+
+@njit(cache=True, error_model="numpy")
+def tracked_steps(model: int, data: int, steps: int, time: float, timestep: float,
+                  start: tuple, tracking: tuple, clock: np.ndarray, active_set: bool,
+                  torque: tuple) -> tuple[int, int]:
+    """`steps` whole steps of a `ForwardSimulation` driven by a `MuscleTracking` without the
+    cone (`MuscleTracking.advance`; `model`, `data`: the C pointers, `mujoco_c`): per step
+    `forward_dynamics.step_start` (start: its arguments after the pointers), the tensions
+    every control period (`tracked_commands`, tracking: its arguments; clock: the last
+    update's time and the hold, updated) into ctrl, `forward_dynamics.prescribed_torque`
+    (torque: its arguments, ctrl first), mj_step2, the time advanced as MuJoCo does. Returns
+    (steps done, status): DONE, UNSOLVED (the next step has started and its tensions need
+    ProxSuite: the problem is in tracking's buffers) or NOT_FINITE (the contact found a
+    non-finite state at the next step)."""
+    commands = tracking[5]
+    ctrl, torque_arguments = torque[0], torque[1:-3]
+    pieces, breaks, rate = torque[-3], torque[-2], torque[-1]
+    for step in range(steps):
+        if not step_start(model, data, *start):
+            return step, NOT_FINITE
+        if time >= clock[0] + clock[1]:
+            if not tracked_commands(model, data, *tracking, time, timestep, active_set):
+                return step, UNSOLVED
+            clock[0] = time
+        ctrl[:] = commands
+        prescribed_torque(model, data, True, *torque_arguments, pieces, breaks, time, rate,
+                          timestep)
+        mujoco_c.mj_step2(model, data)
+        time += timestep
+    return steps, DONE
 
 
 @njit(cache=True, error_model="numpy")
