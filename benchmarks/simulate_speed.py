@@ -30,25 +30,23 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from shoulder_mj.forward import forward_dynamics as forward, tracking
-from shoulder_mj.dynamics import joint_reaction  # noqa: E402
 from shoulder_mj.errors import SolverError  # noqa: E402
 from shoulder_mj.model.definition import load_model  # noqa: E402
 from shoulder_mj.forward.simulate import REPORT_DEG, ScenarioOptions, at_elevations, simulate
 
 PARTS = (  # (class or module, function, label): nested, so the rows overlap
-    (forward.ForwardSimulation, "_forward", "step start: mj_step1, contact, accelerations"),
-    (forward.ContactForce, "apply", "  contact (glenoid state, evaluate, mj_applyFT)"),
-    (forward, "contact_wrench", "    contact_wrench (compiled: state, cap, elements, capsule)"),
-    (forward.ForwardSimulation, "_drive", "drive: controller + prescribed computed torque"),
-    (tracking.MuscleTracking, "tensions", "  MuscleTracking.tensions (held ones included)"),
-    (tracking.MuscleTracking, "_problem", "    Eq 3.12 accelerations, W_g, M11 v + L_r (compiled)"),
-    (tracking.MuscleTracking, "_arm_load", "    arm load F_arm (cone only)"),
-    (tracking.MuscleTracking, "strings_on_arm", "    strings on the arm U (cone only)"),
-    (joint_reaction.ArmStringForces, "__call__", "      ArmStringForces (3-DOF only)"),
-    (tracking.MuscleTracking, "_solve", "    tension QP: active set (compiled) or ProxSuite"),
+    (forward.ForwardSimulation, "_forward",
+     "step start: mj_step1, contact, accelerations (compiled)"),
+    (forward.ForwardSimulation, "_drive", "drive: tensions + prescribed joints' torque"),
+    (tracking.MuscleTracking, "tensions",
+     "  tensions: M, W_g, right-hand side, rotors, active set (compiled; held ones included)"),
+    (tracking.MuscleTracking, "_fallback", "    cone rows + ProxSuite (cone only)"),
+    (tracking.MuscleTracking, "_proxsuite", "      ProxSuite update and solve"),
     (forward.ForwardSimulation, "_step", "mj_step2 (integration)"),
     (forward.ForwardSimulation, "_record", "record (every 10th step)"),
 )
+CONTACT = "  contact_wrench (an extra call per step at the same state: cap, elements, capsule)"
+"""The contact runs inside the compiled step start; its row is timed by a second evaluation."""
 
 REFERENCE = "45beea3"
 """main before issue 26: ProxSuite every step, the step as issue 16 left it."""
@@ -195,8 +193,11 @@ def page_differences(old: dict, new: dict) -> dict[str, float]:
 @contextmanager
 def timers(totals: dict):
     """Wrap PARTS with CPU-time accumulators (`time.process_time`) for the duration of the
-    block."""
+    block, every step through ForwardSimulation's stepwise loop (MuscleTracking.advance off:
+    the compiled steps between records have no parts to wrap), and time a second contact
+    evaluation after each step start (CONTACT)."""
     originals = [(cls, name, getattr(cls, name)) for cls, name, _ in PARTS]
+    advance = tracking.MuscleTracking.advance
 
     def wrap(method, label):
         def timed(*args, **kwargs):
@@ -209,11 +210,25 @@ def timers(totals: dict):
 
     for (cls, name, method), (_, _, label) in zip(originals, PARTS):
         setattr(cls, name, wrap(method, label))
+    start = forward.ForwardSimulation._forward
+
+    def probed(simulation):
+        start(simulation)
+        if simulation.contact_force is not None:
+            arguments = simulation.contact_force.arguments(simulation.data)
+            (xmat, xaxis, qpos, qvel, _, _), rest = arguments[0], arguments[1:-1]
+            started = clock.process_time()
+            forward.contact_wrench(xmat, xaxis, qpos, qvel, *rest)
+            totals[CONTACT] += clock.process_time() - started
+
+    forward.ForwardSimulation._forward = probed
+    tracking.MuscleTracking.advance = lambda self, simulation, steps: (0, False)
     try:
         yield
     finally:
         for cls, name, method in originals:
             setattr(cls, name, method)
+        tracking.MuscleTracking.advance = advance
 
 
 SPEED_CASES = (  # (model, stability margin, window [s] or None: the whole 7.2 s)
@@ -264,12 +279,17 @@ def breakdown(model) -> None:
             run = simulate(options, model)[gh]
         steps = round((run.result.time[-1] - run.result.time[0]) / 1e-3)
         print(f"### Where a {gh} step goes, margin {margin or 'none'}, control period "
-              f"{1e3 * options.control_period:g} ms (CPU time; wrappers add ~1 µs a call)\n")
+              f"{1e3 * options.control_period:g} ms (CPU time, every step stepwise; wrappers "
+              "add ~1 µs a call)\n")
         print("| part | µs per step |")
         print("|---|---|")
-        for _, _, label in PARTS:
+        loop = run.cpu_time - totals[CONTACT]
+        print(f"| the whole stepwise loop (GHRun.cpu_time less the extra contact calls) | "
+              f"{1e6 * loop / steps:.0f} |")
+        for label in [label for _, _, label in PARTS[:1]] + [CONTACT] + [
+                label for _, _, label in PARTS[1:]]:
             if totals[label]:
-                print(f"| {label} | {1e6 * totals[label] / steps:.0f} |")
+                print(f"| {label} | {1e6 * totals[label] / steps:.1f} |")
         print()
 
 
