@@ -579,15 +579,14 @@ def slide_string_forces(tendon_jacobian: np.ndarray, rownnz: np.ndarray, rowadr:
     """U (n, 3): the net force on the arm per newton of each of the `tendons`, -∂L/∂q_t along
     the slides' world axes `slide_axes` (rows), from MuJoCo's sparse ten_J (module
     docstring)."""
-    forces = np.zeros((tendons.size, 3))
+    slopes = np.zeros((tendons.size, slide_dofs.size))  # -∂L/∂q_t
     for j in range(tendons.size):
         start = rowadr[tendons[j]]
         for entry in range(start, start + rownnz[tendons[j]]):
             for s in range(slide_dofs.size):
                 if colind[entry] == slide_dofs[s]:
-                    for c in range(3):
-                        forces[j, c] += -tendon_jacobian[entry] * slide_axes[s, c]
-    return forces
+                    slopes[j, s] = -tendon_jacobian[entry]
+    return slopes @ slide_axes
 
 
 @njit(cache=True, error_model="numpy")
