@@ -474,7 +474,12 @@ class Controller(Protocol):
         """Actuator commands (n_actuators,): string tensions [N], 0 ≤ f ≤ F_max. Called once
         per step at the current state with everything mj_forward computes up to date
         (kinematics, M, bias, passive and contact forces, qacc with the previous tensions and
-        without the prescribed joints' torques, which are computed after the tensions)."""
+        without the prescribed joints' torques, which are computed after the tensions).
+
+        A controller may also have `advance(simulation, steps) -> (done, started)`: up to
+        `steps` whole steps of the simulation in compiled code, the steps done and whether the
+        next one has started (its forward done, its tensions held for its drive);
+        `ForwardSimulation.run` uses it between recorded samples (`tracking.MuscleTracking`)."""
 
 
 @dataclass(frozen=True)
