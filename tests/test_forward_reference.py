@@ -167,17 +167,21 @@ if __name__ == "__main__" and "--write" in sys.argv:
     _write()
 
 
-@pytest.mark.parametrize("gh, qp_solver", [("6dof", "active-set"), ("6dof", "proxsuite"),
-                                           ("3dof", "active-set")])
-def test_compiled_steps_are_the_stepwise_ones_to_the_bit(stored, gh, qp_solver):
+@pytest.mark.parametrize("gh, qp_solver, period", [
+    ("6dof", "active-set", None), ("6dof", "proxsuite", None), ("3dof", "active-set", None),
+    ("6dof", "active-set", 5e-3)])
+def test_compiled_steps_are_the_stepwise_ones_to_the_bit(stored, gh, qp_solver, period):
     """Issue 26: between recorded samples the steps run in one compiled call
     (`tracking.tracked_steps`; with ProxSuite it hands every step back for the solve): the
     samples of a run recording every 10th step equal those of the run recording each, where
     every step goes through ForwardSimulation's Python loop, bit for bit (with ProxSuite to
     round-off: it is not always bit for bit reproducible,
-    test_held_tensions_change_once_per_control_period_and_runs_repeat)."""
-    each, statistics = run_case(stored, gh, None, 60, qp_solver=qp_solver)
-    tenth, tenth_statistics = run_case(stored, gh, None, 60, 10, qp_solver=qp_solver)
+    test_held_tensions_change_once_per_control_period_and_runs_repeat), also with the
+    tensions held over 5 ms."""
+    each, statistics = run_case(stored, gh, None, 60, qp_solver=qp_solver,
+                                control_period=period)
+    tenth, tenth_statistics = run_case(stored, gh, None, 60, 10, qp_solver=qp_solver,
+                                       control_period=period)
     for field in FIELDS:
         a, b = getattr(each, field)[::10], getattr(tenth, field)
         if qp_solver == "active-set":
@@ -185,7 +189,8 @@ def test_compiled_steps_are_the_stepwise_ones_to_the_bit(stored, gh, qp_solver):
         else:
             a, b = np.nan_to_num(a), np.nan_to_num(b)
             assert np.abs(a - b).max() <= 1e-9 * max(1.0, np.abs(a).max()), field
-    assert statistics.solves == tenth_statistics.solves == 60 + 1 + 2 * (gh == "6dof")
+    assert statistics.solves == tenth_statistics.solves == 60 // round(
+        (period or 1e-3) / 1e-3) + 1 + 2 * (gh == "6dof")
     if qp_solver == "active-set":
         assert statistics == tenth_statistics
 
