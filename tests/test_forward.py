@@ -134,6 +134,23 @@ def test_runs_are_deterministic_and_leave_no_callback(exported, contact):
         assert np.array_equal(getattr(first, name), getattr(second, name))
 
 
+def test_a_replaced_data_is_the_one_simulated(exported, contact):
+    """The compiled step takes views of `data` made once; a run after `data` was replaced by a
+    fresh MjData simulates the new one, as on a new simulation."""
+    def model():  # the compiled step start: not with RK4
+        stepped = translations_only(exported)
+        stepped.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+        return stepped
+
+    fresh = press(ForwardSimulation(model(), contact), 100.0, 0.05)
+    simulation = ForwardSimulation(model(), contact)
+    press(simulation, 30.0, 0.01)
+    simulation.data = mujoco.MjData(simulation.mj_model)
+    again = press(simulation, 100.0, 0.05)
+    assert np.array_equal(again.positions, fresh.positions)
+    assert np.array_equal(again.contact_force, fresh.contact_force)
+
+
 def test_callback_is_exclusive_and_removed_after_errors(exported, contact):
     model = translations_only(exported)
     # MuJoCo's compiler runs the callback on models Python has no wrapper of, which fails:

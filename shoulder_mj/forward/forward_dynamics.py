@@ -564,8 +564,13 @@ class ForwardSimulation:
                                         "of the shoulder model")
         self._unit_rows = np.eye(mj_model.nv)[self.prescribed_dof]
         self._inverse_rows = np.empty_like(self._unit_rows)
-        self._pointers = mujoco_c.addresses(mj_model, self.data)
-        d = self.data  # views of MjData's arrays, made once: the step's compiled calls
+        self._bind()
+
+    def _bind(self) -> None:
+        """The C pointers and the views of `data`'s arrays that the step's compiled calls take,
+        made once per MjData (again by `run` if `data` was replaced)."""
+        d = self.data
+        self._pointers = mujoco_c.addresses(self.mj_model, d)
         self._contact_arguments = None if self.contact_force is None \
             else self.contact_force.arguments(d)
         self._ctrl, self._applied = d.ctrl, d.qfrc_applied
@@ -608,6 +613,8 @@ class ForwardSimulation:
             raise InvalidParameterError(
                 f"simulation span [{d.time:.6g}, {end:.6g}] s is outside the prescribed motion's "
                 f"[{self.motion.time[0]:.6g}, {self.motion.time[-1]:.6g}] s")
+        if self._pointers[1] != d._address:
+            self._bind()
         rows: list[tuple] = []
         report = max(1, steps // 50)
         collecting = gc.isenabled()
