@@ -35,7 +35,6 @@ from validation import SHARED  # noqa: E402
 from shoulder_mj.dynamics.loadsharing import (LoadSharing, emg_tendon_forces,  # noqa: E402
                                               string_lengths)
 from shoulder_mj.export import MJCF_FILE, OSIM_FILE, export_model  # noqa: E402
-from shoulder_mj.export.osim import coupling_fit  # noqa: E402
 from shoulder_mj.kinematics.rhythm import preset_motion  # noqa: E402
 from shoulder_mj.model.definition import load_model  # noqa: E402
 from shoulder_mj.model.muscle_paths import MusclePaths  # noqa: E402
@@ -78,7 +77,6 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         files = export_model(model, folder, formats=("mjcf", "osim"))
-        fit = coupling_fit(model)
         paths = MusclePaths.from_file(files[MJCF_FILE])
         motion = preset_motion("scapular-abduction", skeleton=skeleton)
         still = dataclasses.replace(motion, qdot=0 * motion.qdot, qddot=0 * motion.qddot)
@@ -90,7 +88,8 @@ def main() -> int:
         for k, i in enumerate(frames):
             path = folder / f"ours_{k}.mot"
             q = np.repeat(motion.q[i:i + 1], 11, axis=0)
-            write_motion_for_opensim(path, SimpleNamespace(time=np.linspace(0, 1, 11), q=q), fit)
+            write_motion_for_opensim(path, SimpleNamespace(time=np.linspace(0, 1, 11), q=q),
+                                     model)
             motions.append(str(path))
         request = {"ours_osim": str(files[OSIM_FILE]), "ours_gh_joint": OURS_GH_JOINT,
                    "ours_locked": list(OURS_LOCKED), "ours_motions": motions,

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from shoulder_mj.export import MJCF_FILE, OSIM_FILE, export_model
-from shoulder_mj.export.osim import coupling_fit, polynomial_terms
+from shoulder_mj.export.osim import glider_coordinates
 from shoulder_mj.dynamics.loadsharing import LoadSharing
 from shoulder_mj.model.definition import load_model
 from shoulder_mj.model.muscle_paths import MusclePaths
@@ -33,17 +33,16 @@ ELEVATIONS_DEG = (20, 60, 90, 120, 150)
 LENGTH_BOUND, MOMENT_ARM_BOUND = 0.5e-3, 1e-3  # [m], issue 14
 
 
-def write_motion_for_opensim(path: Path, motion, fit) -> None:
-    """Coordinates [deg] with the dependent pair from the exported coupling polynomials, so the
-    file meets OpenSim's constraints exactly (OpenSim differentiates it itself)."""
-    q = motion.q.copy()
-    girdle = [COORDINATES.index(c) for c in fit.independent]
-    dependent = [COORDINATES.index(c) for c in fit.dependent]
-    q[:, dependent] = polynomial_terms(q[:, girdle], fit.order) @ fit.coefficients.T
+def write_motion_for_opensim(path: Path, motion, model) -> None:
+    """The 11 coordinates and the .osim's glider coordinates [deg] of a motion on the ribcage,
+    so the file meets OpenSim's constraints (OpenSim differentiates it itself)."""
+    gliders = glider_coordinates(model, motion.q)
+    names = [*COORDINATES, *gliders]
+    q = np.column_stack([motion.q, *gliders.values()])
     rows = "\n".join(f"{t:.6f}\t" + "\t".join(f"{v:.10f}" for v in row)
                      for t, row in zip(motion.time, np.degrees(q)))
-    path.write_text(f"motion\nversion=1\nnRows={len(q)}\nnColumns={len(COORDINATES) + 1}\n"
-                    f"inDegrees=yes\nendheader\ntime\t" + "\t".join(COORDINATES) + f"\n{rows}\n")
+    path.write_text(f"motion\nversion=1\nnRows={len(q)}\nnColumns={len(names) + 1}\n"
+                    f"inDegrees=yes\nendheader\ntime\t" + "\t".join(names) + f"\n{rows}\n")
 
 
 def analyze_tool(osim_path: Path, motion_path: Path, results: Path, name: str,
@@ -103,12 +102,9 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         start = time.perf_counter()
-        fit = coupling_fit(model)
         files = export_model(model, folder, formats=("mjcf", "osim"))
-        lines += [f"export with the coupling fit: {time.perf_counter() - start:.1f} s; coupling "
-                  f"order {fit.order}, {fit.samples} postures; |Phi| <= "
-                  f"{fit.max_level_motions:.2e} along the standard motions, <= "
-                  f"{fit.max_level_workspace:.2e} over the workspace", ""]
+        lines += [f"export: {time.perf_counter() - start:.1f} s (scapulothoracic constraints "
+                  "exact: TS and AI on gliders)", ""]
         skeleton = Skeleton(model)
         postures = np.vstack([preset_motion(name, samples=SAMPLES, skeleton=skeleton).q
                               for name in PRESETS])
@@ -130,7 +126,7 @@ def main() -> int:
         motion = preset_motion("scapular-abduction", duration=DURATION, samples=SAMPLES,
                                skeleton=skeleton)
         motion_path = folder / "abduction.mot"
-        write_motion_for_opensim(motion_path, motion, fit)
+        write_motion_for_opensim(motion_path, motion, model)
         seconds_osim, _, jrf_osim = static_optimization(files[OSIM_FILE], motion_path, folder)
         paths = MusclePaths.from_file(files[MJCF_FILE])
         ours = {}

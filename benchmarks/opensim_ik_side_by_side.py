@@ -4,7 +4,8 @@ The same TRC for both: the ISB marker set (IJ PX C7 T8 SC AC AA EM EL US RS) of 
 subject (no scaling on either side), the scapular-abduction preset 20 -> 120° in 9.99 s at 100 Hz
 (1000 frames), 2 mm Gaussian noise, thorax-fixed (OpenSim's exported model has the thorax on
 the ground). OpenSim: our model exported as .osim (`export --format osim`: the 21 landmarks as
-markers, the scapulothoracic constraints as coordinate couplers), `InverseKinematicsTool`, weight
+markers, the scapulothoracic constraints as gliders since issue 27, coordinate couplers when
+README_mocap.md's figures were measured), `InverseKinematicsTool`, weight
 1 per marker, the TRC as it is (no filtering). Ours: `ik` without filtering (`--filter none`) and
 without smoothing, to compare the solvers; once as the thesis does it (GH, TS, AI estimated and
 fitted with weight 1), once with the estimates weighted 0 (`--weights`: GH = 0, TS = 0, AI = 0),

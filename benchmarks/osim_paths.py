@@ -65,15 +65,19 @@ def random_feasible_postures(model: ShoulderModel, skeleton: Skeleton, motions: 
     return np.array(out)
 
 
-def opensim_excursion_arms(state, muscles, coordinates, q: np.ndarray) -> np.ndarray:
-    """-ΔL/Δq of OpenSim's lengths by central differences (11, n_strings) [m]."""
+def opensim_excursion_arms(omodel, state, muscles, coordinates, q: np.ndarray) -> np.ndarray:
+    """-ΔL/Δq of OpenSim's lengths by central differences (11, n_strings) [m], one coordinate
+    moved at a time (no assembly: it would move the coordinates free to satisfy the constraints,
+    which are off)."""
     out = np.empty((len(coordinates), len(muscles)))
     for i, coordinate in enumerate(coordinates):
         lengths = []
         for sign in (1.0, -1.0):
-            coordinate.setValue(state, float(q[i] + sign * STEP), True)
+            coordinate.setValue(state, float(q[i] + sign * STEP), False)
+            omodel.realizePosition(state)
             lengths.append(np.array([m.getLength(state) for m in muscles]))
-        coordinate.setValue(state, float(q[i]), True)
+        coordinate.setValue(state, float(q[i]), False)
+        omodel.realizePosition(state)
         out[i] = -(lengths[0] - lengths[1]) / (2 * STEP)
     return out
 
@@ -101,7 +105,7 @@ def main() -> int:
                     coordinate.setValue(state, float(value), False)
                 omodel.realizePosition(state)
                 lengths, arms = string_paths(state, muscles, coordinates)
-                excursion = opensim_excursion_arms(state, muscles, coordinates, q)
+                excursion = opensim_excursion_arms(omodel, state, muscles, coordinates, q)
                 ours = paths.moment_arms(q)
                 rows.append((label, k, lengths - paths.lengths(q), arms - ours,
                              excursion - ours))
@@ -115,7 +119,7 @@ def main() -> int:
              "",
              f"postures: {', '.join(f'{n} {len(p)}' for n, p in sets.items())} (random: seed "
              f"{SEED}, girdle in the standard motions' envelope on the ribcage, GH/elbow/forearm "
-             "uniform in their ranges); all 11 coordinates set alike, couplers off",
+             "uniform in their ranges); all 11 coordinates set alike, constraints off",
              f"bounds {LENGTH_BOUND * 1e3:.1f} mm length, {MOMENT_ARM_BOUND * 1e3:.0f} mm moment "
              "arm; moment arms: OpenSim computeMomentArm (and its excursion -dL/dq) - MuJoCo",
              "",

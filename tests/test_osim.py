@@ -1,5 +1,5 @@
-"""OpenSim export (issue 14): the .osim file's contents against the model, the coupling
-polynomials against the constraints, and, where the `opensim` package is installed (opt-in:
+"""OpenSim export (issue 14): the .osim file's contents against the model, its scapulothoracic
+gliders against the ribcage ellipsoids, and, where the `opensim` package is installed (opt-in:
 pip install -e '.[opensim]'), OpenSim 4.6 itself against our Pinocchio and MuJoCo."""
 
 from __future__ import annotations
@@ -13,9 +13,8 @@ from scipy.spatial.transform import Rotation
 
 from shoulder_mj.export import MJCF_FILE, OSIM_FILE, export_model
 from shoulder_mj.errors import SolverError
-from shoulder_mj.export.osim import (REACHED_GIRDLE_DEG, coupling_fit, osim_string,
-                                     polynomial_terms)
-from shoulder_mj.kinematics.motion import DEPENDENT, solve_dependent
+from shoulder_mj.export.osim import gliders, glider_coordinates
+from shoulder_mj.kinematics.motion import DEPENDENT, INDEPENDENT, solve_dependent
 from shoulder_mj.names import COORDINATES
 from shoulder_mj.kinematics.rhythm import PRESETS, preset_motion
 
@@ -26,6 +25,10 @@ from shoulder_mj.kinematics.rhythm import PRESETS, preset_motion
 # wrap OpenSim's spiral path leaves its first tangent point 4.5 mm from MuJoCo's; serratus upper:
 # OpenSim's computeMomentArm departs from -dL/dq of its own lengths by up to 1.2 mm (lengths
 # 0.04 mm).
+REACHED_GIRDLE_DEG = {  # the girdle ranges `ik --scale auto` reached on the 12 real trials of
+    # Seth et al. 2019 (issue 27) [deg]
+    "sc_axial_rotation": (0.7, 34.2), "sc_elevation": (-6.2, 46.4),
+    "sc_protraction": (-23.3, 6.1), "ac_upward_rotation": (-20.4, 0.0)}
 KNOWN_PATH_DIFFERENCES = {
     "serratus_anterior_upper_1": (0.1e-3, 1.4e-3),
     "supinator_1": (3.1e-3, 3.7e-3),
@@ -33,67 +36,90 @@ KNOWN_PATH_DIFFERENCES = {
 
 
 @pytest.fixture(scope="module")
-def fit(generic_model):
-    return coupling_fit(generic_model)
+def osim_files(generic_model, tmp_path_factory):
+    """The MJCF and the .osim."""
+    return export_model(generic_model, tmp_path_factory.mktemp("osim"), formats=("mjcf", "osim"))
 
 
-@pytest.fixture(scope="module")
-def osim_files(generic_model, fit, tmp_path_factory):
-    """The MJCF and the .osim (written with the module's fit: one fit per module)."""
-    folder = tmp_path_factory.mktemp("osim")
-    files = export_model(generic_model, folder, formats=("mjcf",))
-    files[OSIM_FILE] = folder / OSIM_FILE
-    files[OSIM_FILE].write_text(osim_string(generic_model, generic_model.string_counts(), fit))
-    return files
-
-
-def test_polynomial_terms_follow_opensims_order():
-    """OpenSim 4.6 MultivariatePolynomialFunction(dimension 3, order 2).getTermValues([2, 3, 5])
-    returned [1, 5, 25, 3, 15, 9, 2, 10, 6, 4]."""
-    np.testing.assert_array_equal(polynomial_terms(np.array([[2.0, 3.0, 5.0]]), 2)[0],
-                                  [1, 5, 25, 3, 15, 9, 2, 10, 6, 4])
-
-
-def test_coupling_keeps_the_scapula_on_the_ribcage(fit, skeleton_of):
-    assert fit.dependent == DEPENDENT
-    assert fit.max_level_motions < 1.5e-3  # |Φ| (dimensionless), measured 9.9e-4 (order 10)
-    assert fit.max_level_workspace < 8e-3  # measured 7.3e-3 at the workspace's edges
-    motion = preset_motion("sagittal-flexion", samples=11, skeleton=skeleton_of)
-    girdle = [COORDINATES.index(c) for c in fit.independent]
-    dependent = [COORDINATES.index(c) for c in fit.dependent]
-    fitted = polynomial_terms(motion.q[:, girdle], fit.order) @ fit.coefficients.T
-    assert np.degrees(np.abs(fitted - motion.q[:, dependent]).max()) < 1.0
-
-
-def test_coupling_holds_over_the_ranges_real_trials_reach(generic_model, fit, skeleton_of):
-    """Issue 27: exact postures (Φ = 0) at random points of REACHED_GIRDLE_DEG, the girdle ranges
-    our IK reaches on the 12 real trials, none of them fitted: the couplers' |Φ| there."""
-    girdle = [COORDINATES.index(c) for c in fit.independent]
-    dependent = [COORDINATES.index(c) for c in fit.dependent]
-    box = np.radians([REACHED_GIRDLE_DEG[c] for c in fit.independent])
-    rest = np.zeros(len(COORDINATES))
-    rng = np.random.default_rng(7)
-    levels = []
-    for point in rng.uniform(box[:, 0], box[:, 1], (40, len(girdle))):
-        q = solve_dependent(skeleton_of, rest)
+def _girdle_postures(skeleton, box: np.ndarray, count: int, seed: int) -> np.ndarray:
+    """Exact postures (Φ = 0, Newton continued from rest) at random points of a box of the four
+    independent girdle coordinates [rad] (4, 2); the arm at rest."""
+    girdle = [COORDINATES.index(c) for c in INDEPENDENT[:4]]
+    rng = np.random.default_rng(seed)
+    out = []
+    for point in rng.uniform(box[:, 0], box[:, 1], (count, len(girdle))):
+        q = solve_dependent(skeleton, np.zeros(len(COORDINATES)))
         try:
             for fraction in np.linspace(0.1, 1.0, 10):
                 q[girdle] = fraction * point
-                q = solve_dependent(skeleton_of, q)
+                q = solve_dependent(skeleton, q)
         except SolverError:
             continue  # the scapula cannot reach the ribcage there
-        q[dependent] = polynomial_terms(q[girdle][None], fit.order)[0] @ fit.coefficients.T
-        levels.append(np.abs(skeleton_of.constraints(q)).max())
-    assert len(levels) >= 20
-    # measured 1.9e-3 over 36 postures: the issue's 1e-3 is not met at the box's far corners
-    # (benchmarks/osim_scapulothoracic.txt: 0.5e-3 to 1.8e-3 at the trials' own IK postures)
-    assert max(levels) < 2.5e-3, max(levels)
+        out.append(q)
+    return np.array(out)
+
+
+def _glider_points(root: ET.Element, glider, angles: np.ndarray) -> np.ndarray:
+    """The .osim glider joint's child origin [thorax frame, m] at (λ, φ) (n, 2): its parent
+    offset plus its three translation expressions, read from the file."""
+    joint = next(j for j in root.iter("CustomJoint") if j.get("name") == f"thorax_{glider.body}")
+    offset = next(f for f in joint.iter("PhysicalOffsetFrame")
+                  if f.get("name").endswith("_parent_offset"))
+    assert np.allclose(np.array(offset.find("orientation").text.split(), dtype=float), 0)
+    points = np.tile(np.array(offset.find("translation").text.split(), dtype=float),
+                     (len(angles), 1))
+    for axis in joint.iter("TransformAxis"):
+        if axis.get("name").startswith("translation"):
+            assert axis.find("coordinates").text.split() == list(glider.coordinates)
+            function = axis.find("ExpressionBasedFunction")
+            assert function.find("variables").text.split() == ["lon", "lat"]
+            names = {"cos": np.cos, "sin": np.sin, "lon": angles[:, 0], "lat": angles[:, 1]}
+            value = eval(function.find("expression").text, {"__builtins__": {}}, names)
+            points += np.outer(value, np.array(axis.find("axis").text.split(), dtype=float))
+    return points
+
+
+def test_gliders_hold_ts_and_ai_on_their_ellipsoids(generic_model, osim_files, skeleton_of):
+    """Issue 27, without OpenSim: each glider's joint (read from the .osim) keeps its body on the
+    landmark's ribcage ellipsoid at any angles; its defaults and the PointConstraint put the
+    landmark on it at rest; along the standard motions and over the girdle ranges our IK reaches
+    on the real trials, glider_coordinates finds the landmark there, away from the poles."""
+    root = ET.parse(osim_files[OSIM_FILE]).getroot()
+    coordinates = {c.get("name"): c for c in root.iter("Coordinate")}
+    constraints = {c.get("name"): c for c in root.iter("PointConstraint")}
+    rng = np.random.default_rng(3)
+    box = np.radians([REACHED_GIRDLE_DEG[c] for c in INDEPENDENT[:4]])
+    postures = np.vstack([*(preset_motion(name, samples=7, skeleton=skeleton_of).q
+                            for name in PRESETS), _girdle_postures(skeleton_of, box, 12, 7)])
+    assert len(postures) >= 28  # 21 along the motions, 11 of 12 in the box
+    values = glider_coordinates(generic_model, postures)
+    for glider in gliders(generic_model):
+        anywhere = np.column_stack([rng.uniform(-np.pi, np.pi, 50),
+                                    rng.uniform(-1.5, 1.5, 50)])
+        level = glider.ellipsoid.level(_glider_points(root, glider, anywhere))
+        assert np.abs(level).max() < 1e-9
+        rest = [float(coordinates[c].find("default_value").text) for c in glider.coordinates]
+        landmark = generic_model.landmarks[glider.landmark]
+        np.testing.assert_allclose(_glider_points(root, glider, np.array([rest]))[0], landmark,
+                                   atol=1e-9)
+        constraint = constraints[f"scapulothoracic_{glider.landmark}"]
+        assert constraint.find("socket_body_2").text == f"/bodyset/{glider.body}"
+        scapula = generic_model.frames["scapula"]
+        np.testing.assert_allclose(scapula.origin + scapula.rotation @ np.array(
+            constraint.find("location_body_1").text.split(), dtype=float), landmark, atol=1e-9)
+        angles = np.column_stack([values[c] for c in glider.coordinates])
+        points = np.array([skeleton_of.landmark_positions(q, [glider.landmark])[glider.landmark]
+                           for q in postures])
+        np.testing.assert_allclose(glider.point(angles), points, atol=1e-9)
+        assert np.degrees(np.abs(angles[:, 1]).max()) < 60  # measured 27 (TS), 22 (AI)
+    assert not list(root.iter("CoordinateCouplerConstraint"))
 
 
 def test_osim_file_carries_the_model(generic_model, osim_files):
     root = ET.parse(osim_files[OSIM_FILE]).getroot()
     coordinates = {c.get("name"): c for c in root.iter("Coordinate")}
-    assert list(coordinates) == list(COORDINATES)
+    assert list(coordinates) == [*COORDINATES, *(c for g in gliders(generic_model)
+                                                 for c in g.coordinates)]
     for c in generic_model.coordinates:
         low, high = map(float, coordinates[c.name].find("range").text.split())
         assert (low, high) == pytest.approx(c.range, abs=1e-9)
@@ -112,8 +138,9 @@ def test_osim_file_carries_the_model(generic_model, osim_files):
     masses = {b.get("name"): float(b.find("mass").text) for b in root.iter("Body")}
     for name, segment in generic_model.segments.items():
         assert masses[name] == pytest.approx(segment.mass, rel=1e-9)
-    assert {c.find("dependent_coordinate_name").text
-            for c in root.iter("CoordinateCouplerConstraint")} == set(DEPENDENT)
+    free = {c.get("name") for c in root.iter("Coordinate")
+            if c.findtext("is_free_to_satisfy_constraints") == "true"}
+    assert free == {*DEPENDENT, *(c for g in gliders(generic_model) for c in g.coordinates)}
     limits = {f.find("coordinate").text: f for f in root.iter("CoordinateLimitForce")}
     assert sorted(limits) == sorted(s.coordinate for s in generic_model.joint_stops)
 
@@ -133,6 +160,27 @@ def test_opensim_limit_forces_are_our_joint_stops(generic_model, osim_files):
             coordinate.setSpeedValue(state, 0.0)
             model.realizeDynamics(state)
             assert force.calcLimitForce(state) == pytest.approx(stop.moment(q, 0.0), abs=1e-9)
+
+
+def test_opensim_keeps_the_scapula_on_the_ribcage(generic_model, osim_files, skeleton_of):
+    """Issue 27 in OpenSim itself: the nine independent coordinates locked at exact postures over
+    the girdle ranges our IK reaches on the real trials, OpenSim's assembly puts TS and AI on
+    their ellipsoids and finds our dependent pair."""
+    osim = pytest.importorskip("opensim")
+    from shoulder_mj.export.opensim_check import assemble_on_ribcage
+
+    model = osim.Model(str(osim_files[OSIM_FILE]))
+    state = model.initSystem()
+    box = np.radians([REACHED_GIRDLE_DEG[c] for c in INDEPENDENT[:4]])
+    postures = _girdle_postures(skeleton_of, box, 12, 11)
+    assert len(postures) >= 10  # measured 12
+    dependent = [COORDINATES.index(c) for c in DEPENDENT]
+    for q in postures:
+        assembled, (ts, ai) = assemble_on_ribcage(model, state, q)
+        # |Φ| (issue 27: ≤ 1e-3), measured ≤ 1e-9
+        assert abs(generic_model.ribcage_ts.level(ts)) < 1e-6
+        assert abs(generic_model.ribcage_ai.level(ai)) < 1e-6
+        np.testing.assert_allclose(assembled[dependent], q[dependent], atol=1e-6)
 
 
 def test_opensim_reproduces_our_kinematics_paths_and_gravity(generic_model, osim_files,

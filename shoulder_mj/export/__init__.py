@@ -1,8 +1,8 @@
 """Exporters: the model objects -> URDF, MJCF and OpenSim files (DESIGN.md "Files").
 
 The URDF and MJCF writers are the model's own (``shoulder_mj.model.files``: Pinocchio and MuJoCo
-are built from them); this stage adds the OpenSim model, whose scapulothoracic couplings are fitted
-to the kinematics, and the cross-check against OpenSim. May import every stage up to ``forward``.
+are built from them); this stage adds the OpenSim model, whose wrap sides are decided along the
+standard motions, and the cross-check against OpenSim. May import every stage up to ``forward``.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ def export_model(model: ShoulderModel | Scaling, out_dir: str | Path,
     """Write a model (or a `Scaling`'s model) in `formats` into `out_dir`, strings per muscle
     group (None: the data file's), and return the paths by file name: "urdf" the URDF, "mjcf"
     the 3-DOF, the 6-DOF GH and the MuJoCo-muscle MJCF and scene.xml, "osim" the OpenSim model
-    (slower: it fits the scapulothoracic couplings, docs/opensim.md). Bone meshes are
+    (docs/opensim.md). Bone meshes are
     referenced at `mesh_dir` (relative to the files; copied there when it lies inside
     `out_dir`) for the generic geometry only; None: no meshes. Every text is made before the
     first file is written."""

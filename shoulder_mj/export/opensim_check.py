@@ -2,10 +2,10 @@
 muscle paths (MuJoCo) and gravity torques (issue 14). Needs the ``opensim`` package (the
 ``[opensim]`` extra); nothing else in shoulder_mj imports this module.
 
-The kinematic checks set all 11 coordinates in OpenSim to the same posture with the coupling
-constraints switched off (so both sides see exactly the same coordinates), then compare marker
-positions, musculotendon lengths, moment arms (OpenSim's ``computeMomentArm`` = -∂L/∂q, our W)
-and the generalized gravity forces at zero speed (muscles disabled).
+The kinematic checks set all 11 coordinates in OpenSim to the same posture with the
+scapulothoracic constraints switched off (so both sides see exactly the same coordinates), then
+compare marker positions, musculotendon lengths, moment arms (OpenSim's ``computeMomentArm`` =
+-∂L/∂q, our W) and the generalized gravity forces at zero speed (muscles disabled).
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import numpy as np
 
 from shoulder_mj.errors import InvalidParameterError
 from shoulder_mj.dynamics.inverse_dynamics import InverseDynamics
+from shoulder_mj.export.osim import GLIDED_LANDMARKS
 from shoulder_mj.model.definition import ShoulderModel
 from shoulder_mj.model.muscle_paths import MusclePaths
 from shoulder_mj.names import COORDINATES
@@ -58,8 +59,8 @@ def _opensim():
 
 
 def load_unconstrained(osim_path: str | Path):
-    """The exported model in OpenSim with its coupler constraints off and muscles not applying
-    force; returns (model, state)."""
+    """The exported model in OpenSim with its scapulothoracic constraints off and muscles not
+    applying force; returns (model, state)."""
     osim = _opensim()
     model = osim.Model(str(osim_path))
     for i in range(model.getConstraintSet().getSize()):
@@ -68,6 +69,26 @@ def load_unconstrained(osim_path: str | Path):
         model.getMuscles().get(i).set_appliesForce(False)
     state = model.initSystem()
     return model, state
+
+
+def assemble_on_ribcage(omodel, state, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """OpenSim's 11 coordinates [rad] and its TS, AI markers (2, 3) [m] after it assembles the
+    exported model (constraints on) with the nine INDEPENDENT coordinates locked at q (11,)
+    [rad]: ac_tilt, ac_protraction and the gliders' coordinates solved from them, starting from
+    the state's values."""
+    from shoulder_mj.kinematics.motion import INDEPENDENT
+
+    coordinates = [omodel.getCoordinateSet().get(name) for name in COORDINATES]
+    for name, coordinate, value in zip(COORDINATES, coordinates, q):
+        if name in INDEPENDENT:
+            coordinate.setLocked(state, False)
+            coordinate.setValue(state, float(value), False)
+            coordinate.setLocked(state, True)
+    omodel.assemble(state)
+    omodel.realizePosition(state)
+    markers = [omodel.getMarkerSet().get(code).getLocationInGround(state).to_numpy()
+               for code in GLIDED_LANDMARKS]
+    return np.array([c.getValue(state) for c in coordinates]), np.array(markers)
 
 
 def compare_with_opensim(model: ShoulderModel, osim_path: str | Path, mjcf_path: str | Path,

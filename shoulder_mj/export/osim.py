@@ -14,123 +14,114 @@ MJCF, as an ``.osim`` model that OpenSim's IK, Static Optimization, CMC and Moco
   is "+x". A sidesite inside its obstacle makes MuJoCo pull the path through one point of the
   surface; with the obstacle and both neighbouring points on one body that point is fixed there,
   and the .osim has a path point at it (the wrist tori).
-- The scapulothoracic constraints Φ_TS = Φ_AI = 0 (SPEC §1, Eq 2.10) cannot be written as
-  OpenSim constraints on points and ellipsoids; the two DEPENDENT coordinates (ac_tilt,
-  ac_protraction) are instead coupled to the four other girdle coordinates by
-  CoordinateCouplerConstraints with MultivariatePolynomialFunctions fitted (least squares) to
-  exact solutions of Φ = 0 over the girdle workspace of the standard motions and of our IK on
-  real trials (``coupling_fit``).
-  The |Φ| this leaves is stated in the fit and in docs/opensim.md.
+- The scapulothoracic constraints Φ_TS = Φ_AI = 0 (SPEC §1, Eq 2.10) hold exactly: OpenSim has
+  no point-on-ellipsoid constraint, so each of TS and AI is tied by a PointConstraint to a
+  near-massless ``Glider`` body whose CustomJoint from the thorax moves it over its ellipsoid (two
+  angle coordinates, the ellipsoid's parametric point as ExpressionBasedFunctions). Motion files
+  for the .osim carry the gliders' coordinates too (``glider_coordinates``).
 """
 
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
-from itertools import product
 from pathlib import Path
 
 import numpy as np
 
 from shoulder_mj.errors import SolverError
-from shoulder_mj.model.definition import BODIES, PARENT, ShoulderModel
+from shoulder_mj.kinematics.motion import DEPENDENT
+from shoulder_mj.model.definition import BODIES, PARENT, Ellipsoid, ShoulderModel
 from shoulder_mj.model.passive import JointStop
 from shoulder_mj.model.mjcf import mjcf_string, num
 from shoulder_mj.model.strings import muscle_strings
 
 OSIM_FILE = "shoulder_elbow.osim"
-COUPLING_ORDER = 10  # polynomial order of the dependent girdle coordinates (1001 terms): at the
-# 12 trials' IK postures order 5 left |Φ| up to 1.8e-1 (over a smaller workspace), 8 1.5e-3 (ABD02)
-REACHED_GIRDLE_DEG = {  # the girdle ranges `ik --scale auto` reaches on the 12 real trials of
-    # Seth et al. 2019 (benchmarks/osim_scapulothoracic.txt) [deg]
-    "sc_axial_rotation": (0.7, 34.2), "sc_elevation": (-6.2, 46.4),
-    "sc_protraction": (-23.3, 6.1), "ac_upward_rotation": (-20.4, 0.0)}
-WORKSPACE_MARGIN = np.radians(3.0)  # beyond the standard motions' and the trials' ranges [rad]
-WORKSPACE_SAMPLES = 14000
+GLIDED_LANDMARKS = ("TS", "AI")  # held on the ribcage ellipsoids (SPEC §1, Eq 2.10)
+GLIDER_MASS = 1e-6  # [kg]: a massless terminal body leaves Simbody's mass matrix singular
 WRAP_CYLINDER_LENGTH = 1.0  # [m]: MuJoCo wraps on infinite cylinders
 
 
 @dataclass(frozen=True)
-class CouplingFit:
-    """Polynomials (OpenSim MultivariatePolynomialFunction term order) giving each DEPENDENT
-    coordinate [rad] from the INDEPENDENT girdle coordinates [rad]; |Φ| they leave."""
+class Glider:
+    """A near-massless body (GLIDER_MASS) that slides on a ribcage ellipsoid: a CustomJoint
+    from the thorax whose two coordinates are the longitude λ and latitude φ of the ellipsoid's
+    parametric point c + (e_i cos φ cos λ, e_j cos φ sin λ, e_k sin φ) (i, j, k a cyclic order
+    of the thorax axes, k the pole), written as ExpressionBasedFunctions of the translations.
+    A PointConstraint holds the scapula's landmark on it, so Φ = 0 exactly (Eq 2.10)."""
 
-    independent: tuple[str, ...]
-    dependent: tuple[str, ...]
-    coefficients: np.ndarray  # (len(dependent), terms)
-    order: int
-    max_level_workspace: float  # max |Φ| over the fitted samples (dimensionless)
-    max_level_motions: float  # max |Φ| along the standard motions
-    samples: int
+    landmark: str
+    ellipsoid: Ellipsoid
+    pole: int  # the thorax axis through the poles (φ = ±90°): the one farthest from the
+    # landmark at rest, so that the parametrisation stays regular where the scapula glides
+
+    @property
+    def body(self) -> str:
+        return f"{self.landmark}_glider"
+
+    @property
+    def coordinates(self) -> tuple[str, str]:
+        return (f"{self.landmark}_glider_longitude", f"{self.landmark}_glider_latitude")
+
+    @property
+    def axes(self) -> tuple[int, int, int]:
+        return ((self.pole + 1) % 3, (self.pole + 2) % 3, self.pole)
+
+    def angles(self, points: np.ndarray) -> np.ndarray:
+        """(λ, φ) [rad] (..., 2) of points (..., 3) on the ellipsoid, thorax frame [m]."""
+        i, j, k = self.axes
+        d = (np.asarray(points) - self.ellipsoid.center) / self.ellipsoid.semi_axes
+        return np.stack([np.arctan2(d[..., j], d[..., i]),
+                         np.arcsin(np.clip(d[..., k], -1.0, 1.0))], axis=-1)
+
+    def point(self, angles: np.ndarray) -> np.ndarray:
+        """The ellipsoid's point (..., 3) [m] at (λ, φ) (..., 2) [rad]."""
+        i, j, k = self.axes
+        longitude, latitude = np.moveaxis(np.asarray(angles), -1, 0)
+        d = np.empty(longitude.shape + (3,))
+        d[..., i] = np.cos(latitude) * np.cos(longitude)
+        d[..., j] = np.cos(latitude) * np.sin(longitude)
+        d[..., k] = np.sin(latitude)
+        return self.ellipsoid.center + self.ellipsoid.semi_axes * d
+
+    def expressions(self) -> tuple[str, str, str]:
+        """The point's offset from the centre along thorax x, y, z as OpenSim (Lepton)
+        expressions of ``lon`` and ``lat``."""
+        i, j, k = self.axes
+        e = self.ellipsoid.semi_axes
+        out = [""] * 3
+        out[i] = f"{num(e[i])}*cos(lat)*cos(lon)"
+        out[j] = f"{num(e[j])}*cos(lat)*sin(lon)"
+        out[k] = f"{num(e[k])}*sin(lat)"
+        return tuple(out)
 
 
-def polynomial_terms(x: np.ndarray, order: int) -> np.ndarray:
-    """Terms of OpenSim's MultivariatePolynomialFunction for points x (n, d): monomials
-    x0^a x1^b ... with a + b + ... ≤ order, nested with x0's power outermost (checked against
-    OpenSim 4.6's getTermValues)."""
-    x = np.atleast_2d(x)
-    dimension = x.shape[1]
-    powers = [p for p in product(range(order + 1), repeat=dimension) if sum(p) <= order]
-    return np.column_stack([np.prod(x ** np.array(p), axis=1) for p in powers])
+def gliders(model: ShoulderModel) -> tuple[Glider, ...]:
+    """The gliders of TS (on the ribcage dilated through TS) and AI (SPEC §3)."""
+    out = []
+    for landmark, ellipsoid in zip(GLIDED_LANDMARKS, (model.ribcage_ts, model.ribcage_ai)):
+        rest = (model.landmarks[landmark] - ellipsoid.center) / ellipsoid.semi_axes
+        out.append(Glider(landmark, ellipsoid, int(np.argmin(np.abs(rest)))))
+    return tuple(out)
 
 
-def coupling_fit(model: ShoulderModel, order: int = COUPLING_ORDER,
-                 samples: int = WORKSPACE_SAMPLES, seed: int = 0) -> CouplingFit:
-    """Fit the DEPENDENT coordinates to exact solutions of Φ_TS = Φ_AI = 0 (Newton, SPEC §1)
-    at random girdle postures in the standard motions' envelope joined with REACHED_GIRDLE_DEG,
-    widened by WORKSPACE_MARGIN, plus the motions' own samples."""
-    from shoulder_mj.kinematics.motion import DEPENDENT, INDEPENDENT, solve_dependent
-    from shoulder_mj.names import COORDINATES
-    from shoulder_mj.kinematics.rhythm import PRESETS, preset_motion
+def glider_coordinates(model: ShoulderModel, q: np.ndarray) -> dict[str, np.ndarray]:
+    """The gliders' coordinate values [rad] (n,) at postures q (n, 11) [rad] with the scapula on
+    the ribcage (e.g. from solve_dependent or ik): what a motion file for the .osim carries
+    beside the 11 coordinates, so that it meets the file's constraints."""
     from shoulder_mj.model.skeleton import Skeleton
 
     skeleton = Skeleton(model)
-    girdle = [COORDINATES.index(c) for c in INDEPENDENT[:4]]
-    dependent = [COORDINATES.index(c) for c in DEPENDENT]
-    motions = np.vstack([preset_motion(name, samples=31, skeleton=skeleton).q
-                         for name in PRESETS])
-    reached = np.radians([REACHED_GIRDLE_DEG[c] for c in INDEPENDENT[:4]])
-    low = np.minimum(motions[:, girdle].min(axis=0), reached[:, 0]) - WORKSPACE_MARGIN
-    high = np.maximum(motions[:, girdle].max(axis=0), reached[:, 1]) + WORKSPACE_MARGIN
-    rng = np.random.default_rng(seed)
-    ranges = np.array([c.range for c in model.coordinates])[dependent]
-    points = rng.uniform(low, high, (samples, len(girdle)))
-    envelope = (motions[:, girdle].min(axis=0), motions[:, girdle].max(axis=0))
-    points = points[np.argsort(np.linalg.norm(points - np.clip(points, *envelope), axis=1))]
-    solved = np.vstack([motions, np.empty((samples, motions.shape[1]))])
-    count = len(motions)
-    for point in points:
-        # continuation from the nearest solved posture keeps Newton on the anatomical branch;
-        # the points come nearest the motions first, so the solved set grows outwards
-        pool = solved[:count]
-        q = pool[np.argmin(np.linalg.norm(pool[:, girdle] - point, axis=1))].copy()
-        start = q[girdle].copy()
-        try:
-            for fraction in (0.5, 1.0):
-                q[girdle] = start + fraction * (point - start)
-                q = solve_dependent(skeleton, q)
-        except SolverError:
-            continue  # the scapula cannot reach the ribcage there: outside the workspace
-        if np.all((q[dependent] >= ranges[:, 0]) & (q[dependent] <= ranges[:, 1])):
-            solved[count] = q
-            count += 1
-    postures = solved[:count]
-    terms = polynomial_terms(postures[:, girdle], order)
-    coefficients = np.linalg.lstsq(terms, postures[:, dependent], rcond=None)[0].T
-
-    def worst_level(q: np.ndarray) -> float:
-        fitted = q.copy()
-        fitted[:, dependent] = polynomial_terms(q[:, girdle], order) @ coefficients.T
-        return float(max(np.abs(skeleton.constraints(p)).max() for p in fitted))
-
-    return CouplingFit(INDEPENDENT[:4], DEPENDENT, coefficients, order, worst_level(postures),
-                       worst_level(motions), len(postures))
+    positions = [skeleton.landmark_positions(p, GLIDED_LANDMARKS) for p in np.atleast_2d(q)]
+    out = {}
+    for glider in gliders(model):
+        angles = glider.angles(np.array([p[glider.landmark] for p in positions]))
+        out |= dict(zip(glider.coordinates, angles.T))
+    return out
 
 
-def osim_string(model: ShoulderModel, counts: dict[str, int],
-                coupling: CouplingFit | None = None) -> str:
-    """The model as OpenSim 4 XML (``.osim``); ``coupling`` defaults to ``coupling_fit(model)``."""
-    coupling = coupling or coupling_fit(model)
+def osim_string(model: ShoulderModel, counts: dict[str, int]) -> str:
+    """The model as OpenSim 4 XML (``.osim``)."""
     frames = model.frames
     document = ET.Element("OpenSimDocument", Version="40600")
     root = ET.SubElement(document, "Model", name="shoulder_elbow")
@@ -161,7 +152,7 @@ def osim_string(model: ShoulderModel, counts: dict[str, int],
     _joint_frames(weld, "/ground", "/bodyset/thorax", np.zeros(3), np.eye(3))
     for name in BODIES[1:]:
         _custom_joints(joints, bodies, model, name)
-    _coupler_constraints(root, coupling)
+    _scapulothoracic_constraints(root, bodies, joints, model)
     forces = ET.SubElement(ET.SubElement(root, "ForceSet", name="forceset"), "objects")
     contacts = _inside_wrap_points(model, counts)
     for string in muscle_strings(model, counts):
@@ -177,10 +168,10 @@ def osim_string(model: ShoulderModel, counts: dict[str, int],
         _text(marker, "fixed", "true")
     ET.indent(document)
     header = (f'<?xml version="1.0" encoding="UTF-8" ?>\n<!-- Generated by shoulder_mj from '
-              f"{Path(model.source).name}: regenerate, do not edit. Scapulothoracic constraints "
-              f"as polynomial couplings (order {coupling.order}): |Phi| <= "
-              f"{coupling.max_level_motions:.1e} along the standard motions, <= "
-              f"{coupling.max_level_workspace:.1e} over the fitted workspace. -->\n")
+              f"{Path(model.source).name}: regenerate, do not edit. Scapulothoracic constraints: "
+              f"TS and AI held on their ribcage ellipsoids by PointConstraints to the bodies "
+              f"TS_glider and AI_glider, which slide on them (motion files also give the "
+              f"gliders' coordinates: shoulder_mj.export.osim.glider_coordinates). -->\n")
     return header + ET.tostring(document, encoding="unicode") + "\n"
 
 
@@ -271,6 +262,8 @@ def _spatial_transform(joint: ET.Element, coordinates: list) -> None:
         _text(element, "default_value", "0")
         _text(element, "range", num(c.range))
         _text(element, "clamped", "false")
+        if c.name in DEPENDENT:  # OpenSim's assembly moves them onto the ribcage
+            _text(element, "is_free_to_satisfy_constraints", "true")
     transform = ET.SubElement(joint, "SpatialTransform")
     axes = [c.axis / np.linalg.norm(c.axis) for c in coordinates]
     for spare in np.eye(3):  # constant axes completing an independent set
@@ -290,19 +283,49 @@ def _spatial_transform(joint: ET.Element, coordinates: list) -> None:
         _text(transform_axis, "axis", num(axis))
 
 
-def _coupler_constraints(root: ET.Element, coupling: CouplingFit) -> None:
-    objects = ET.SubElement(ET.SubElement(root, "ConstraintSet", name="constraintset"),
-                            "objects")
-    for name, coefficients in zip(coupling.dependent, coupling.coefficients):
-        constraint = ET.SubElement(objects, "CoordinateCouplerConstraint",
-                                   name=f"scapulothoracic_{name}")
-        function = ET.SubElement(ET.SubElement(constraint, "coupled_coordinates_function"),
-                                 "MultivariatePolynomialFunction", name="function")
-        _text(function, "coefficients", num(coefficients))
-        _text(function, "dimension", str(len(coupling.independent)))
-        _text(function, "order", str(coupling.order))
-        _text(constraint, "independent_coordinate_names", " ".join(coupling.independent))
-        _text(constraint, "dependent_coordinate_name", name)
+def _scapulothoracic_constraints(root: ET.Element, bodies: ET.Element, joints: ET.Element,
+                                 model: ShoulderModel) -> None:
+    """Each glider (``Glider``) as a body of GLIDER_MASS on a CustomJoint from the thorax (parent
+    frame at the ellipsoid's centre, thorax axes; the coordinates' defaults put it at the
+    landmark at rest), and a PointConstraint from the scapula's landmark to it. The dependent
+    girdle coordinates and the gliders' are free to satisfy the constraints when OpenSim
+    assembles."""
+    constraints = ET.SubElement(ET.SubElement(root, "ConstraintSet", name="constraintset"),
+                                "objects")
+    for glider in gliders(model):
+        body = ET.SubElement(bodies, "Body", name=glider.body)
+        _text(body, "mass", num(GLIDER_MASS))
+        joint = ET.SubElement(joints, "CustomJoint", name=f"thorax_{glider.body}")
+        thorax = model.frames["thorax"]
+        _joint_frames(joint, "/bodyset/thorax", f"/bodyset/{glider.body}",
+                      thorax.to_local(glider.ellipsoid.center), thorax.rotation.T)
+        coordinate_set = ET.SubElement(joint, "coordinates")
+        rest = glider.angles(model.landmarks[glider.landmark])
+        for name, value, span in zip(glider.coordinates, rest, (np.pi, np.pi / 2)):
+            element = ET.SubElement(coordinate_set, "Coordinate", name=name)
+            _text(element, "default_value", num(value))
+            _text(element, "range", num([-span, span]))
+            _text(element, "clamped", "false")
+            _text(element, "is_free_to_satisfy_constraints", "true")
+        transform = ET.SubElement(joint, "SpatialTransform")
+        for i, axis in enumerate(np.eye(3)):
+            rotation = ET.SubElement(transform, "TransformAxis", name=f"rotation{i + 1}")
+            _text(rotation, "coordinates", "")
+            _text(rotation, "axis", num(axis))
+        for i, (axis, expression) in enumerate(zip(np.eye(3), glider.expressions())):
+            translation = ET.SubElement(transform, "TransformAxis", name=f"translation{i + 1}")
+            _text(translation, "coordinates", " ".join(glider.coordinates))
+            _text(translation, "axis", num(axis))
+            function = ET.SubElement(translation, "ExpressionBasedFunction", name="function")
+            _text(function, "expression", expression)
+            _text(function, "variables", "lon lat")
+        constraint = ET.SubElement(constraints, "PointConstraint",
+                                   name=f"scapulothoracic_{glider.landmark}")
+        _text(constraint, "socket_body_1", "/bodyset/scapula")
+        _text(constraint, "socket_body_2", f"/bodyset/{glider.body}")
+        _text(constraint, "location_body_1",
+              num(model.frames["scapula"].to_local(model.landmarks[glider.landmark])))
+        _text(constraint, "location_body_2", num(np.zeros(3)))
 
 
 def _wrap_objects(model: ShoulderModel, counts: dict[str, int]) -> dict[str, list[ET.Element]]:

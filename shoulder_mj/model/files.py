@@ -1,7 +1,8 @@
 """The model's own files: URDF (Pinocchio, other tools) and MJCF (MuJoCo) written from the model
 objects (``write_model_files``), and the shipped generic ones as package data (assets/ of the
 repository, ``model_files``), for other tools, robot_descriptions-style. The OpenSim model is a
-later stage's (``export``): it needs the kinematics to fit its couplings."""
+later stage's (``export``): it needs the kinematics (the standard motions decide its wrap
+sides)."""
 
 from __future__ import annotations
 
