@@ -101,6 +101,7 @@ def cmd_ik(args: argparse.Namespace) -> None:
         weights = read_weights(args.weights, (*IK_LANDMARKS, *marker_definitions(markers.names,
                                                                                  mapping)))
     out = Path(args.out)
+    clean = _cleaned(args, markers, mapping)  # one residual analysis for the fit and the IK
     fit = None
     if args.scale == "auto":
         from shoulder_mj.kinematics.subject_fit import fit_subject
@@ -109,10 +110,8 @@ def cmd_ik(args: argparse.Namespace) -> None:
             raise InvalidParameterError("--scale auto fits the subject to the markers; "
                                         "--subject gives one: use one of them")
         # the markers checked, gaps filled and low-passed first: the fit sees what the IK sees
-        clean = _prepared(args, markers, Skeleton(model), mapping).lab
-        fit = fit_subject(model, clean.subset(tuple(n for n in markers.names
-                                                    if n in clean.names)),
-                          mapping, weights, source=str(args.markers))
+        fit = fit_subject(model, clean.trajectories, mapping, weights,
+                          source=str(args.markers))
         model = fit.scaling.model
         for line in fit.summary():
             print(f"scaling: {line.strip()}")
@@ -120,7 +119,7 @@ def cmd_ik(args: argparse.Namespace) -> None:
                    "scapula and ribcage fitted to the trial (shoulder_mj.kinematics.subject_fit)",
                    *fit.summary(), ""]
     skeleton = Skeleton(model)
-    prepared = _prepared(args, markers, skeleton, mapping,
+    prepared = _prepared(args, clean, skeleton, mapping,
                          humerus.distances if humerus is not None else None)
     report.append("markers used: " + ", ".join(
         name if d == {name: 1.0} else f"{name} = " + " + ".join(f"{w:g} {c}" for c, w in d.items())
@@ -222,19 +221,30 @@ def cmd_ik(args: argparse.Namespace) -> None:
                                            "units": "rad (q -/+ 1 sigma, Eq 4.8)"}))
         print(f"wrote {path}: ±1σ bands for σ = {1e3 * args.sensitivity:g} mm per marker "
               "coordinate")
-    print(f"wrote {plot_coordinates(motion, out.with_suffix('.png'), bands)}")
+    if not args.no_plots:
+        print(f"wrote {plot_coordinates(motion, out.with_suffix('.png'), bands)}")
 
 
-def _prepared(args: argparse.Namespace, markers, skeleton, mapping, humerus_distances=None):
-    """``prepare_markers`` with the options of `ik` (and the subject's GH-EM, GH-EL distances
-    [m] when given); a marker problem names the file."""
-    from shoulder_mj.kinematics.reconstruction import check_cutoff, prepare_markers
+def _cleaned(args: argparse.Namespace, markers, mapping):
+    """``clean_markers`` with the options of `ik` (--filter, --max-gap); a marker problem
+    names the file."""
+    from shoulder_mj.kinematics.reconstruction import check_cutoff, clean_markers
 
     cutoff = _cutoff(args.filter)
     check_cutoff(cutoff)  # an option error, not the file's
     try:
-        return prepare_markers(markers, skeleton, mapping=mapping, cutoff=cutoff,
-                               max_gap_frames=args.max_gap, gh_estimator=args.gh_estimator,
+        return clean_markers(markers, mapping, cutoff, args.max_gap)
+    except InvalidParameterError as exc:
+        raise InputFileError(f"{args.markers}: {exc}") from None
+
+
+def _prepared(args: argparse.Namespace, clean, skeleton, mapping, humerus_distances=None):
+    """``prepare_markers`` of the cleaned markers with the options of `ik` (and the subject's
+    GH-EM, GH-EL distances [m] when given); a marker problem names the file."""
+    from shoulder_mj.kinematics.reconstruction import prepare_markers
+
+    try:
+        return prepare_markers(clean, skeleton, mapping=mapping, gh_estimator=args.gh_estimator,
                                humerus_distances=humerus_distances)
     except InvalidParameterError as exc:
         raise InputFileError(f"{args.markers}: {exc}") from None
@@ -295,6 +305,8 @@ def register(subparsers) -> None:
     p.add_argument("--smooth", type=number(low=0), metavar="HZ",
                    help=f"low-pass cut-off for q before differentiation (default "
                    f"{DEFAULT_CUTOFF:g} Hz; 0: none)")
+    p.add_argument("--no-plots", action="store_true",
+                   help="skip the figure of the coordinates (OUT.png)")
     p.add_argument("--max-gap", type=number(int, low=0), default=10,
                    help="longest marker gap filled by a spline [frames] (default 10)")
     p.add_argument("--gh-estimator", choices=GH_ESTIMATORS, default=GH_ESTIMATORS[0],

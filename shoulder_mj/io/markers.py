@@ -141,10 +141,11 @@ class MarkerTrajectories:
 
 @dataclass(frozen=True, eq=False)
 class FilteredMarkers:
-    """Low-passed trajectories and the cut-off used per marker and axis, (n_markers, 3) [Hz]."""
+    """Low-passed trajectories and the cut-off used per marker and axis, (n_markers, 3) [Hz]
+    (None: not filtered)."""
 
     trajectories: MarkerTrajectories
-    cutoffs: np.ndarray
+    cutoffs: np.ndarray | None
 
 
 def lowpass_markers(

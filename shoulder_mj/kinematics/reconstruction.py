@@ -15,8 +15,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from shoulder_mj.errors import InputFileError, InvalidParameterError
-from shoulder_mj.io.markers import (MarkerMapping, MarkerTrajectories, lowpass_markers,
-                                    marker_definitions, resolved_landmarks)
+from shoulder_mj.io.markers import (FilteredMarkers, MarkerMapping, MarkerTrajectories,
+                                    lowpass_markers, marker_definitions, resolved_landmarks)
 from shoulder_mj.kinematics.gh_centre import TrialGHEstimate, estimate_missing_gh
 from shoulder_mj.kinematics.gh_estimation import (GHEstimate, SubjectGeometry,
                                                   estimate_gh_tracked_scapula, scapula_landmarks,
@@ -123,17 +123,13 @@ def check_cutoff(cutoff: float | None | str) -> None:
                                     "('none') or a positive frequency [Hz]")
 
 
-def prepare_markers(markers: MarkerTrajectories, skeleton: Skeleton, *,
-                    mapping: MarkerMapping | None = None, cutoff: float | None | str = "auto",
-                    max_gap_frames: int = 10, gh_estimator: str | None = "trial-model",
-                    humerus_distances: tuple[float, float] | None = None) -> PreparedMarkers:
-    """Keep the markers the model can match (landmark codes and ``mapping`` combinations; other
-    labels are ignored), fill gaps of up to ``max_gap_frames`` (longer ones are an error naming
-    marker and frames), low-pass (``cutoff`` [Hz], "auto" = residual analysis per coordinate,
-    None = no filter), carry into the thorax frame and estimate whichever of GH, TS, AI is
-    missing where the markers allow, GH by ``gh_estimator`` (``estimated_landmarks``, with the
-    subject's ``humerus_distances`` [m] when given; SPEC §4).
-    The cutoff is checked by ``check_cutoff``."""
+def clean_markers(markers: MarkerTrajectories, mapping: MarkerMapping | None = None,
+                  cutoff: float | None | str = "auto", max_gap_frames: int = 10
+                  ) -> FilteredMarkers:
+    """The markers the model can match (landmark codes and ``mapping`` combinations; other
+    labels are ignored), gaps of up to ``max_gap_frames`` filled (longer ones are an error
+    naming marker and frames) and low-passed (``cutoff`` [Hz], "auto" = residual analysis per
+    coordinate, None = no filter: cutoffs None); checked by ``check_cutoff``."""
     check_cutoff(cutoff)
     definitions = marker_definitions(markers.names, mapping)
     if not definitions:
@@ -142,10 +138,25 @@ def prepare_markers(markers: MarkerTrajectories, skeleton: Skeleton, *,
     markers = markers.subset(tuple(definitions))
     if any(markers.gaps().values()):
         markers = markers.fill_gaps(max_gap_frames)
-    cutoffs = None
-    if cutoff is not None:
-        filtered = lowpass_markers(markers, None if cutoff == "auto" else float(cutoff))
-        markers, cutoffs = filtered.trajectories, filtered.cutoffs
+    if cutoff is None:
+        return FilteredMarkers(markers, None)
+    return lowpass_markers(markers, None if cutoff == "auto" else float(cutoff))
+
+
+def prepare_markers(markers: MarkerTrajectories | FilteredMarkers, skeleton: Skeleton, *,
+                    mapping: MarkerMapping | None = None, cutoff: float | None | str = "auto",
+                    max_gap_frames: int = 10, gh_estimator: str | None = "trial-model",
+                    humerus_distances: tuple[float, float] | None = None) -> PreparedMarkers:
+    """The markers ``clean_markers`` keeps, gap-filled and low-passed (``cutoff``,
+    ``max_gap_frames``; markers it already cleaned, a FilteredMarkers, are taken as they are:
+    one residual analysis per trial), carried into the thorax frame, and whichever of GH, TS,
+    AI is missing estimated where the markers allow, GH by ``gh_estimator``
+    (``estimated_landmarks``, with the subject's ``humerus_distances`` [m] when given; SPEC §4).
+    """
+    if not isinstance(markers, FilteredMarkers):
+        markers = clean_markers(markers, mapping, cutoff, max_gap_frames)
+    markers, cutoffs = markers.trajectories, markers.cutoffs
+    definitions = marker_definitions(markers.names, mapping)
     pose = thorax_pose(markers, skeleton, definitions)
     thorax = replace(markers, positions=pose.to_thorax(markers.positions))
     landmarks = resolved_landmarks(thorax, definitions)
