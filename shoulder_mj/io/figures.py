@@ -55,22 +55,32 @@ def plot_moment_arms(result, path: str | Path) -> Path:
     return save_figure(fig, path)
 
 
+COORDINATE_PANELS = (("sternoclavicular", 0, 3), ("acromioclavicular", 3, 6),
+                     ("glenohumeral", 6, 9), ("elbow and forearm", 9, 11))
+"""The figure's panels: a joint's coordinates (COORDINATES[first:last]) together, one
+line each (four axes draw in a fraction of the time of eleven)."""
+
+
 def plot_coordinates(motion, path: Path, bands: np.ndarray | None = None) -> Path:
-    """The 11 coordinates [deg] over time, with ±1σ bands when given (n, 11) [rad]."""
+    """The 11 coordinates [deg] over time, a panel per joint (COORDINATE_PANELS), with ±1σ
+    bands when given (n, 11) [rad]."""
     plt = pyplot()
-    fig, axes = plt.subplots(4, 3, figsize=(11, 9), sharex=True)
-    for j, (name, ax) in enumerate(zip(COORDINATES, axes.flat)):
-        angle = np.degrees(motion.q[:, j])
-        ax.plot(motion.time, angle, "k", lw=1.2)
-        if bands is not None:
-            spread = np.degrees(bands[:, j])
-            ax.fill_between(motion.time, angle - spread, angle + spread, color="C0", alpha=0.3)
-        ax.set_title(name, fontsize=9, y=1.0)  # placed, not fitted around the ticks
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    for (title, first, last), ax in zip(COORDINATE_PANELS, axes.flat):
+        for j in range(first, last):
+            angle = np.degrees(motion.q[:, j])
+            line, = ax.plot(motion.time, angle, lw=1.2, label=COORDINATES[j])
+            if bands is not None:
+                spread = np.degrees(bands[:, j])
+                ax.fill_between(motion.time, angle - spread, angle + spread,
+                                color=line.get_color(), alpha=0.25)
+        ax.set_title(title, fontsize=9, y=1.0)  # placed, not fitted around the ticks
+        ax.legend(fontsize=7, loc="upper left")
         ax.grid(alpha=0.3)
-    axes.flat[-1].axis("off")
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
     fig.supylabel("angle [deg]")
     # fixed margins (what tight_layout chose for these labels): laying out costs a draw
-    fig.subplots_adjust(left=0.075, right=0.985, bottom=0.06, top=0.97, wspace=0.2, hspace=0.3)
-    return save_figure(fig, path, dpi=110, tight=False)
+    fig.subplots_adjust(left=0.07, right=0.985, bottom=0.07, top=0.96, wspace=0.15,
+                        hspace=0.2)
+    return save_figure(fig, path, dpi=100, tight=False)

@@ -40,6 +40,7 @@ from shoulder_mj.errors import InputFileError, InvalidParameterError, SolverErro
 from shoulder_mj.kinematics.motion import Motion, smooth_motion
 from shoulder_mj.io.markers import (MarkerTrajectories, marker_definitions)
 from shoulder_mj.names import COORDINATES, LANDMARKS
+from shoulder_mj.model.definition import Ellipsoid
 from shoulder_mj.model.skeleton import Skeleton, least_norm, minimum_norm_step
 
 THORAX_LANDMARKS: tuple[str, ...] = ("IJ", "PX", "C7", "T8")
@@ -151,6 +152,10 @@ class MultiSegmentIK:
                                             + ", ".join(COORDINATES))
         self.skeleton = skeleton
         self.markers = tuple(markers)
+        self._definitions, self._options = markers, dict(
+            weights=weights, prescribed=prescribed, displacement_tolerance=displacement_tolerance,
+            max_iterations=max_iterations, cost_tolerance=cost_tolerance,
+            prior_weight=prior_weight)
         self.weights = np.array([float(weights.get(c, 1.0)) for c in self.markers])
         self.prescribed = tuple(prescribed)
         self.free = np.array([i for i, c in enumerate(COORDINATES) if c not in prescribed])
@@ -251,6 +256,60 @@ class MultiSegmentIK:
     def cost(self, q: np.ndarray, targets: np.ndarray) -> float:
         """Σ_j w_j |x_j(q) - m_j|² [m²] (Eq 4.6) for targets (k, 3)."""
         return self._cost(self._kinematics(q, False)[0], targets, q, None)
+
+    def linearised(self, q: np.ndarray, targets: np.ndarray,
+                   ellipsoids: tuple[Ellipsoid, Ellipsoid] | None = None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """At posture q for targets (k, 3): the residuals r = x(q) - m (3k,), A = ∂x/∂q
+        (3k, 11), Φ (2,) and ∇Φ (2, 11); Φ on the TS and AI ``ellipsoids`` given (default the
+        model's)."""
+        positions, jac = self._kinematics(q, True)
+        rows = 3 * self._k
+        centres, axes2 = self._centres, self._axes2
+        if ellipsoids is not None:
+            centres = np.array([e.center for e in ellipsoids])
+            axes2 = np.array([e.semi_axes**2 for e in ellipsoids])
+        phi, cjac = _ellipsoid_constraints(positions[self._k:], centres, axes2, True,
+                                           jac[-6:])
+        return (positions[:self._k] - targets).ravel(), jac[:rows], phi, cjac
+
+    def on(self, skeleton: Skeleton) -> MultiSegmentIK:
+        """The same problem (markers, weights, held coordinates, tolerances) on another
+        skeleton, e.g. a rescaled one."""
+        return MultiSegmentIK(skeleton, self._definitions, **self._options)
+
+    def optimum_change(self, q: np.ndarray, targets: np.ndarray,
+                       changes: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]],
+                       step: float = 1e-6) -> np.ndarray:
+        """First-order change (3k, p) of the residuals r = x(q*) - m at the optimum q* of Eq 4.6
+        (targets m (k, 3)) when p model parameters change: ``changes`` holds per parameter the
+        derivatives of ``linearised``'s (r, A, Φ, ∇Φ) at fixed q. The optimum's move solves
+        [[∇²L, ∇Φᵀ], [∇Φ, 0]] [Δq; Δν] = [-∂∇L/∂p; -∂Φ/∂p] in the coordinates that move at q*
+        (free, not held at a bound), ∇L = AᵀW r + ∇Φᵀν with ν from stationarity and ∇²L its
+        central difference in q (as ``sensitivity``); Δr + A Δq is returned."""
+        r, a, phi, cjac = self.linearised(q, targets)
+        zeros = np.zeros(len(COORDINATES))
+        moving = _kkt_system(a, r, self._w3, cjac, phi, q, self.lower, self.upper,
+                             self._is_free, zeros, zeros, 0.0)[2]
+        w = self._w3[:, None]
+        nu = -np.linalg.lstsq(cjac[:, moving].T, (a[:, moving] * w).T @ r, rcond=None)[0]
+
+        def gradient(qq: np.ndarray) -> np.ndarray:
+            rr, aa, _, cc = self.linearised(qq, targets)
+            return ((aa * w).T @ rr + cc.T @ nu)[moving]
+
+        n = moving.size
+        hessian = np.empty((n, n))
+        for u, i in enumerate(moving):
+            dq = np.zeros(len(COORDINATES))
+            dq[i] = step
+            hessian[:, u] = (gradient(q + dq) - gradient(q - dq)) / (2 * step)
+        kkt = np.block([[(hessian + hessian.T) / 2, cjac[:, moving].T],
+                        [cjac[:, moving], np.zeros((2, 2))]])
+        rhs = np.array([np.r_[((da * w).T @ r + (a * w).T @ dr + dc.T @ nu)[moving], dphi]
+                        for dr, da, dphi, dc in changes]).T
+        move = -np.linalg.lstsq(kkt, rhs, rcond=1e-12)[0][:n]
+        return np.array([dr for dr, _, _, _ in changes]).T + a[:, moving] @ move
 
     # -- solving ----------------------------------------------------------------------------
 

@@ -177,12 +177,15 @@ def prepare_markers(markers: MarkerTrajectories | FilteredMarkers, skeleton: Ske
 class Reconstruction:
     """Eq 4.6 over a trial: the IK result; when asked for, ±1σ coordinate bands (n, 11) [rad]
     (Eq 4.8, without the prior); ``held``: coordinates no marker sees and the value [rad] they
-    were held at; ``prior_weight`` [m²/rad²] of the rhythm prior (0: none)."""
+    were held at; ``prior_weight`` [m²/rad²] of the rhythm prior (0: none); the ``solver``
+    of the last solve and its ``targets`` (n, k, 3) [m, thorax frame]."""
 
     result: IKResult
     bands: np.ndarray | None
     held: dict[str, float]
     prior_weight: float
+    solver: MultiSegmentIK
+    targets: np.ndarray
 
 
 def reconstruct(prepared: PreparedMarkers, skeleton: Skeleton, *,
@@ -248,7 +251,7 @@ def reconstruct(prepared: PreparedMarkers, skeleton: Skeleton, *,
             clavicle = rhythm[:, INDEPENDENT.index("sc_axial_rotation")]
     ik, result = solve(clavicle, prior, scapula_prior)
     bands = None if sensitivity_sigma is None else ik.bands(result, targets, sensitivity_sigma)
-    return Reconstruction(result, bands, held, float(scapula_prior))
+    return Reconstruction(result, bands, held, float(scapula_prior), ik, targets)
 
 
 def triangle_frames(aa: np.ndarray, ts: np.ndarray, ai: np.ndarray) -> np.ndarray:

@@ -22,16 +22,22 @@ from scipy.optimize import least_squares
 from shoulder_mj.errors import InputFileError, SolverError
 from shoulder_mj.io.markers import (MarkerMapping, MarkerTrajectories, marker_definitions,
                                     resolved_landmarks)
-from shoulder_mj.kinematics.reconstruction import PreparedMarkers, prepare_markers, reconstruct
+from shoulder_mj.kinematics.multisegment_ik import MultiSegmentIK
+from shoulder_mj.kinematics.reconstruction import (PreparedMarkers, Reconstruction,
+                                                   prepare_markers, reconstruct)
 from shoulder_mj.kinematics.scaling import Scaling, marker_scale_factors, scale_with_factors
-from shoulder_mj.model.definition import Ellipsoid, ShoulderModel
+from shoulder_mj.model.definition import Ellipsoid, ShoulderModel, dilation_through
 from shoulder_mj.model.skeleton import Skeleton
 from shoulder_mj.model.subject import HumerusDistances, Subject, generic_subject
 
 FIT_FRAMES = 12
 """Frames (evenly spread over the trial) the outer fit solves Eq 4.6 on."""
-FIT_ITERATIONS = 8
-"""Outer least-squares iterations (each costs 11 IK solves of FIT_FRAMES frames)."""
+FIT_ITERATIONS = 10
+"""Most solves of the outer least squares (each an IK solve of FIT_FRAMES frames; its
+Jacobians cost about three more, ``_Problem.jacobian``)."""
+FIT_TOLERANCE = 1e-3
+"""The outer fit stops when a step lowers the weighted squared residuals by less than this
+fraction (their rms by less than half of it)."""
 FAILED_RESIDUAL = 1.0
 """[m] the residual of every marker where the inner IK cannot place the scapula."""
 
@@ -102,29 +108,23 @@ def fit_subject(model: ShoulderModel, markers: MarkerTrajectories,
                   np.full(3, RIBCAGE_RATIO[1])]
     start = np.clip(start, lower + 1e-6, upper - 1e-6)
     before_x = np.r_[factors["thorax"].mean(), factors["scapula"], np.zeros(3), np.ones(3)]
-    warm: dict[str, np.ndarray] = {}  # each solve starts from the last one's postures
-    # the inner IK sees the skeleton only: its evaluations scale the model without muscles
-    # and obstacles (most of a scaling's cost), whose kinematics are the same
-    skeletal = replace(model, muscles={}, obstacles={})
-    before = _residuals(_scaling(skeletal, factors, before_x), sample, mapping, weights, warm)
+    problem = _Problem(replace(model, muscles={}, obstacles={}), factors, sample, mapping,
+                       weights)
+    before = problem.evaluate(before_x)
     if before is None:
         raise InputFileError(f"{source}: the scaled generic model cannot place the scapula on "
                              "the ribcage in the frames of the fit")
-    count = [1]
-
-    def residuals(x: np.ndarray) -> np.ndarray:
-        count[0] += 1
-        found = _residuals(_scaling(skeletal, factors, x), sample, mapping, weights, warm)
-        return np.full(before[0].size, FAILED_RESIDUAL) if found is None else found[0]
-
-    solution = least_squares(residuals, start, bounds=(lower, upper), diff_step=1e-3,
-                             max_nfev=iterations, x_scale=np.r_[0.1, np.full(3, 0.1),
-                                                                np.full(3, 0.01),
-                                                                np.full(3, 0.1)])
+    if problem.evaluate(start) is None:
+        start = before_x  # the distance factors' model places it: start there
+    solution = least_squares(problem.residuals, start, jac=problem.jacobian,
+                             bounds=(lower, upper), max_nfev=iterations, ftol=FIT_TOLERANCE,
+                             x_scale=np.r_[0.1, np.full(3, 0.1), np.full(3, 0.01),
+                                           np.full(3, 0.1)])
     scaling = _scaling(model, factors, solution.x)
-    names, after = _residuals(scaling, sample, mapping, weights, warm)[1:]
+    after = problem.evaluate(solution.x)
     return SubjectFit(scaling, scaling.subject, _frame_indices(markers, frames),
-                      dict(zip(names, before[2])), dict(zip(names, after)), count[0] + 1)
+                      dict(zip(before.result.markers, _rms(before))),
+                      dict(zip(after.result.markers, _rms(after))), problem.solves)
 
 
 def _frame_indices(markers: MarkerTrajectories, frames: int) -> np.ndarray:
@@ -165,29 +165,108 @@ def _scaling(model: ShoulderModel, factors: Mapping[str, np.ndarray], x: np.ndar
     shift (3) [m], semi-axis ratios (3)]."""
     fitted = {**factors, "clavicle": np.full(3, x[0]), "scapula": np.asarray(x[1:4])}
     segment_factors = {body: tuple(float(v) for v in f) for body, f in fitted.items()}
-    thorax = np.asarray(fitted["thorax"])
-    ribcage = Ellipsoid(model.ribcage.center * thorax + np.asarray(x[4:7]),
-                        model.ribcage.semi_axes * np.asarray(x[7:10]))
     generic = generic_subject(model)
     subject = Subject(generic.gender, generic.height_m, generic.weight_kg,
                       generic.shoulder_width_m, segment_factors=segment_factors,
-                      ribcage=ribcage, source="the trial's subject fit")
+                      ribcage=_ribcage(model, factors, x), source="the trial's subject fit")
     return scale_with_factors(model, segment_factors, subject, "fitted to a marker trial")
 
 
-def _residuals(scaling: Scaling, sample: MarkerTrajectories, mapping: MarkerMapping | None,
-               weights: Mapping[str, float], warm: dict[str, np.ndarray]
-               ) -> tuple[np.ndarray, tuple[str, ...], np.ndarray] | None:
-    """Weighted residuals (sqrt(w) d, flattened) of Eq 4.6 on the sample, the marker names and
-    their rms [m]; None when the scapula cannot reach the ribcage. ``warm["q"]``: the postures
-    (n, 11) the solve starts from, replaced by its own."""
-    try:
-        skeleton = Skeleton(scaling.model)
-        prepared = prepare_markers(sample, skeleton, mapping=mapping, cutoff=None)
-        result = reconstruct(prepared, skeleton, weights=weights, start=warm.get("q")).result
-        warm["q"] = result.q
-    except (SolverError, ValueError):
-        return None
-    scale = np.sqrt([weights.get(name, 1.0) for name in result.markers])
-    rms = np.sqrt(np.mean(result.residuals**2, axis=0))
-    return (result.residuals * scale).ravel(), result.markers, rms
+def _ribcage(model: ShoulderModel, factors: Mapping[str, np.ndarray], x: np.ndarray
+             ) -> Ellipsoid:
+    """The ribcage of outer parameters x: the thorax-scaled generic one moved by x[4:7] [m],
+    its semi-axes times x[7:10]."""
+    return Ellipsoid(model.ribcage.center * np.asarray(factors["thorax"]) + np.asarray(x[4:7]),
+                     model.ribcage.semi_axes * np.asarray(x[7:10]))
+
+
+def _rms(evaluation: Reconstruction) -> np.ndarray:
+    """The rms residual [m] per marker of a solve of the fit's frames."""
+    return np.sqrt(np.mean(evaluation.result.residuals**2, axis=0))
+
+
+class _Problem:
+    """The outer least squares over x (``_scaling``): residuals sqrt(w) (x(q*) - m) of Eq 4.6
+    solved on the sample (each solve warm-started from the last one's postures), and their
+    Jacobian without solving again: the change of the residuals and of Φ at the fixed optimum
+    postures for each parameter by a forward difference of the model alone (a rescaled
+    skeleton for the clavicle and scapula factors, the ribcage's two ellipsoids for the
+    others), carried through the optimum's first-order move (``MultiSegmentIK.optimum_change``).
+    """
+
+    STEP = 1e-5
+    """Forward-difference step of every parameter (factors, ratios; [m] for the shift)."""
+    KINEMATIC = 4
+    """The first parameters (clavicle, scapula factors) move the skeleton; the rest only the
+    ribcage."""
+
+    def __init__(self, model: ShoulderModel, factors: Mapping[str, np.ndarray],
+                 sample: MarkerTrajectories, mapping: MarkerMapping | None,
+                 weights: Mapping[str, float]):
+        self.model, self.factors, self.sample = model, factors, sample
+        self.mapping, self.weights = mapping, weights
+        self.solves = 0
+        self._last: tuple[np.ndarray, Reconstruction | None] | None = None
+        self._size = 0
+
+    def _prepared(self, skeleton: Skeleton) -> PreparedMarkers:
+        """The sample in the skeleton's thorax frame (GH estimated only where not measured)."""
+        return prepare_markers(self.sample, skeleton, mapping=self.mapping, cutoff=None,
+                               gh_estimator=None if "GH" in self.sample.names
+                               else "trial-model")
+
+    def evaluate(self, x: np.ndarray) -> Reconstruction | None:
+        """Eq 4.6 on the sample for the model of x; None when the scapula cannot reach the
+        ribcage."""
+        if self._last is not None and np.array_equal(self._last[0], x):
+            return self._last[1]
+        warm = self._last[1].result.q if self._last and self._last[1] else None
+        self.solves += 1
+        try:
+            skeleton = Skeleton(_scaling(self.model, self.factors, x).model)
+            found = reconstruct(self._prepared(skeleton), skeleton, weights=self.weights,
+                                start=warm)
+        except (SolverError, ValueError):
+            found = None
+        if found is not None:
+            self._size = found.targets.size
+        self._last = (np.array(x, dtype=float), found)
+        return found
+
+    def _scale(self, solver: MultiSegmentIK) -> np.ndarray:
+        return np.sqrt(np.repeat(solver.weights, 3))
+
+    def residuals(self, x: np.ndarray) -> np.ndarray:
+        found = self.evaluate(x)
+        if found is None:
+            return np.full(self._size, FAILED_RESIDUAL)
+        scale = self._scale(found.solver)
+        return np.concatenate([scale * found.solver.linearised(q, t)[0]
+                               for q, t in zip(found.result.q, found.targets)])
+
+    def jacobian(self, x: np.ndarray) -> np.ndarray:
+        found = self.evaluate(x)
+        if found is None:  # not an accepted point: no direction from here
+            return np.zeros((self._size, x.size))
+        solver, q, targets = found.solver, found.result.q, found.targets
+        base = [solver.linearised(qi, ti) for qi, ti in zip(q, targets)]
+        landmarks = solver.skeleton.model.landmarks
+        changes: list[list[tuple]] = [[] for _ in q]
+        for j in range(x.size):
+            moved = np.array(x, dtype=float)
+            moved[j] += self.STEP
+            if j < self.KINEMATIC:
+                skeleton = Skeleton(_scaling(self.model, self.factors, moved).model)
+                other = solver.on(skeleton)
+                shifted = self._prepared(skeleton).thorax.subset(solver.markers).positions
+                now = [other.linearised(qi, ti) for qi, ti in zip(q, shifted)]
+            else:
+                rib = _ribcage(self.model, self.factors, moved)
+                ellipsoids = tuple(rib.dilated(dilation_through(rib, landmarks[c]))
+                                   for c in ("TS", "AI"))
+                now = [solver.linearised(qi, ti, ellipsoids) for qi, ti in zip(q, targets)]
+            for i, (after, before) in enumerate(zip(now, base)):
+                changes[i].append(tuple((u - v) / self.STEP for u, v in zip(after, before)))
+        scale = self._scale(solver)[:, None]
+        return np.vstack([scale * solver.optimum_change(qi, ti, ci)
+                          for qi, ti, ci in zip(q, targets, changes)])

@@ -77,26 +77,23 @@ class Ellipsoid:
 
 def dilation_through(base: Ellipsoid, point: np.ndarray) -> float:
     """δ such that the base ellipsoid with semi-axes e + δ passes through `point` (SPEC §3,
-    Eq 2.14): Σ d_k² Π_{j≠k} (e_j + δ)² = Π (e_j + δ)², a degree-6 polynomial in δ; the one
-    real root with every e_k + δ > 0 (the left side of Σ (d_k/(e_k+δ))² = 1 is monotone there)."""
-    d = np.asarray(point) - base.center
-    squares = [np.poly1d([1.0, e]) ** 2 for e in base.semi_axes]
-    product = squares[0] * squares[1] * squares[2]
-    others = [squares[1] * squares[2], squares[0] * squares[2], squares[0] * squares[1]]
-    lhs = d[0] ** 2 * others[0] + d[1] ** 2 * others[1] + d[2] ** 2 * others[2]
-    roots = (product - lhs).roots
-    admissible = [r.real for r in roots
-                  if abs(r.imag) < 1e-9 and np.all(base.semi_axes + r.real > 0)]
-    if len(admissible) != 1:
-        raise ModelDataError(f"ribcage dilation through {point}: expected one admissible root, "
-                             f"found {admissible}")
-    # Newton steps on the rational form polish the polynomial root to machine precision
-    delta = admissible[0]
-    for _ in range(3):
-        s = base.semi_axes + delta
-        f = np.sum((d / s) ** 2) - 1.0
-        delta += f / np.sum(2 * d**2 / s**3)
-    return float(delta)
+    Eq 2.14): the root of f(δ) = Σ (d_k / (e_k + δ))² - 1 with every e_k + δ > 0, where f is
+    decreasing and convex. It lies in [max |d_k| - e_k, |d| - min e] (f >= 0 at the left end,
+    <= 0 at the right), so Newton steps from the left end rise to it monotonically."""
+    d = np.abs(np.asarray(point, dtype=float) - base.center)
+    e = np.asarray(base.semi_axes, dtype=float)
+    if not np.any(d > 0):
+        raise ModelDataError(f"ribcage dilation through {point}: the point is the ellipsoid's "
+                             "centre")
+    delta = float(np.max(d - e))
+    for _ in range(100):
+        s = e + delta
+        f = float(np.sum((d / s) ** 2)) - 1.0
+        step = f / float(np.sum(2 * d**2 / s**3))
+        delta += step
+        if step <= 1e-15 * max(1.0, abs(delta)):
+            return delta
+    raise ModelDataError(f"ribcage dilation through {point}: Newton steps did not settle")
 
 
 @dataclass(frozen=True)
