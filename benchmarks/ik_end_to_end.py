@@ -8,7 +8,8 @@ test excerpt untimed (imports, numba's cached kernels, matplotlib's fonts: the o
 timed separately) and then, timed by CPU time (process_time) around the command in-process:
 `ik TRIAL.trc --mapping/--weights examples/marker_sets/seth2019.toml --scale auto` (the subject
 fitted to the trial, every file written: motion, subject, residuals, report, plot) and
-`ik ... --subject TRIAL_subject.toml` (that subject given). OpenSim: `real_subject_ik.py`'s
+`ik ... --subject TRIAL_subject.toml` (that subject given), and in this tree both again with
+`--no-plots` (no OUT.png: what a user who skips the figure gets). OpenSim: `real_subject_ik.py`'s
 runner (InverseKinematicsTool, the authors' IKSetup_2019.xml), CPU time around tool.run().
 Frames/s = the trial's frames / CPU seconds.
 
@@ -45,8 +46,9 @@ TARGET = 500.0
 """[frames/s] issue 24."""
 
 
-def worker(trial: Path, folder: Path) -> None:
-    """In the tree's interpreter: the start, then both commands timed; JSON on stdout."""
+def worker(trial: Path, folder: Path, no_plots: bool) -> None:
+    """In the tree's interpreter: the start, then both commands timed (and, with ``no_plots``,
+    both again with --no-plots); JSON on stdout."""
     start = time.process_time()
     from shoulder_mj.cli.main import main as cli
 
@@ -61,16 +63,21 @@ def worker(trial: Path, folder: Path) -> None:
     common = ["--mapping", str(MARKER_SET), "--weights", str(MARKER_SET)]
     run(["ik", str(EXCERPT), *common, "--scale", "auto", "--out", str(folder / "warm.mot")])
     warm = time.process_time() - start
-    fit = run(["ik", str(trial), *common, "--scale", "auto", "--out", str(folder / "fit.mot")])
-    given = run(["ik", str(trial), *common, "--subject", str(folder / "fit_subject.toml"),
-                 "--out", str(folder / "given.mot")])
-    print(json.dumps({"start": warm, "fit": fit, "given": given}))
+    fit = ["ik", str(trial), *common, "--scale", "auto", "--out", str(folder / "fit.mot")]
+    given = ["ik", str(trial), *common, "--subject", str(folder / "fit_subject.toml"),
+             "--out", str(folder / "given.mot")]
+    times = {"start": warm, "fit": run(fit), "given": run(given)}
+    if no_plots:
+        times.update(fit_no_plots=run([*fit, "--no-plots"]),
+                     given_no_plots=run([*given, "--no-plots"]))
+    print(json.dumps(times))
 
 
-def ours(tree: Path, trial: Path) -> dict:
+def ours(tree: Path, trial: Path, no_plots: bool) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         env = {**os.environ, "PYTHONPATH": str(tree)}
-        done = subprocess.run([sys.executable, __file__, "--worker", str(trial), tmp],
+        done = subprocess.run([sys.executable, __file__, "--worker", str(trial), tmp,
+                               *(["--no-plots"] if no_plots else [])],
                               env=env, cwd=tree, capture_output=True, text=True, check=True)
         return json.loads(done.stdout.splitlines()[-1])
 
@@ -91,40 +98,51 @@ def main() -> None:
     parser.add_argument("--opensim", help="python interpreter with opensim 4.6")
     parser.add_argument("--data", type=Path, default=DATA, help=f"the data set (default {DATA})")
     parser.add_argument("--worker", nargs=2, type=Path, help=argparse.SUPPRESS)
+    parser.add_argument("--no-plots", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
-        worker(*args.worker)
+        worker(*args.worker, args.no_plots)
         return
     if args.before is None:
         parser.error("--before CHECKOUT is required")
     from shoulder_mj.io.markers import read_trc
 
     print(f"# load average at the start: {os.getloadavg()[0]:.1f}")
-    print("| trial | frames | --scale auto: before, after [frames/s] | subject given: before, "
-          "after [frames/s] | OpenSim TSM IK [frames/s] | start of the interpreter [s CPU]: "
-          "before, after |")
+    print("| trial | frames | --scale auto: before, after, after --no-plots [frames/s] | "
+          "subject given: before, after, after --no-plots [frames/s] | OpenSim TSM IK "
+          "[frames/s] | start of the interpreter [s CPU]: before, after |")
     print("|---|---|---|---|---|---|")
-    totals = {"frames": 0, "before": [0.0, 0.0], "after": [0.0, 0.0]}
+    keys = ("fit", "given", "fit_no_plots", "given_no_plots")
+    totals = {"frames": 0, "before": dict.fromkeys(keys[:2], 0.0),
+              "after": dict.fromkeys(keys, 0.0)}
     for name in args.trials:
         trial = args.data / "markers" / f"{name}.trc"
         frames = read_trc(trial).time.size
-        before, after = ours(args.before.resolve(), trial), ours(ROOT, trial)
+        before, after = ours(args.before.resolve(), trial, False), ours(ROOT, trial, True)
         other = f"{opensim(args.opensim, name, args.data):.0f}" if args.opensim else "-"
         totals["frames"] += frames
         for side, row in (("before", before), ("after", after)):
-            totals[side][0] += row["fit"]
-            totals[side][1] += row["given"]
-        print(f"| {name} | {frames} | {frames / before['fit']:.0f}, {frames / after['fit']:.0f} "
-              f"| {frames / before['given']:.0f}, {frames / after['given']:.0f} | {other} | "
+            for key in totals[side]:
+                totals[side][key] += row[key]
+        rate = {side: {key: frames / row[key] for key in totals[side]}
+                for side, row in (("before", before), ("after", after))}
+        print(f"| {name} | {frames} | {rate['before']['fit']:.0f}, {rate['after']['fit']:.0f}, "
+              f"{rate['after']['fit_no_plots']:.0f} | {rate['before']['given']:.0f}, "
+              f"{rate['after']['given']:.0f}, {rate['after']['given_no_plots']:.0f} | {other} | "
               f"{before['start']:.1f}, {after['start']:.1f} |", flush=True)
     n = totals["frames"]
-    fit, given = (n / totals["after"][0], n / totals["after"][1])
-    print(f"| all | {n} | {n / totals['before'][0]:.0f}, {fit:.0f} | "
-          f"{n / totals['before'][1]:.0f}, {given:.0f} | | |")
+    rate = {side: {key: n / value for key, value in totals[side].items()}
+            for side in ("before", "after")}
+    print(f"| all | {n} | {rate['before']['fit']:.0f}, {rate['after']['fit']:.0f}, "
+          f"{rate['after']['fit_no_plots']:.0f} | {rate['before']['given']:.0f}, "
+          f"{rate['after']['given']:.0f}, {rate['after']['given_no_plots']:.0f} | | |")
     print(f"\n# load average at the end: {os.getloadavg()[0]:.1f}")
-    print(f"# >= {TARGET:.0f} frames/s (all trials, after): --scale auto "
-          f"{'met' if fit >= TARGET else 'not met'} ({fit:.0f}); subject given "
-          f"{'met' if given >= TARGET else 'not met'} ({given:.0f})")
+    after = rate["after"]
+    print(f"# >= {TARGET:.0f} frames/s (all trials, after): " + "; ".join(
+        f"{label} {'met' if after[key] >= TARGET else 'not met'} ({after[key]:.0f})"
+        for label, key in (("--scale auto", "fit"), ("--scale auto --no-plots", "fit_no_plots"),
+                           ("subject given", "given"),
+                           ("subject given --no-plots", "given_no_plots"))))
 
 
 if __name__ == "__main__":

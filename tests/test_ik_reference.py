@@ -1,7 +1,9 @@
-"""The multi-segment IK (Eq 4.6) and the subject fit give what they gave before their speed-up
-(main at c23fa11), on the real excerpt (tests/data/seth2019_excerpt, Seth et al. 2019, CC BY
-4.0): q within Q_TOLERANCE, marker residuals within RESIDUAL_TOLERANCE, every frame converged
-as before, |Φ| at the constraint tolerance.
+"""The multi-segment IK (Eq 4.6) gives what it gave before its speed-up (main at c23fa11), and
+the subject fit no worse than it did then, on the real excerpt (tests/data/seth2019_excerpt,
+Seth et al. 2019, CC BY 4.0): q within Q_TOLERANCE, marker residuals within RESIDUAL_TOLERANCE,
+every frame converged as before, |Φ| at the constraint tolerance; the fit (its outer Jacobian
+since ik-real from the IK optimum's first-order move, not from re-solves) leaves weighted
+residuals no larger than the old fit's.
 
 The reference (tests/data/ik_reference/excerpt.npz) was written by the code before the change:
     PYTHONPATH=<checkout of c23fa11> python tests/test_ik_reference.py --write
@@ -22,10 +24,8 @@ Q_TOLERANCE = 1e-9
 (seen: 7e-13), so every frame stops at the same iterate."""
 RESIDUAL_TOLERANCE = 1e-7
 """[m] marker residuals against the old ones."""
-FACTOR_TOLERANCE = 1e-6
-"""Subject fit's factors and ribcage [-, m] against the old ones (its outer least squares
-differences the inner IK's residuals with steps of 1e-3, so rounding grows by about 1e3; seen:
-1.4e-8), and the IK of the fitted model: q [rad] within the same, residuals within 1e-7 m."""
+WEIGHTS = {"AA": 0.5, "TS": 0.5, "AI": 0.5}
+"""The marker set's weights (examples/marker_sets/seth2019.toml)."""
 
 
 def _solve() -> dict[str, np.ndarray]:
@@ -69,6 +69,7 @@ def _solve() -> dict[str, np.ndarray]:
     fitted = Skeleton(fit.scaling.model)
     result = ik(fitted, prepare_markers(markers, fitted, mapping=mapping))
     out.update(fit_q=result.q, fit_residuals=result.residuals, fit_converged=result.converged)
+    assert result.markers == ("GH", "centelbow", "EL", "TS", "AA", "AI")  # _weighted_cost's
     return out
 
 
@@ -87,17 +88,82 @@ def test_generic_model_ik_is_unchanged(solved):
     assert solved["constraint"].max() < 1e-10
 
 
-def test_subject_fit_and_its_ik_are_unchanged(solved):
+def _weighted_cost(residuals: np.ndarray) -> float:
+    """Σ w d² [m²] over frames and markers (GH, centelbow, EL, TS, AA, AI) of the excerpt."""
+    weights = np.array([WEIGHTS.get(m, 1.0) for m in ("GH", "centelbow", "EL", "TS", "AA",
+                                                       "AI")])
+    return float(np.sum(weights * residuals**2))
+
+
+def test_subject_fit_is_no_worse_than_before(solved):
+    """The IK of the fitted subject over the excerpt: weighted squared residuals at most the
+    pre-change fit's (seen: 7 % lower: AA 9.8 mm against 9.6, AI 9.1 against 10.5), every frame
+    converged as then."""
     reference = np.load(REFERENCE)
-    np.testing.assert_allclose(solved["fit_factors"], reference["fit_factors"], rtol=0,
-                               atol=FACTOR_TOLERANCE)
-    np.testing.assert_allclose(solved["fit_ribcage"], reference["fit_ribcage"], rtol=0,
-                               atol=FACTOR_TOLERANCE)
-    np.testing.assert_allclose(solved["fit_q"], reference["fit_q"], rtol=0,
-                               atol=FACTOR_TOLERANCE)
-    np.testing.assert_allclose(solved["fit_residuals"], reference["fit_residuals"], rtol=0,
-                               atol=RESIDUAL_TOLERANCE)
+    assert _weighted_cost(solved["fit_residuals"]) <= _weighted_cost(reference["fit_residuals"])
     np.testing.assert_array_equal(solved["fit_converged"], reference["fit_converged"])
+
+
+def test_optimum_change_matches_differences_of_solves():
+    """``MultiSegmentIK.optimum_change`` (the subject fit's Jacobian) against central differences
+    of solves converged tightly, on a frame of the excerpt, for a target moved (AA along x) and
+    for the ribcage moved (its centre along y, both ellipsoids dilated through TS and AI as the
+    model has them): within 1 % (seen: 0.003 %, 0.013 %)."""
+    from dataclasses import replace
+
+    from shoulder_mj.io.markers import read_marker_mapping, read_markers
+    from shoulder_mj.kinematics.multisegment_ik import (DEFAULT_PRESCRIBED, THORAX_LANDMARKS,
+                                                        MultiSegmentIK)
+    from shoulder_mj.kinematics.reconstruction import prepare_markers
+    from shoulder_mj.model.definition import Ellipsoid, load_model
+    from shoulder_mj.model.skeleton import Skeleton
+
+    mapping = read_marker_mapping(MARKER_SET)
+    model = load_model()
+    skeleton = Skeleton(model)
+    prepared = prepare_markers(read_markers(TRC, mapping), skeleton, mapping=mapping)
+    markers = {m: d for m, d in prepared.definitions.items()
+               if not set(d) <= set(THORAX_LANDMARKS)}
+    prescribed = (*DEFAULT_PRESCRIBED, "elbow_flexion", "forearm_pronation")
+
+    def solver(skeleton: Skeleton) -> MultiSegmentIK:
+        return MultiSegmentIK(skeleton, markers, WEIGHTS, prescribed, cost_tolerance=1e-15,
+                              displacement_tolerance=1e-13, max_iterations=200)
+
+    ik = solver(skeleton)
+    targets = prepared.thorax.subset(tuple(markers)).positions[50]
+    q, _, converged = ik.solve_frame(targets, np.zeros(11))
+    assert converged
+    base = ik.linearised(q, targets)
+    aa = 3 * list(markers).index("AA")
+    h = 1e-5
+
+    def moved_target(sign: float) -> np.ndarray:
+        shifted = targets.copy()
+        shifted[aa // 3, 0] += sign * h
+        return ik.linearised(ik.solve_frame(shifted, q)[0], shifted)[0]
+
+    def ribcage(sign: float):
+        rib = model.ribcage
+        return replace(model, ribcage=Ellipsoid(rib.center + [0.0, sign * h, 0.0],
+                                                rib.semi_axes))
+
+    def moved_ribcage(sign: float) -> np.ndarray:
+        other = solver(Skeleton(ribcage(sign)))
+        return other.linearised(other.solve_frame(targets, q)[0], targets)[0]
+
+    target_change = np.zeros(base[0].size)
+    target_change[aa] = -1.0  # the residual x - m at fixed q when m moves by +1 along x
+    shifted = ribcage(1.0)
+    ellipsoids = (shifted.ribcage_ts, shifted.ribcage_ai)
+    rib_change = [(u - v) / h for u, v in zip(ik.linearised(q, targets, ellipsoids), base)]
+    predicted = ik.optimum_change(q, targets, [
+        (target_change, np.zeros_like(base[1]), np.zeros(2), np.zeros_like(base[3])),
+        tuple(rib_change)])
+    for k, moved in enumerate((moved_target, moved_ribcage)):
+        differences = (moved(1.0) - moved(-1.0)) / (2 * h)
+        error = np.linalg.norm(predicted[:, k] - differences) / np.linalg.norm(differences)
+        assert error < 0.01, k
 
 
 if __name__ == "__main__" and sys.argv[1:] == ["--write"]:

@@ -94,6 +94,26 @@ def test_chain_ik_scale_auto_analyze_view_on_the_excerpt(tmp_path, capsys):
     assert html.stat().st_size > 0
 
 
+def test_ik_scale_auto_runs_one_residual_analysis_and_no_plot(tmp_path, monkeypatch):
+    """`ik --scale auto` low-passes the markers once (the residual analysis, 17 % of the
+    command) for the subject fit and the IK alike, and `--no-plots` draws no figure."""
+    from shoulder_mj.cli.main import main
+    from shoulder_mj.kinematics import reconstruction
+
+    filtered = []
+    lowpass = reconstruction.lowpass_markers
+    monkeypatch.setattr(reconstruction, "lowpass_markers",
+                        lambda *args, **kwargs: filtered.append(args) or lowpass(*args, **kwargs))
+    motion = tmp_path / "abd.mot"
+    assert main(["ik", str(TRC), "--mapping", str(MARKER_SET), "--weights", str(MARKER_SET),
+                 "--scale", "auto", "--no-plots", "--out", str(motion)]) == 0
+    assert len(filtered) == 1
+    assert motion.is_file() and (tmp_path / "abd_subject.toml").is_file()
+    assert not motion.with_suffix(".png").exists()
+    report = (tmp_path / "abd_report.txt").read_text()
+    assert "low-pass cut-off [Hz] per marker" in report  # the one analysis is reported
+
+
 def test_subject_file_round_trip(tmp_path):
     """write_subject writes what read_subject reads back; the model it scales is the fit's."""
     from shoulder_mj.kinematics.scaling import scale_with_factors, scale_model
