@@ -35,7 +35,7 @@ FIT_FRAMES = 12
 FIT_ITERATIONS = 10
 """Most solves of the outer least squares (each an IK solve of FIT_FRAMES frames; its
 Jacobians cost about three more, ``_Problem.jacobian``)."""
-FIT_TOLERANCE = 1e-3
+FIT_TOLERANCE = 1e-2
 """The outer fit stops when a step lowers the weighted squared residuals by less than this
 fraction (their rms by less than half of it)."""
 FAILED_RESIDUAL = 1.0
