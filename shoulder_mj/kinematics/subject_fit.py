@@ -6,9 +6,12 @@ marker: its factor, the scapula's three factors along the thorax axes and the ri
 (centre and semi-axes; TS and AI keep their dilations through the rest posture) are then fitted
 together so that Eq 4.6 on FIT_FRAMES frames spread over the trial leaves the smallest weighted
 marker residuals: an outer least-squares problem over those ten numbers whose residuals are the
-inner IK's (``reconstruction.reconstruct``). So the measured scapula is reachable on the ribcage
-and the clavicle spans the measured IJ/C7-AA distances. The result is a Subject file
-(``model.subject.write_subject``) every command rebuilds the same model from.
+inner IK's (``reconstruction.reconstruct``), its Jacobian from the IK optimum's first-order
+move (``_Problem``). Without a GH marker the scapula keeps its distance factors (GH is then
+estimated from the model's scapula, which the fit would otherwise move to meet its own
+estimate). So the measured scapula is reachable on the ribcage and the clavicle spans the
+measured IJ/C7-AA distances. The result is a Subject file (``model.subject.write_subject``)
+every command rebuilds the same model from.
 """
 
 from __future__ import annotations
@@ -116,12 +119,25 @@ def fit_subject(model: ShoulderModel, markers: MarkerTrajectories,
                              "the ribcage in the frames of the fit")
     if problem.evaluate(start) is None:
         start = before_x  # the distance factors' model places it: start there
-    solution = least_squares(problem.residuals, start, jac=problem.jacobian,
-                             bounds=(lower, upper), max_nfev=iterations, ftol=FIT_TOLERANCE,
-                             x_scale=np.r_[0.1, np.full(3, 0.1), np.full(3, 0.01),
-                                           np.full(3, 0.1)])
-    scaling = _scaling(model, factors, solution.x)
-    after = problem.evaluate(solution.x)
+    # with GH estimated from the model's own scapula (no GH marker) the scapula's shape is not
+    # seen apart from that estimate, which it would move at will: it keeps its distance factors
+    free = np.ones(start.size, dtype=bool)
+    free[1:4] = any("GH" in d for d in definitions.values())
+
+    def full(x: np.ndarray) -> np.ndarray:
+        out = np.array(start, dtype=float)
+        out[free] = x
+        return out
+
+    solution = least_squares(lambda x: problem.residuals(full(x)), start[free],
+                             jac=lambda x: problem.jacobian(full(x), free),
+                             bounds=(lower[free], upper[free]), max_nfev=iterations,
+                             ftol=FIT_TOLERANCE, x_scale=np.r_[0.1, np.full(3, 0.1),
+                                                               np.full(3, 0.01),
+                                                               np.full(3, 0.1)][free])
+    fitted = full(solution.x)
+    scaling = _scaling(model, factors, fitted)
+    after = problem.evaluate(fitted)
     return SubjectFit(scaling, scaling.subject, _frame_indices(markers, frames),
                       dict(zip(before.result.markers, _rms(before))),
                       dict(zip(after.result.markers, _rms(after))), problem.solves)
@@ -244,15 +260,16 @@ class _Problem:
         return np.concatenate([scale * found.solver.linearised(q, t)[0]
                                for q, t in zip(found.result.q, found.targets)])
 
-    def jacobian(self, x: np.ndarray) -> np.ndarray:
+    def jacobian(self, x: np.ndarray, columns: np.ndarray) -> np.ndarray:
+        """The Jacobian's ``columns`` (a mask over x)."""
         found = self.evaluate(x)
         if found is None:  # not an accepted point: no direction from here
-            return np.zeros((self._size, x.size))
+            return np.zeros((self._size, int(np.sum(columns))))
         solver, q, targets = found.solver, found.result.q, found.targets
         base = [solver.linearised(qi, ti) for qi, ti in zip(q, targets)]
         landmarks = solver.skeleton.model.landmarks
         changes: list[list[tuple]] = [[] for _ in q]
-        for j in range(x.size):
+        for j in np.flatnonzero(columns):
             moved = np.array(x, dtype=float)
             moved[j] += self.STEP
             if j < self.KINEMATIC:
