@@ -136,3 +136,17 @@ def test_interpolate_gaps_fills_interior_gaps_only():
 def test_bad_arguments_are_named(call, message):
     with pytest.raises(InvalidParameterError, match=message):
         call(np.sin(np.arange(200) / 10))
+
+
+def test_butterworth_sections_are_scipys():
+    """The filter's own second-order sections (no zpk2sos) are scipy's butter(..., "sos"):
+    same sections, same order, equal to rounding, for low- and high-pass over the residual
+    analysis's range of cut-offs at marker and EMG rates."""
+    from shoulder_mj.io.filtering import FILTER_ORDER, _butterworth_sections
+
+    for kind in ("lowpass", "highpass"):
+        for rate in (100.0, 1000.0):
+            for cutoff in np.geomspace(1e-3 * rate / 2, 0.9 * rate / 2, 40):
+                expected = butter(FILTER_ORDER, cutoff, btype=kind, fs=rate, output="sos")
+                np.testing.assert_allclose(_butterworth_sections(cutoff, rate, kind), expected,
+                                           rtol=1e-12, atol=1e-15 * np.abs(expected).max())

@@ -181,10 +181,10 @@ def test_bad_marker_files_give_one_line_and_write_nothing(tmp_path, capsys, edit
 def test_gh_without_gu_on_the_excerpt_with_the_fitted_subject():
     """Issue 28: `gu` left out of the markers, the subject fitted to them as `ik --scale auto`
     does, then `ik`'s estimate of the missing GH (``prepare_markers`` on the markers with `gu`,
-    the fitted subject) against `gu`: measured 15.3 mm RMS, 20.7 mm at worst on this second,
-    where the arm stays between 50 and 130° (the issue's 15 mm is not met here; main before
-    issue 28's scapula point: 17.6 mm; the whole of ABD02: 12.4 mm,
-    benchmarks/real_subject_gh.py)."""
+    the fitted subject) against `gu`: measured 12.6 mm RMS, 15.9 mm at worst on this second,
+    where the arm stays between 50 and 130° (since the fit keeps the scapula's distance
+    factors without a GH marker; before: 15.3, 20.7 mm; main before issue 28's scapula point:
+    17.6 mm; the whole of ABD02: 10.2 mm, benchmarks/real_subject_gh.py)."""
     from shoulder_mj.io.markers import read_marker_mapping
     from shoulder_mj.kinematics.reconstruction import prepare_markers
     from shoulder_mj.kinematics.subject_fit import fit_subject
@@ -201,8 +201,8 @@ def test_gh_without_gu_on_the_excerpt_with_the_fitted_subject():
     subject = fit_subject(generic, clean.subset(without.names), mapping, weights).scaling.model
     prepared = prepare_markers(markers, Skeleton(subject), mapping=mapping)
     distance = np.linalg.norm(prepared.gh_estimate - prepared.landmarks["GH"], axis=1)
-    assert np.sqrt(np.mean(distance**2)) < 0.016
-    assert distance.max() < 0.021
+    assert np.sqrt(np.mean(distance**2)) < 0.0135
+    assert distance.max() < 0.017
     # the estimate is the one `ik` adds when gu is not in the file
     alone = prepare_markers(without, Skeleton(subject), mapping=mapping)
     assert alone.estimated == ("GH",)

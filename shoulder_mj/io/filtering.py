@@ -250,12 +250,33 @@ def _filter(
     x: np.ndarray, sampling_rate: float, cutoff: float, kind: str, padding: str
 ) -> np.ndarray:
     """Forward-backward filter of x (n_samples,) or (n_samples, n_signals) along axis 0."""
-    from scipy.signal import butter, sosfiltfilt  # 1 s of imports: only where a filter runs
+    from scipy.signal import sosfiltfilt  # 1 s of imports: only where a filter runs
 
-    sos = butter(FILTER_ORDER, cutoff, btype=kind, fs=sampling_rate, output="sos")
+    sos = _butterworth_sections(cutoff, sampling_rate, kind)
     period = int(np.ceil(sampling_rate / cutoff))  # one period of the cut-off [samples]
     return sosfiltfilt(sos, x, axis=0, padtype=padding,
                        padlen=min(x.shape[0] - 1, max(_MIN_SAMPLES - 1, period)))
+
+
+def _butterworth_sections(cutoff: float, sampling_rate: float, kind: str) -> np.ndarray:
+    """The FILTER_ORDER Butterworth filter as second-order sections, those of
+    ``scipy.signal.butter(..., output="sos")`` (the same sections in the same order, equal to
+    rounding) from its zeros, poles and gain: one section per conjugate pole pair, the pairs by
+    their distance from the origin, the zeros at z = -1 (low-pass) or 1 (high-pass), the gain on
+    the first section. scipy's general pairing (``zpk2sos``) costs 0.5 ms a design, most of a
+    150-candidate residual analysis's designs."""
+    from scipy.signal import butter
+
+    _, poles, gain = butter(FILTER_ORDER, cutoff, btype=kind, fs=sampling_rate, output="zpk")
+    upper = poles[poles.imag > 0]
+    upper = upper[np.argsort(np.abs(upper))]
+    zero = -1.0 if kind == "lowpass" else 1.0
+    sections = np.zeros((upper.size, 6))
+    sections[:, :4] = [1.0, -2.0 * zero, zero * zero, 1.0]
+    sections[:, 4] = -2.0 * upper.real
+    sections[:, 5] = np.abs(upper) ** 2
+    sections[0, :3] *= gain
+    return sections
 
 
 def _check_padding(padding: str) -> None:
