@@ -70,7 +70,7 @@ def test_chain_ik_scale_auto_analyze_view_on_the_excerpt(tmp_path, capsys):
         assert _rms_mm(residuals, name) <= limit, name
     report = (tmp_path / "abd_report.txt").read_text()
     turn = float(report.split("AA-TS-AI triangle [deg]: rms ")[1].split(",")[0])
-    assert turn <= 7.5  # the target is 5 deg: not met, 6.8 deg on this second
+    assert turn <= 6.5  # the target is 5 deg: not met, 6.0 deg on this second (was 6.8)
     assert "0 frames not converged" in capsys.readouterr().out
     # the humerus distances ik's GH estimate took on this trial go into the subject file ...
     humerus = read_subject(subject).gh_estimate
