@@ -11,6 +11,9 @@ LANDMARKS: tuple[str, ...] = (
 )  # fmt: skip
 """Bony landmarks (SPEC §1); marker files use these bare codes as marker names."""
 
+THORAX_LANDMARKS: tuple[str, ...] = ("IJ", "PX", "C7", "T8")
+"""Landmarks on the thorax: they fix the thorax pose, not q."""
+
 GLENOID_LANDMARKS: tuple[str, ...] = ("GC", "IG", "SG", "PG", "AG", "SN")
 """Glenoid points: centre, inferior, superior, posterior, anterior glenoid, spino-glenoid notch
 (SPEC §1)."""

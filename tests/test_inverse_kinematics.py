@@ -179,3 +179,30 @@ def test_bad_weights_and_targets_are_named(skeleton, motion):
         MultiSegmentIK(skeleton, IK_LANDMARKS).solve(motion.time[:3], targets)
     with pytest.raises(InvalidParameterError, match="unknown prescribed coordinate"):
         MultiSegmentIK(skeleton, IK_LANDMARKS, prescribed=("clavicle_spin",))
+
+
+def test_marker_offsets_move_the_markers_not_the_bones(generic_model, motion):
+    """A subject's skin-marker points (``ShoulderModel.marker_offsets``, the subject file's
+    [marker_points]): the IK matches AA's marker to the landmark moved by its offset in the
+    scapula's frame, so markers made at those points are fitted exactly, while TS and AI (the
+    ribcage contact) and the bones stay where the landmarks are."""
+    from dataclasses import replace
+
+    offset = np.array([0.008, -0.005, 0.002])
+    placed = Skeleton(replace(generic_model, marker_offsets={"AA": offset}))
+    plain = Skeleton(generic_model)
+    codes = ("AC", "AA", "TS", "AI", "GH", "EM", "EL", "US", "RS")
+    q = motion.q[::10]
+    targets = np.array([[placed.marker_positions(qi, codes)[c] for c in codes] for qi in q])
+    for qi, t in zip(q, targets):  # same bones; AA's marker off by |offset| along the scapula
+        assert np.linalg.norm(t[1] - plain.landmark_positions(qi, ("AA",))["AA"]) \
+            == pytest.approx(np.linalg.norm(offset), abs=1e-12)
+        np.testing.assert_allclose(placed.in_body_frame(qi, "AA", t[1:2])[0], offset, atol=1e-12)
+        np.testing.assert_allclose(t[2:], np.array(list(plain.landmark_positions(
+            qi, codes[2:]).values())), atol=1e-12)
+    time = motion.time[::10]
+    fitted = MultiSegmentIK(placed, codes).solve(time, targets, prescribed_values=q[:, :1])
+    assert fitted.residuals.max() < 1e-7 and np.abs(fitted.q - q).max() < 1e-5
+    assert fitted.constraint.max() < 1e-8
+    landmarks = MultiSegmentIK(plain, codes).solve(time, targets, prescribed_values=q[:, :1])
+    assert landmarks.residuals[:, 1].max() > 2e-3  # without the offset AA cannot be met

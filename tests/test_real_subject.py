@@ -65,12 +65,16 @@ def test_chain_ik_scale_auto_analyze_view_on_the_excerpt(tmp_path, capsys):
     admissible_motion(skeleton, read_motion(motion, skeleton), str(motion))  # no exception
     residuals = read_storage(tmp_path / "abd_residuals.sto")
     # OpenSim 4.6 IK of the subject-scaled TSM on the full trials (issue 24): gu 8.4, ts 12.0,
-    # ai 19.6, epicondyles 5 mm; aa 6.1 mm is not met (10 mm here, see docs/real_subject.md)
-    for name, limit in (("GH", 8.4), ("TS", 12.0), ("AI", 19.6), ("EL", 5.0), ("AA", 12.0)):
+    # aa 6.1, ai 19.6, epicondyles 5 mm; aa met here with the placed AA marker (4.2 mm; 10 mm
+    # with the landmark as the marker point)
+    for name, limit in (("GH", 8.4), ("TS", 12.0), ("AI", 19.6), ("EL", 5.0), ("AA", 6.1)):
         assert _rms_mm(residuals, name) <= limit, name
     report = (tmp_path / "abd_report.txt").read_text()
     turn = float(report.split("AA-TS-AI triangle [deg]: rms ")[1].split(",")[0])
-    assert turn <= 6.5  # the issue's target is 5 deg: not met, 6.0 deg on this second (was 6.8)
+    assert turn <= 5.8  # the issue's target is 5 deg: not met, 5.3 deg on this second (was 6.0)
+    # the skin marker over AA placed on the fitted scapula: [marker_points], about 1 cm off
+    placed = np.linalg.norm(read_subject(subject).marker_points["AA"])
+    assert 0.005 < placed < 0.015 and "AA marker placed" in report
     assert "0 frames not converged" in capsys.readouterr().out
     # the humerus distances ik's GH estimate took on this trial go into the subject file ...
     humerus = read_subject(subject).gh_estimate
@@ -82,6 +86,7 @@ def test_chain_ik_scale_auto_analyze_view_on_the_excerpt(tmp_path, capsys):
     again = (tmp_path / "again_report.txt").read_text()
     assert (f"GH-EM, GH-EL {1e3 * humerus.gh_em_m:.1f}, {1e3 * humerus.gh_el_m:.1f} mm: the "
             f"subject's (--subject {subject}, measured on {TRC})") in again
+    assert _rms_mm(read_storage(tmp_path / "again_residuals.sto"), "AA") <= 6.1  # its AA point
 
     out = tmp_path / "analysis"
     assert main(["analyze", "--motion", str(motion), "--subject", str(subject), "--out",
@@ -126,7 +131,8 @@ def test_subject_file_round_trip(tmp_path):
                "scapula": (0.95, 0.8, 0.9), "humerus": (0.86, 0.86, 0.86)}
     ribcage = Ellipsoid(model.ribcage.center + 0.003, model.ribcage.semi_axes * 1.1)
     subject = Subject(generic.gender, generic.height_m, generic.weight_kg,
-                      generic.shoulder_width_m, segment_factors=factors, ribcage=ribcage)
+                      generic.shoulder_width_m, segment_factors=factors, ribcage=ribcage,
+                      marker_points={"AA": (0.0079, -0.0049, -0.0006)})
     path = write_subject(tmp_path / "s.toml", subject, "a comment\nof two lines")
     back = read_subject(path)
     assert dict(back.segment_factors) == dict(subject.segment_factors)
@@ -137,6 +143,8 @@ def test_subject_file_round_trip(tmp_path):
     for code, position in direct.landmarks.items():
         np.testing.assert_array_equal(rebuilt.landmarks[code], position)
     np.testing.assert_array_equal(rebuilt.ribcage.center, ribcage.center)
+    assert dict(back.marker_points) == dict(subject.marker_points)
+    np.testing.assert_array_equal(rebuilt.marker_offsets["AA"], subject.marker_points["AA"])
 
 
 def _edited_excerpt(path: Path, edit) -> Path:

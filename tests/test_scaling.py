@@ -475,6 +475,12 @@ def test_omitted_keys_take_the_generic_values(generic_model, tmp_path):
     ('[gh_estimate]\ngh_em_m = 0.25\ntrial = "ABD02.trc"', "gh_estimate.gh_el_m"),
     ("[gh_estimate]\ngh_em_m = 0.25\ngh_el_m = 0.24", "gh_estimate.trial"),
     ("gh_estimate = 0.25", "gh_estimate"),
+    ("[marker_points]\nAA = [0.03, 0.02, 0.0]", "marker_points.AA"),
+    ("[marker_points]\nIJ = [0.001, 0.0, 0.0]", "marker_points.IJ"),
+    ("[marker_points]\nXX = [0.001, 0.0, 0.0]", "marker_points.XX"),
+    ('[marker_points]\nAA = [0.001, "x", 0.0]', "marker_points.AA"),
+    ("[marker_points]\nAA = [0.001, 0.0]", "marker_points.AA"),
+    ("marker_points = 0.01", "marker_points"),
 ])
 def test_bad_subject_files_name_the_field_and_the_file(generic_model, tmp_path, text, field):
     path = tmp_path / "bad_subject.toml"

@@ -39,12 +39,9 @@ from numba import njit
 from shoulder_mj.errors import InputFileError, InvalidParameterError, SolverError
 from shoulder_mj.kinematics.motion import Motion, smooth_motion
 from shoulder_mj.io.markers import (MarkerTrajectories, marker_definitions)
-from shoulder_mj.names import COORDINATES, LANDMARKS
+from shoulder_mj.names import COORDINATES, LANDMARKS, THORAX_LANDMARKS
 from shoulder_mj.model.definition import Ellipsoid
 from shoulder_mj.model.skeleton import Skeleton, least_norm, minimum_norm_step
-
-THORAX_LANDMARKS: tuple[str, ...] = ("IJ", "PX", "C7", "T8")
-"""Landmarks on the thorax: they fix the thorax pose, not q."""
 
 IK_LANDMARKS: tuple[str, ...] = ("SC", "AC", "AA", "TS", "AI", "GH", "EM", "EL", "US", "RS")
 """The moving landmarks of Eq 4.6 (HU, the epicondyles' midpoint, adds nothing)."""
@@ -180,7 +177,9 @@ class MultiSegmentIK:
                   for c in (*moving, "TS", "AI")]
         self._joints = sorted({f.parentJoint for f in frames})  # the bodies that carry them
         self._body = np.array([self._joints.index(f.parentJoint) for f in frames])
+        offsets = skeleton.model.marker_offsets  # the markers' points; TS, AI touch the ribcage
         self._local = np.array([f.placement.translation for f in frames])  # in their body
+        self._local[:len(moving)] += [offsets.get(c, np.zeros(3)) for c in moving]
         columns = [model.joints[model.getJointId(c)].idx_v for c in COORDINATES]
         self._columns = np.array(columns)
         self._support = np.array([[model.joints[model.getJointId(c)].id in

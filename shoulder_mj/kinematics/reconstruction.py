@@ -266,10 +266,11 @@ def triangle_frames(aa: np.ndarray, ts: np.ndarray, ai: np.ndarray) -> np.ndarra
 
 def scapula_turn_error(skeleton: Skeleton, q: np.ndarray,
                        measured: Mapping[str, np.ndarray]) -> np.ndarray:
-    """Angle [rad] per frame between the model's AA-TS-AI triangle at postures q (n, 11) and
+    """Angle [rad] per frame between the model's AA-TS-AI triangle (its marker points,
+    ``Skeleton.marker_positions``) at postures q (n, 11) and
     the measured one (``measured``: AA, TS, AI trajectories (n, 3), thorax frame), the rotation
     angle of R_modelᵀ R_measured (``triangle_frames``)."""
-    corners = [np.array([skeleton.landmark_positions(qi, (c,))[c] for qi in q])
+    corners = [np.array([skeleton.marker_positions(qi, (c,))[c] for qi in q])
                for c in ("AA", "TS", "AI")]
     relative = np.einsum("nji,njk->nik", triangle_frames(*corners),
                          triangle_frames(*(measured[c] for c in ("AA", "TS", "AI"))))

@@ -466,6 +466,8 @@ def _scaled(model: ShoulderModel, subject: Subject, scalings: dict[str, BodyScal
         muscles={name: _muscle(group, scalings, rm / rm_generic, subject.pcsa_cm2.get(name),
                                model.specific_tension, model.obstacles)
                  for name, group in model.muscles.items()},
+        marker_offsets={code: np.array(offset) for code, offset in subject.marker_points.items()}
+        or dict(model.marker_offsets),
         provenance={**model.provenance, "scaling": method},
     )
     return Scaling(scaled, subject, method, scalings, rm, rm_generic, before,

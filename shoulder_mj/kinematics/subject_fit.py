@@ -10,8 +10,13 @@ inner IK's (``reconstruction.reconstruct``), its Jacobian from the IK optimum's 
 move (``_Problem``). Without a GH marker the scapula keeps its distance factors (GH is then
 estimated from the model's scapula, which the fit would otherwise move to meet its own
 estimate). So the measured scapula is reachable on the ribcage and the clavicle spans the
-measured IJ/C7-AA distances. The result is a Subject file (``model.subject.write_subject``)
-every command rebuilds the same model from.
+measured IJ/C7-AA distances. Last, the skin marker over AA is placed on the fitted scapula
+(``_placed_markers``, the Subject's ``marker_points``, as OpenSim's Scale tool places a model's
+markers): the mean of the measured AA in the scapula's frame over the fit's frames, solved again
+with it (PLACEMENT_ROUNDS), no farther than MARKER_OFFSET_LIMIT_M from the landmark. TS and AI
+keep their landmarks: they are the points that touch the ribcage, which the fit has just placed,
+and with all three markers free the scapula's mean turn would be absorbed into them. The result
+is a Subject file (``model.subject.write_subject``) every command rebuilds the same model from.
 """
 
 from __future__ import annotations
@@ -31,7 +36,8 @@ from shoulder_mj.kinematics.reconstruction import (PreparedMarkers, Reconstructi
 from shoulder_mj.kinematics.scaling import Scaling, marker_scale_factors, scale_with_factors
 from shoulder_mj.model.definition import Ellipsoid, ShoulderModel, dilation_through
 from shoulder_mj.model.skeleton import Skeleton
-from shoulder_mj.model.subject import HumerusDistances, Subject, generic_subject
+from shoulder_mj.model.subject import (MARKER_OFFSET_LIMIT_M, HumerusDistances, Subject,
+                                       generic_subject)
 
 FIT_FRAMES = 12
 """Frames (evenly spread over the trial) the outer fit solves Eq 4.6 on."""
@@ -50,6 +56,10 @@ RIBCAGE_SHIFT_M = 0.05
 """Largest move of the ribcage centre from the thorax-scaled generic one [m] ..."""
 RIBCAGE_RATIO = (0.7, 1.4)
 """... and range of its semi-axes against the generic ones."""
+PLACED_MARKERS: tuple[str, ...] = ("AA",)
+"""Landmarks whose skin marker the fit places on the fitted bone (module docstring)."""
+PLACEMENT_ROUNDS = 2
+"""IK solves of the fit's frames, each followed by placing the markers anew."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -66,7 +76,8 @@ class SubjectFit:
     evaluations: int
 
     def summary(self) -> list[str]:
-        """Report lines: the factors, the ribcage, the residuals before and after."""
+        """Report lines: the factors, the ribcage, the placed markers, the residuals before
+        and after."""
         rib = self.subject.ribcage
         return [
             f"subject fitted on {self.frames.size} frames ({self.evaluations} IK solves of them)",
@@ -74,6 +85,9 @@ class SubjectFit:
               for body, factors in self.subject.segment_factors.items()),
             "  ribcage centre [mm] " + " ".join(f"{1e3 * v:.1f}" for v in rib.center)
             + ", semi-axes [mm] " + " ".join(f"{1e3 * v:.1f}" for v in rib.semi_axes),
+            *(f"  {code} marker placed {1e3 * np.linalg.norm(p):.1f} mm from the landmark "
+              "(scapula frame [mm] " + " ".join(f"{1e3 * v:.1f}" for v in p) + ")"
+              for code, p in self.subject.marker_points.items()),
             "  rms residual on those frames [mm], distance factors -> fitted: " + ", ".join(
                 f"{name} {1e3 * self.before[name]:.1f} -> {1e3 * self.after[name]:.1f}"
                 for name in self.after),
@@ -136,7 +150,8 @@ def fit_subject(model: ShoulderModel, markers: MarkerTrajectories,
                                                                np.full(3, 0.01),
                                                                np.full(3, 0.1)][free])
     fitted = full(solution.x)
-    scaling = _scaling(model, factors, fitted)
+    problem.marker_points = _placed_markers(problem, fitted, definitions)
+    scaling = _scaling(model, factors, fitted, problem.marker_points)
     after = problem.evaluate(fitted)
     return SubjectFit(scaling, scaling.subject, _frame_indices(markers, frames),
                       dict(zip(before.result.markers, _rms(before))),
@@ -176,15 +191,42 @@ def _start(model: ShoulderModel, sample: MarkerTrajectories,
     return np.r_[clavicle, factors["scapula"], np.zeros(3), np.ones(3)]
 
 
-def _scaling(model: ShoulderModel, factors: Mapping[str, np.ndarray], x: np.ndarray) -> Scaling:
+def _placed_markers(problem: _Problem, x: np.ndarray,
+                    definitions: Mapping[str, Mapping[str, float]]
+                    ) -> dict[str, tuple[float, float, float]]:
+    """The PLACED_MARKERS measured as themselves (a marker of that one landmark), each at the
+    mean of its measured position in its bone's frame over the fit's frames at their IK
+    postures for the model of x, solved PLACEMENT_ROUNDS times; offsets [m] from the landmark
+    in its body frame, shortened to MARKER_OFFSET_LIMIT_M."""
+    names = {code: name for name, d in definitions.items() for code in PLACED_MARKERS
+             if dict(d) == {code: 1.0}}
+    points: dict[str, tuple[float, float, float]] = {}
+    for _ in range(PLACEMENT_ROUNDS if names else 0):
+        found = problem.evaluate(x)
+        if found is None:
+            break
+        skeleton, markers = found.solver.skeleton, found.result.markers
+        for code, name in names.items():
+            targets = found.targets[:, markers.index(name)]
+            offset = np.mean([skeleton.in_body_frame(q, code, t[None])[0]
+                              for q, t in zip(found.result.q, targets)], axis=0)
+            offset *= min(1.0, 0.999 * MARKER_OFFSET_LIMIT_M / np.linalg.norm(offset))
+            points[code] = tuple(float(v) for v in offset)
+        problem.marker_points = points
+    return points
+
+
+def _scaling(model: ShoulderModel, factors: Mapping[str, np.ndarray], x: np.ndarray,
+             marker_points: Mapping[str, tuple[float, float, float]] | None = None) -> Scaling:
     """The model of outer parameters x = [clavicle factor, scapula factors (3), ribcage centre
-    shift (3) [m], semi-axis ratios (3)]."""
+    shift (3) [m], semi-axis ratios (3)] with the skin markers at ``marker_points``."""
     fitted = {**factors, "clavicle": np.full(3, x[0]), "scapula": np.asarray(x[1:4])}
     segment_factors = {body: tuple(float(v) for v in f) for body, f in fitted.items()}
     generic = generic_subject(model)
     subject = Subject(generic.gender, generic.height_m, generic.weight_kg,
                       generic.shoulder_width_m, segment_factors=segment_factors,
-                      ribcage=_ribcage(model, factors, x), source="the trial's subject fit")
+                      ribcage=_ribcage(model, factors, x),
+                      marker_points=marker_points or {}, source="the trial's subject fit")
     return scale_with_factors(model, segment_factors, subject, "fitted to a marker trial")
 
 
@@ -222,8 +264,23 @@ class _Problem:
         self.model, self.factors, self.sample = model, factors, sample
         self.mapping, self.weights = mapping, weights
         self.solves = 0
+        self._marker_points: dict[str, tuple[float, float, float]] = {}
         self._last: tuple[np.ndarray, Reconstruction | None] | None = None
         self._size = 0
+
+    @property
+    def marker_points(self) -> dict[str, tuple[float, float, float]]:
+        """The skin markers' points of every model solved (``_placed_markers``)."""
+        return self._marker_points
+
+    @marker_points.setter
+    def marker_points(self, points: Mapping[str, tuple[float, float, float]]) -> None:
+        self._marker_points = dict(points)
+        if self._last is not None:  # solve again, warm-started from the last postures
+            self._last = (np.full_like(self._last[0], np.nan), self._last[1])
+
+    def _model(self, x: np.ndarray) -> ShoulderModel:
+        return _scaling(self.model, self.factors, x, self._marker_points).model
 
     def _prepared(self, skeleton: Skeleton) -> PreparedMarkers:
         """The sample in the skeleton's thorax frame (GH estimated only where not measured)."""
@@ -239,7 +296,7 @@ class _Problem:
         warm = self._last[1].result.q if self._last and self._last[1] else None
         self.solves += 1
         try:
-            skeleton = Skeleton(_scaling(self.model, self.factors, x).model)
+            skeleton = Skeleton(self._model(x))
             found = reconstruct(self._prepared(skeleton), skeleton, weights=self.weights,
                                 start=warm)
         except (SolverError, ValueError):
@@ -273,7 +330,7 @@ class _Problem:
             moved = np.array(x, dtype=float)
             moved[j] += self.STEP
             if j < self.KINEMATIC:
-                skeleton = Skeleton(_scaling(self.model, self.factors, moved).model)
+                skeleton = Skeleton(self._model(moved))
                 other = solver.on(skeleton)
                 shifted = self._prepared(skeleton).thorax.subset(solver.markers).positions
                 now = [other.linearised(qi, ti) for qi, ti in zip(q, shifted)]

@@ -41,6 +41,22 @@ class Skeleton:
         codes = self._frame if codes is None else codes
         return {c: self.pin_data.oMf[self._frame[c]].translation.copy() for c in codes}
 
+    def marker_positions(self, q: np.ndarray, codes) -> dict[str, np.ndarray]:
+        """The model's marker points in the thorax frame [m] at posture q: each landmark moved
+        by its ``model.marker_offsets`` in its body's frame (the landmark where none)."""
+        pin.framesForwardKinematics(self.pin_model, self.pin_data, self.to_pinocchio(q))
+        offsets = self.model.marker_offsets
+        return {c: self.pin_data.oMf[self._frame[c]].act(np.asarray(offsets.get(c, np.zeros(3)),
+                                                                     dtype=float))
+                for c in codes}
+
+    def in_body_frame(self, q: np.ndarray, code: str, points: np.ndarray) -> np.ndarray:
+        """Thorax-frame points (n, 3) [m] as offsets from landmark ``code`` in its body's frame
+        at posture q (the inverse of ``marker_positions``)."""
+        pin.framesForwardKinematics(self.pin_model, self.pin_data, self.to_pinocchio(q))
+        placement = self.pin_data.oMf[self._frame[code]]
+        return (np.asarray(points) - placement.translation) @ placement.rotation
+
     def constraints(self, q: np.ndarray) -> np.ndarray:
         """[Φ_TS, Φ_AI] (SPEC §1): zero when TS and AI lie on their ribcage ellipsoids."""
         points = self.landmark_positions(q, ("TS", "AI"))

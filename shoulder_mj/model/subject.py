@@ -21,6 +21,10 @@ A subject file is flat TOML; every key is optional (omitted keys take the generi
     gh_em_m = 0.2496               # GH estimated from a tracked scapula (SPEC §4), measured on
     gh_el_m = 0.2404               # `trial`; all three keys needed
     trial = "ABD02.trc"
+    [marker_points]                # optional: where the subject's skin marker sits against the
+    AA = [0.004, -0.008, 0.003]    # model's landmark, in the landmark's body frame at rest [m]
+                                   # (norm <= MARKER_OFFSET_LIMIT_M); the IK matches the marker
+                                   # to landmark + offset, the bones keep their landmarks
 
 `shoulder-mj ik --scale auto` writes such a file (``write_subject``) for the subject it fits to a
 trial: every command then rebuilds that model with ``--subject``.
@@ -38,7 +42,7 @@ import numpy as np
 
 from shoulder_mj.errors import InputFileError, InvalidParameterError
 from shoulder_mj.model.definition import PARENT, Ellipsoid, ShoulderModel, load_model
-from shoulder_mj.names import MUSCLE_GROUPS
+from shoulder_mj.names import LANDMARKS, MUSCLE_GROUPS, THORAX_LANDMARKS
 from shoulder_mj.io.textfiles import read_toml
 
 GENDERS: tuple[str, ...] = ("male", "female")
@@ -50,11 +54,15 @@ SEGMENT_FACTOR_RANGE = (0.3, 3.0)
 BODIES: tuple[str, ...] = ("thorax", *PARENT)
 HUMERUS_DISTANCE_RANGE_M = (0.0, 1.0)
 """GH-EM and GH-EL distances [m] of ``HumerusDistances`` (exclusive)."""
+MARKER_OFFSET_LIMIT_M = 0.03
+"""Largest distance [m] of a skin marker's point from its landmark (``[marker_points]``): the
+marker sits on the skin over the bone (about 10 mm for the AA of the Seth et al. 2019 subject,
+docs/real_subject.md)."""
 GLENOID_ANGLE_LIMIT_DEG = 90.0  # |alpha| below it: the fossa still faces laterally
 SUBJECT_KEYS: tuple[str, ...] = (
     "gender", "height_m", "weight_kg", "shoulder_width_m", "glenoid_inclination_deg",
     "glenoid_version_deg", "pcsa_cm2", "static_trial", "segment_factors", "ribcage",
-    "gh_estimate",
+    "gh_estimate", "marker_points",
 )  # fmt: skip
 
 
@@ -92,7 +100,9 @@ class Subject:
     bodies left out take their parent's); `ribcage` the scaled model's ribcage ellipsoid
     (None: the generic one carried by the thorax scaling); `gh_estimate` the humerus
     distances a tracked-scapula GH estimate takes instead of the trial's own (None: the
-    trial's)."""
+    trial's); `marker_points` landmark code -> offset [m] of the subject's skin marker from
+    the model's landmark in its body frame at rest (the IK's marker points; left out: the
+    landmark itself)."""
 
     gender: str
     height_m: float
@@ -105,6 +115,7 @@ class Subject:
     segment_factors: Mapping[str, tuple[float, float, float]] = field(default_factory=dict)
     ribcage: Ellipsoid | None = None
     gh_estimate: HumerusDistances | None = None
+    marker_points: Mapping[str, tuple[float, float, float]] = field(default_factory=dict)
     source: str = ""
 
     def __post_init__(self) -> None:
@@ -141,6 +152,7 @@ class Subject:
                                         "both scale the bones: give one")
         if self.ribcage is not None:
             _check_ribcage(self.ribcage)
+        object.__setattr__(self, "marker_points", _marker_points(self.marker_points))
         for name in ("height_m", "weight_kg", "shoulder_width_m", "glenoid_inclination",
                      "glenoid_version"):
             if getattr(self, name) is not None:
@@ -188,7 +200,8 @@ def subject_from_table(table: dict, path: str | Path, model: ShoulderModel | Non
                        static_trial=_static_trial(path, table.get("static_trial")),
                        segment_factors=table.get("segment_factors", {}),
                        ribcage=_ribcage(table.get("ribcage")),
-                       gh_estimate=_gh_estimate(table.get("gh_estimate")), source=str(path))
+                       gh_estimate=_gh_estimate(table.get("gh_estimate")),
+                       marker_points=table.get("marker_points", {}), source=str(path))
     except InvalidParameterError as exc:
         raise InputFileError(f"{path}: {exc}") from None
 
@@ -220,6 +233,10 @@ def write_subject(path: str | Path, subject: Subject, comment: str = "") -> Path
         g = subject.gh_estimate
         lines += ["", "[gh_estimate]", f"gh_em_m = {g.gh_em_m!r}", f"gh_el_m = {g.gh_el_m!r}",
                   f"trial = {_toml_string(g.trial)}"]
+    if subject.marker_points:
+        lines += ["", "[marker_points]", *(
+            f"{code} = [{', '.join(repr(v) for v in offset)}]"
+            for code, offset in subject.marker_points.items())]
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
 
@@ -290,6 +307,31 @@ def _gh_estimate(table) -> HumerusDistances | None:
             raise InvalidParameterError(f"subject field 'gh_estimate.{key}' is missing "
                                         f"(needed: {', '.join(keys)})")
     return HumerusDistances(table["gh_em_m"], table["gh_el_m"], table["trial"])
+
+
+def _marker_points(table) -> Mapping[str, tuple[float, float, float]]:
+    """`marker_points` checked: landmarks of a moving body, three numbers [m] each, no
+    farther than MARKER_OFFSET_LIMIT_M from the landmark."""
+    if not isinstance(table, Mapping):
+        raise InvalidParameterError(f"subject field 'marker_points' must map landmarks to "
+                                    f"three offsets [m], got {table!r}")
+    moving = [code for code in LANDMARKS if code not in THORAX_LANDMARKS]
+    out: dict[str, tuple[float, float, float]] = {}
+    for code, offset in table.items():
+        where = f"marker_points.{code}"
+        if code not in moving:
+            raise InvalidParameterError(f"subject field '{where}': not a landmark of a moving "
+                                        f"body; known: {', '.join(moving)}")
+        if isinstance(offset, (str, bytes)) or not hasattr(offset, "__len__") \
+                or len(offset) != 3 or not all(_is_number(v) for v in offset):
+            raise InvalidParameterError(f"subject field '{where}' must be three numbers [m] "
+                                        f"(body frame x, y, z), got {offset!r}")
+        distance = math.hypot(*offset)
+        if distance > MARKER_OFFSET_LIMIT_M:
+            raise InvalidParameterError(f"subject field '{where}' is {distance:.4g} m from the "
+                                        f"landmark, beyond {MARKER_OFFSET_LIMIT_M:g} m")
+        out[code] = tuple(float(v) for v in offset)
+    return MappingProxyType(out)
 
 
 def _toml_string(text: str) -> str:
