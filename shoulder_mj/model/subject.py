@@ -22,7 +22,7 @@ A subject file is flat TOML; every key is optional (omitted keys take the generi
     gh_el_m = 0.2404               # `trial`; all three keys needed
     trial = "ABD02.trc"
     [marker_points]                # optional: where the subject's skin marker sits against the
-    AA = [0.004, -0.008, 0.003]    # model's landmark, in the landmark's body frame at rest [m]
+    AA = [0.009, -0.003, 0.005]    # model's landmark, in the landmark's body frame at rest [m]
                                    # (norm <= MARKER_OFFSET_LIMIT_M); the IK matches the marker
                                    # to landmark + offset, the bones keep their landmarks
 
@@ -56,7 +56,7 @@ HUMERUS_DISTANCE_RANGE_M = (0.0, 1.0)
 """GH-EM and GH-EL distances [m] of ``HumerusDistances`` (exclusive)."""
 MARKER_OFFSET_LIMIT_M = 0.03
 """Largest distance [m] of a skin marker's point from its landmark (``[marker_points]``): the
-marker sits on the skin over the bone (about 10 mm for the AA of the Seth et al. 2019 subject,
+marker sits on the skin over the bone (9-14 mm for the AA of the Seth et al. 2019 subject,
 docs/real_subject.md)."""
 GLENOID_ANGLE_LIMIT_DEG = 90.0  # |alpha| below it: the fossa still faces laterally
 SUBJECT_KEYS: tuple[str, ...] = (
