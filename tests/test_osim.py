@@ -307,3 +307,22 @@ def test_osim_paths_are_the_mjcf_paths(generic_model, osim_files, mj_model):
             length = np.linalg.norm(np.diff(points, axis=0), axis=1).sum()
             assert length == pytest.approx(data.ten_length[mj_model.tendon(name).id], abs=1e-9)
     assert contact_strings >= 2  # the wrist tori of ECRB and ECU
+
+
+def test_osim_markers_sit_at_the_subjects_marker_points(generic_model):
+    """A subject's skin-marker point (``marker_offsets``, [marker_points]) is where the .osim
+    puts that marker; the other markers stay at their landmarks."""
+    from dataclasses import replace
+
+    from shoulder_mj.export.osim import osim_string
+
+    offset = np.array([0.009, -0.003, 0.005])
+    model = replace(generic_model, marker_offsets={"AA": offset})
+    root = ET.fromstring(osim_string(model, model.string_counts(1)))
+    frames = model.frames
+    for marker in root.iter("Marker"):
+        code = marker.get("name")
+        local = frames[model.landmark_bodies[code]].to_local(model.landmarks[code])
+        expected = local + (offset if code == "AA" else 0.0)
+        np.testing.assert_allclose(np.array(marker.find("location").text.split(), dtype=float),
+                                   expected, atol=1e-12)

@@ -211,10 +211,10 @@ class ShoulderModel:
     obstacles: dict[str, Obstacle]
     muscles: dict[str, MuscleGroup]
     joint_stops: tuple[JointStop, ...] = ()  # passive end stops ([passive_limits])
+    provenance: dict = field(default_factory=dict, repr=False)
     marker_offsets: dict[str, np.ndarray] = field(default_factory=dict)
     """Skin-marker points of a subject (``Subject.marker_points``): landmark code -> offset [m]
     of the marker from the landmark in its body's frame (``frames``); the IK's marker points."""
-    provenance: dict = field(default_factory=dict, repr=False)
 
     @cached_property
     def frames(self) -> dict[str, Frame]:
