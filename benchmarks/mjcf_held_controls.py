@@ -3,7 +3,7 @@
 |Φ| of TS/AI, GH head beyond its limits, elbow past its stop).
 
     python benchmarks/mjcf_held_controls.py [--seeds 20] [--duration 60] [--jobs 3] \\
-        > benchmarks/mjcf_held_controls.txt
+        [--files mjcf ...] [--holds 20 50 ...] > benchmarks/mjcf_held_controls.txt
 """
 
 from __future__ import annotations
@@ -44,6 +44,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--duration", type=float, default=60.0, help="[s] per seed")
     parser.add_argument("--files", nargs="*", default=list(FILES), choices=FILES)
+    parser.add_argument("--holds", nargs="*", type=int, default=list(HOLDS_MS), help="[ms]")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes")
     args = parser.parse_args()
     print(f"{args.seeds} seeds x {args.duration:g} s per hold and file, MuJoCo "
@@ -54,15 +55,16 @@ def main() -> None:
     print("|---|" + "---|" * len(args.files))
     failures = []
     start = time.perf_counter()
-    tasks = [(hold, key, seed, args.duration) for hold in HOLDS_MS for key in args.files
+    tasks = [(hold, key, seed, args.duration) for hold in args.holds for key in args.files
              for seed in range(args.seeds)]
     results = {}
     with Pool(args.jobs) as pool:
         for task, outcome in zip(tasks, pool.imap(run, tasks)):
             results[task] = outcome
-            print(f"  {task[1]} hold {task[0]} ms seed {task[2]}: {failure(outcome)}",
-                  file=sys.stderr, flush=True)
-    for hold in HOLDS_MS:
+            print(f"  {task[1]} hold {task[0]} ms seed {task[2]}: {failure(outcome)} "
+                  f"({outcome.max_phi:.3f}, {outcome.max_slide_excess * 1e3:.1f}, "
+                  f"{outcome.max_stop_overshoot * 57.29578:.1f})", file=sys.stderr, flush=True)
+    for hold in args.holds:
         cells = []
         for key in args.files:
             runs = [results[hold, key, seed, args.duration] for seed in range(args.seeds)]

@@ -768,7 +768,7 @@
       <site site="scapulothoracic_TS_centre" />
       <site site="landmark_TS" />
     </spatial>
-    <spatial name="scapulothoracic_TS_reach" group="5" range="0 0.09256853368" solreflimit="0.005 1">
+    <spatial name="scapulothoracic_TS_reach" group="5" range="0 0.09256853368" solreflimit="0.002 1" solimplimit="0.99 0.999 0.001 0.5 2">
       <site site="scapulothoracic_TS_reach" />
       <site site="landmark_TS" />
     </spatial>
@@ -776,26 +776,26 @@
       <site site="scapulothoracic_AI_centre" />
       <site site="landmark_AI" />
     </spatial>
-    <spatial name="scapulothoracic_AI_reach" group="5" range="0 0.09260706707" solreflimit="0.005 1">
+    <spatial name="scapulothoracic_AI_reach" group="5" range="0 0.09260706707" solreflimit="0.002 1" solimplimit="0.99 0.999 0.001 0.5 2">
       <site site="scapulothoracic_AI_reach" />
       <site site="landmark_AI" />
     </spatial>
     <fixed name="elbow_flexion_backstop" range="-0.1745329252 2.792526803" solreflimit="0.002 1" solimplimit="0.99 0.999 0.001 0.5 2">
       <joint joint="elbow_flexion" coef="1" />
     </fixed>
-    <fixed name="elbow_flexion_backstop_brake" range="-0.1745329252 2.792526803" margin="0.0872664626" solreflimit="0 -1000" solimplimit="0.0001 0.999 0.0872664626 0.5 2">
+    <fixed name="elbow_flexion_backstop_brake" range="-0.1745329252 2.792526803" margin="0.1745329252" solreflimit="0 -1000" solimplimit="0.0001 0.999 0.1745329252 0.5 2">
       <joint joint="elbow_flexion" coef="1" />
     </fixed>
     <fixed name="forearm_pronation_backstop" range="-1.570796327 1.570796327" solreflimit="0.002 1" solimplimit="0.99 0.999 0.001 0.5 2">
       <joint joint="forearm_pronation" coef="1" />
     </fixed>
-    <fixed name="forearm_pronation_backstop_brake" range="-1.570796327 1.570796327" margin="0.0872664626" solreflimit="0 -1000" solimplimit="0.0001 0.999 0.0872664626 0.5 2">
+    <fixed name="forearm_pronation_backstop_brake" range="-1.570796327 1.570796327" margin="0.1745329252" solreflimit="0 -1000" solimplimit="0.0001 0.999 0.1745329252 0.5 2">
       <joint joint="forearm_pronation" coef="1" />
     </fixed>
   </tendon>
   <equality>
-    <tendon name="scapulothoracic_TS" tendon1="scapulothoracic_TS" polycoef="0 0 0 0 0" solref="0.002 1" solimp="0.99 0.999 0.001 0.5 2" />
-    <tendon name="scapulothoracic_AI" tendon1="scapulothoracic_AI" polycoef="0 0 0 0 0" solref="0.002 1" solimp="0.99 0.999 0.001 0.5 2" />
+    <tendon name="scapulothoracic_TS" tendon1="scapulothoracic_TS" polycoef="0 0 0 0 0" solref="-1000000 -1000" solimp="0.99 0.999 0.001 0.5 2" />
+    <tendon name="scapulothoracic_AI" tendon1="scapulothoracic_AI" polycoef="0 0 0 0 0" solref="-1000000 -1000" solimp="0.99 0.999 0.001 0.5 2" />
   </equality>
   <actuator>
     <general name="subclavius_1" tendon="subclavius_1" gear="-1" ctrlrange="0 66.022" ctrllimited="true" gainprm="1" biasprm="0 0 0" />

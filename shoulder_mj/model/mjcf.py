@@ -68,11 +68,22 @@ BONE_SEGMENTS = {  # visual capsules between landmarks (simple shapes)
 # 31 cm from rest, |Φ| to 0.1 and more) and stretched the soft equality by up to 3.7 mm: a reach
 # limit, the tendon `scapulothoracic_<L>_reach` from a thorax site REACH_STANDOFF outside the
 # sphere above the rest landmark (its length grows monotonically with the distance along the
-# sphere), keeps L on the patch, and the equality is made stiff (2 timesteps, RIGID_SOLIMP).
+# sphere), keeps L on the patch, and the equality is made stiff (RIGID_SOLIMP).
+# The equality in the time-constant form (2 timesteps) still stretched 1.8-3.2 mm when the girdle
+# whipped (AI at 16.6 m/s, |Φ| 0.054, 3-DOF file, 20 ms hold, seed 19): MuJoCo's constraint sets
+# the tendon's J q'' and leaves out J' q', for a point moving at v on the sphere the centripetal
+# v² / R, which only the position feedback k r answers: r = v² / (R k), k = 1 / (dmax τ)² =
+# 2.5e5 s⁻². In MuJoCo's direct form, stiffness 1 / timestep² and damping 1 / timestep (a
+# stretch and its rate gone in one step, as the GH slide limits), k is 1e6 s⁻² and the stretch a
+# quarter. The reach limit at 5 ms and MuJoCo's default impedance let TS or AI run 5-12 mm past
+# the patch at 5-8 m/s, where the sphere leaves the ellipsoid (|Φ| 0.060, six-DOF, 20 ms hold,
+# seed 12): 2 timesteps and RIGID_SOLIMP hold it (the direct form stops the landmark in one step
+# and its 2.8 kN jerk threw the GH head 2.8 mm past its limits).
 SCAPULOTHORACIC_PATCH = 0.07  # [m] fitted patch and reach limit about the rest landmark
 REACH_STANDOFF = 0.05  # [m] the reach tendon's thorax site above the rest landmark
-REACH_SOLREF = (0.005, 1.0)  # [s, -]
-EQUALITY_SOLREF = (0.002, 1.0)  # [s, -] time constant (2 timesteps), damping ratio
+REACH_SOLREF = (0.002, 1.0)  # [s, -] time constant (2 timesteps), damping ratio
+TIMESTEP = 0.001  # [s] the files' MuJoCo timestep
+EQUALITY_SOLREF = (-1.0 / TIMESTEP**2, -1.0 / TIMESTEP)  # [1/s², 1/s] direct form
 # near-rigid impedance (MuJoCo's default 0.9, 0.95) of the equalities, slide limits, backstops
 RIGID_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2)
 # Bony backstops 10° beyond the passive stops (issue 27): the stops' spring (286 N m/rad at the
@@ -82,8 +93,13 @@ BACKSTOP = np.radians(10.0)  # [rad] past the stop's angle
 BACKSTOP_SOLREF = (0.002, 1.0)  # [s, -]
 # the elbow hit its backstop at up to 77 rad/s under held random tensions and went 15.3° past its
 # stop (1 of 20 runs, 4 seeds x 5 s): a brake `<coordinate>_backstop_brake` (as the GH slides')
-# from 5° before it (the backstop's half-range margin would brake the elbow within the stops)
-BACKSTOP_BRAKE_MARGIN = np.radians(5.0)  # [rad]
+# before the backstop, over the 10° from the stop on (a margin of half the backstop's range would
+# brake the elbow within the stops). It was 5°, but the forearm's axial inertia is 0.002 kg m²
+# (the mass matrix at rest) and the pronators' and supinators' full tensions turn it with 24 and
+# 14 N m: held 20-50 ms they spin it to 245 rad/s, 14° a step, and it crossed 5° in a third of a
+# step (16.1° past the stop, six-DOF file, 50 ms hold, seed 4). A passive drop of the arm takes
+# the elbow 2.34° past its stop (2.43° with 5°).
+BACKSTOP_BRAKE_MARGIN = BACKSTOP  # [rad]
 # name endings of the tendons whose limits are for plain MuJoCo only (forward.package_dynamics)
 PLAIN_MUJOCO_LIMITS = ("_reach", "_backstop", "_brake")
 SCAPULOTHORACIC_LANDMARKS = ("TS", "AI")
@@ -111,7 +127,6 @@ GH_SLIDE_DAMPING = 100.0  # [N s/m]
 #   penetration and its speed gone in one step (the time-constant form's 2-step floor does not
 #   apply); with the brakes and 2 ms limits the head went up to 0.97 mm beyond them (4 seeds
 #   x 5 s per hold), with these 0.81 mm.
-TIMESTEP = 0.001  # [s] the files' MuJoCo timestep
 GH_SLIDE_LIMIT_SOLREF = (-1.0 / TIMESTEP**2, -1.0 / TIMESTEP)  # [1/s², 1/s] direct form
 BRAKE_SOLREF = (0.0, -1.0 / TIMESTEP)  # [1/s², 1/s] direct form: damping only
 BRAKE_IMPEDANCE = (1e-4, 0.999, 0.5, 2.0)  # d at the margin's edge, at the limit; midpoint, power
@@ -349,7 +364,8 @@ def _scapulothoracic_equalities(model: ShoulderModel, root: ET.Element,
         reach = np.sqrt(REACH_STANDOFF**2 + (radius + REACH_STANDOFF) / radius
                         * SCAPULOTHORACIC_PATCH**2)
         spatial = ET.SubElement(tendon, "spatial", name=f"{name}_reach", group="5",
-                                range=num([0.0, reach]), solreflimit=num(REACH_SOLREF))
+                                range=num([0.0, reach]), solreflimit=num(REACH_SOLREF),
+                                solimplimit=num(RIGID_SOLIMP))
         ET.SubElement(spatial, "site", site=f"{name}_reach")
         ET.SubElement(spatial, "site", site=f"landmark_{label}")
     root.insert(list(root).index(tendon) + 1, equality)
