@@ -119,6 +119,22 @@ def test_ik_scale_auto_runs_one_residual_analysis_and_no_plot(tmp_path, monkeypa
     assert "low-pass cut-off [Hz] per marker" in report  # the one analysis is reported
 
 
+def test_two_kg_in_the_hand_solves_every_frame_with_the_trial_subject(tmp_path):
+    """SLS with 2 kg in the hand on this second, with the subject ik fitted on the whole trial:
+    every frame solved (issue 24). With the levator scapulae's fibre at the mid-range rule's
+    l̃_M (0.79 at rest, 0.63 on these postures) 18 of the 100 frames could not hold the scapula up;
+    at the TSM's operating point (0.92 at rest, tools/derive_generic_model.py) all solve."""
+    from shoulder_mj.cli.main import main
+
+    motion, subject = tmp_path / "abd.mot", EXCERPT / "ABD02_subject.toml"
+    assert main(["ik", str(TRC), "--mapping", str(MARKER_SET), "--weights", str(MARKER_SET),
+                 "--subject", str(subject), "--no-plots", "--out", str(motion)]) == 0
+    out = tmp_path / "loaded"
+    assert main(["analyze", "--motion", str(motion), "--subject", str(subject), "--load-kg", "2",
+                 "--out", str(out), "--no-plots"]) == 0
+    assert '"solved_frames": 100' in (out / "summary.json").read_text()
+
+
 def test_subject_file_round_trip(tmp_path):
     """write_subject writes what read_subject reads back; the model it scales is the fit's."""
     from shoulder_mj.kinematics.scaling import scale_with_factors, scale_model

@@ -435,6 +435,11 @@ GP = "Garner & Pandy 2003"
 # per group, l_MT,mid / (L_ts + L_opt cos α), so that the fibre is at its optimal length in the
 # middle of the group's length range over the standard motions (mid_range_lengths), with the
 # published tendon-to-fibre proportion (as OpenSim's scaling keeps that proportion).
+# Groups in TSM_REST instead keep the TSM's own operating point at rest: the factor is our rest
+# path length over the TSM's (OpenSim's scaling rule, Delp et al. 2007), so l̃_M at q = 0 is the
+# TSM's at its default pose. The levator scapulae: the presets only lengthen it, so the mid-range
+# rule put its rest at l̃_M 0.79 and (on its former origin) a shrug of the Seth 2019 trials at 0.34,
+# where it cannot hold the scapula up (issue 24); the TSM has 0.92 at rest, 0.73-0.89 there.
 PARAMETERS = {
     "subclavius": (None, 2.0, 8.0, 1.0, 0.0, "no published model has it: PCSA 2 cm² estimated "
                    "from its size relative to pectoralis minor (about 1/6 of its volume), L_opt "
@@ -793,8 +798,12 @@ def scapulothoracic_muscles(lm: dict, scap: np.ndarray, rib_centre: np.ndarray,
                             "insertion": {"body": "scapula", "points": [spine(0.6), spine(1.0)]},
                             "path": [], "geometry_source": anat + "T2-T7 -> medial scapular "
                                                                   "spine (trigonum spinae)"},
+        # C1-C4 (vertebra levels -6..-3); the transverse processes 33 mm anterior of the spinous
+        # tips, the depth of the TSM's levator origin (Seth et al. 2019: 54 mm anterior of C7's
+        # tip at C2's height). Was levels -5..-2 (C2-C5) 10 mm anterior: the path was 65 % of
+        # the TSM's, and a shrug shortened its fibre twice as much (issue 24).
         "levator_scapulae": {"origin": {"body": "thorax", "points": [
-            vertebra(-5) + np.array([0.03, 0.01, 0]), vertebra(-2) + np.array([0.035, 0.01, 0])]},
+            vertebra(-6) + np.array([0.03, 0.033, 0]), vertebra(-3) + np.array([0.035, 0.033, 0])]},
             "insertion": {"body": "scapula", "points": [superior_angle, border(0.1)]},
             "path": [], "geometry_source": anat + "transverse processes C1-C4 -> superior angle"},
         "rhomboid_minor": {"origin": {"body": "thorax", "points": [vertebra(0), vertebra(1)]},
@@ -945,10 +954,16 @@ def rest_length(mus: dict) -> float:
     return float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
 
 
+# group -> the TSM muscle's musculotendon length [m] at the TSM's default pose
+# (ThoracoscapularShoulderModel.osim, OpenSim 4.6: LevatorScapulae 0.163621, l̃_M 0.9165)
+TSM_REST = {"levator_scapulae": 0.163621}
+
+
 def mid_range_lengths() -> dict[str, float]:
     """Per group, the middle of its mean string length's range over the standard motions
     (the three 0-150° presets on the Ludewig rhythm, and elbow flexion 0-140° at rest), in the
-    model just written: the musculotendon length at which its fibre is optimal."""
+    model just written: the musculotendon length at which its fibre is optimal (TSM_REST
+    groups: where it is optimal when l̃_M at rest is the TSM's, PARAMETERS' comment)."""
     import tempfile
 
     from shoulder_mj.export import MJCF_FILE, export_model
@@ -966,8 +981,15 @@ def mid_range_lengths() -> dict[str, float]:
     elbow = np.zeros((29, len(COORDINATES)))
     elbow[:, COORDINATES.index("elbow_flexion")] = np.radians(np.linspace(0, 140, 29))
     lengths = np.array([paths.lengths(q) for q in np.vstack(postures + [elbow])])
-    return {g: 0.5 * (lengths[:, k].min() + lengths[:, k].max())
-            for k, g in enumerate(s.rsplit("_", 1)[0] for s in paths.string_names)}
+    rest = paths.lengths(np.zeros(len(COORDINATES)))
+    out = {}
+    for k, g in enumerate(s.rsplit("_", 1)[0] for s in paths.string_names):
+        if g in TSM_REST:  # optimal where the TSM's would be at our rest length's scale
+            l_opt, l_ts = PARAMETERS[g][2:4]
+            out[g] = rest[k] * (l_ts + l_opt) / 100 / TSM_REST[g]
+        else:
+            out[g] = 0.5 * (lengths[:, k].min() + lengths[:, k].max())
+    return out
 
 
 def write_toml(lm, how, segments, mass, rib_centre, rib_axes, muscles, obstacles, scaler,

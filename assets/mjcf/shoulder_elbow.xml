@@ -316,7 +316,7 @@
       <site name="trapezius_t2_t7_1_origin" pos="8.257417033e-05 -0.1029459584 -0.02786063938" group="2" size="0.002" />
       <site name="trapezius_t2_t7_2_origin" pos="5.6522853e-05 -0.1077310336 -0.06644884149" group="2" size="0.002" />
       <site name="trapezius_t2_t7_3_origin" pos="3.047153567e-05 -0.1125161088 -0.1050370436" group="2" size="0.002" />
-      <site name="levator_scapulae_1_origin" pos="0.03262686141 -0.07081133062 0.1007393042" group="2" size="0.002" />
+      <site name="levator_scapulae_1_origin" pos="0.03262686141 -0.04381133062 0.1187393042" group="2" size="0.002" />
       <site name="rhomboid_minor_1_origin" pos="0.000119046015 -0.09624685317 0.02616284358" group="2" size="0.002" />
       <site name="rhomboid_major_t1_t2_1_origin" pos="0.0001034152245 -0.09911789829 0.00300992231" group="2" size="0.002" />
       <site name="rhomboid_major_t3_t4_1_origin" pos="7.21536435e-05 -0.1048599885 -0.04329592022" group="2" size="0.002" />

@@ -568,8 +568,8 @@
       <point kind="origin" link="thorax" xyz="3.047153567e-05 -0.1125161088 -0.1050370436" />
       <point kind="insertion" link="scapula" xyz="-0.1270351466 -0.04521093529 -0.01602055499" />
     </muscle>
-    <muscle name="levator_scapulae_1" group="levator_scapulae" pcsa_cm2="8.482021144" max_force="280" optimal_fiber_length="0.1169314701" tendon_slack_length="0.01406137932" pennation="0" max_contraction_velocity="1.169314701">
-      <point kind="origin" link="thorax" xyz="0.03262686141 -0.07081133062 0.1007393042" />
+    <muscle name="levator_scapulae_1" group="levator_scapulae" pcsa_cm2="8.482021144" max_force="280" optimal_fiber_length="0.1272490775" tendon_slack_length="0.01530210426" pennation="0" max_contraction_velocity="1.272490775">
+      <point kind="origin" link="thorax" xyz="0.03262686141 -0.04381133062 0.1187393042" />
       <point kind="insertion" link="scapula" xyz="-0.1010440318 -0.02293801542 0.01114977696" />
     </muscle>
     <muscle name="rhomboid_minor_1" group="rhomboid_minor" pcsa_cm2="6.058586532" max_force="200" optimal_fiber_length="0.09818893636" tendon_slack_length="0.01487711157" pennation="0" max_contraction_velocity="0.9818893636">
