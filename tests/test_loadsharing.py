@@ -365,6 +365,18 @@ def test_eals_per_frame_epsilon(eals, sharing, motion, synthetic_emg):
     assert per_frame.epsilon.min() < eals.epsilon
 
 
+def test_eals_takes_the_smallest_epsilon_above_five(sharing, motion, sls):
+    """EMG forces a twentieth of the SLS forces: every frame needs ε > 5 (as real trials with
+    envelopes at 1-3 % of their peak do, issue 24), and the smallest feasible ε solves them all
+    (SPEC §2); a cap at 5 left them unsolved."""
+    strings = tuple(s for s in sls.string_names if group_of(s) in EMG_MUSCLES)
+    columns = [sls.string_names.index(s) for s in strings]
+    faint = TendonForces(strings, sls.forces[:, columns] / 20.0)
+    result = sharing.eals(*motion, faint)
+    assert 5.0 < result.epsilon <= 19.0 + EPSILON_MARGIN
+    assert not result.failures and result.residual.max() <= 1e-6
+
+
 def test_eals_without_emg_is_sls(sharing, motion, sls):
     empty = sharing.eals(*motion, TendonForces((), np.zeros((len(motion[0]), 0))))
     assert empty.epsilon == 0.0

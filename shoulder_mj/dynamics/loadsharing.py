@@ -73,7 +73,9 @@ from shoulder_mj.io.storage import Storage, write_storage
 MULTIPLIER_WEIGHT = 1e-6  # w_λ [(N/cm²)² / (N m)²]
 RESERVE_WEIGHT = 1e4  # w_r [(N/cm²)² / (N m)²]
 EQUILIBRIUM_TOLERANCE = 1e-6  # relative: ‖τ_ID - [W Jᵀ I] x‖∞ / max(‖τ_ID‖∞, 1 N m)
-EPSILON_MAX = 5.0  # largest EALS ε considered
+EPSILON_MAX = 100.0  # largest EALS ε considered: SPEC §2 takes the smallest ε that keeps every
+# frame feasible, which is finite wherever the EMG strings needed have F_T > 0; a cap of 5 left
+# frames of the real trials (issue 24) unsolved that need ε 5-9 (envelopes at 1-3 % of peak)
 MIN_STRENGTH = 0.05  # floor of s_k: f_L falls below it only under l̃_M ≈ 0.45 or above 1.8
 EPSILON_MARGIN = 1e-3  # added to the LP's smallest ε: ProxSuite stalls on a one-point feasible set
 MAX_ITERATIONS = 100  # ProxSuite outer (and inner) iterations per QP; feasible frames take < 40
