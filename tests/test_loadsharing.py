@@ -334,7 +334,7 @@ def test_eals_bounds_respected(eals, sharing, motion, synthetic_emg):
     assert np.all(forces <= (1 + epsilon) * measured + 1e-6)
     assert eals.residual.max() <= 1e-6
     with pytest.raises(SolverError, match="infeasible"):  # a smaller ε fails somewhere
-        sharing.eals(*motion, synthetic_emg, epsilon - EPSILON_MARGIN - 1e-3)
+        sharing.eals(*motion, synthetic_emg, threshold(epsilon) - 1e-3)
 
 
 def feasible_at(p: FrameQP, columns, measured, epsilon) -> bool:
@@ -346,6 +346,11 @@ def feasible_at(p: FrameQP, columns, measured, epsilon) -> bool:
                    b_eq=p.torques, bounds=bounds, method="highs").status == 0
 
 
+def threshold(epsilon):
+    """The LP's ε_t under minimal_epsilon's ε = ε_t + EPSILON_MARGIN (1 + ε_t)."""
+    return (epsilon - EPSILON_MARGIN) / (1.0 + EPSILON_MARGIN)
+
+
 def test_smallest_epsilon_is_the_feasibility_threshold(sharing, mechanics, synthetic_emg):
     smallest = sharing.minimal_epsilon(mechanics, synthetic_emg)
     assert np.all(np.isfinite(smallest)) and smallest.max() > 0.1
@@ -353,9 +358,12 @@ def test_smallest_epsilon_is_the_feasibility_threshold(sharing, mechanics, synth
     for i in range(mechanics.frames):
         p = sharing.frame_qp(mechanics, i)
         measured = synthetic_emg.forces[i]
-        assert feasible_at(p, columns, measured, smallest[i] - EPSILON_MARGIN)
-        if smallest[i] > EPSILON_MARGIN + 1e-4:
-            assert not feasible_at(p, columns, measured, smallest[i] - EPSILON_MARGIN - 1e-4)
+        assert feasible_at(p, columns, measured, threshold(smallest[i]))
+        if threshold(smallest[i]) > 1e-4:
+            assert not feasible_at(p, columns, measured, threshold(smallest[i]) - 1e-4)
+        # the margin is a fraction of the upper bounds (1 + ε) F_T, not an absolute ε
+        assert smallest[i] - threshold(smallest[i]) == pytest.approx(
+            EPSILON_MARGIN * (1.0 + threshold(smallest[i])))
 
 
 def test_eals_per_frame_epsilon(eals, sharing, motion, synthetic_emg):
@@ -373,7 +381,7 @@ def test_eals_takes_the_smallest_epsilon_above_five(sharing, motion, sls):
     columns = [sls.string_names.index(s) for s in strings]
     faint = TendonForces(strings, sls.forces[:, columns] / 20.0)
     result = sharing.eals(*motion, faint)
-    assert 5.0 < result.epsilon <= 19.0 + EPSILON_MARGIN
+    assert 5.0 < threshold(result.epsilon) <= 19.0
     assert not result.failures and result.residual.max() <= 1e-6
 
 

@@ -77,7 +77,9 @@ EPSILON_MAX = 100.0  # largest EALS ε considered: SPEC §2 takes the smallest �
 # frame feasible, which is finite wherever the EMG strings needed have F_T > 0; a cap of 5 left
 # frames of the real trials (issue 24) unsolved that need ε 5-9 (envelopes at 1-3 % of peak)
 MIN_STRENGTH = 0.05  # floor of s_k: f_L falls below it only under l̃_M ≈ 0.45 or above 1.8
-EPSILON_MARGIN = 1e-3  # added to the LP's smallest ε: ProxSuite stalls on a one-point feasible set
+EPSILON_MARGIN = 1e-3  # the LP's smallest ε_t plus EPSILON_MARGIN (1 + ε_t): the upper EMG bounds
+# (1 + ε) F_T then clear the threshold's by this fraction; ProxSuite stalls on a one-point set, and
+# an absolute 1e-3 was too thin at ε_t = 7.9 (Seth 2019 ABD23: primal infeasible; 2e-3 solves it)
 MAX_ITERATIONS = 100  # ProxSuite outer (and inner) iterations per QP; feasible frames take < 40
 ACTIVE_SET_UPDATES = 4  # trials from the previous frame's active set before ProxSuite
 _DUAL_ACTIVE = 1e-12  # ProxSuite multipliers: active ones are ≥ 1e-2, inactive ≤ 1e-30
@@ -637,14 +639,15 @@ class LoadSharing:
     def minimal_epsilon(self, mech: MotionMechanics, tendon_forces: TendonForces
                         ) -> np.ndarray:
         """Each frame's smallest feasible ε (SPEC §2, Eq 6.6), reserves held at 0, from a linear
-        program (`frame_lp`) plus EPSILON_MARGIN; NaN where no ε ≤ EPSILON_MAX is feasible.
+        program (`frame_lp`) plus EPSILON_MARGIN (1 + ε); NaN where no ε ≤ EPSILON_MAX is
+        feasible.
         The feasible set grows with ε, so the motion's smallest ε is the largest of these."""
         columns, forces = self._emg_columns(tendon_forces, mech.frames)
         out = np.full(mech.frames, np.nan)
         for i in range(mech.frames):
             lp = frame_lp(self.frame_qp(mech, i, reserves=False), emg=(columns, forces[i]))
             if lp.status == 0:
-                out[i] = min(lp.x[-1] + EPSILON_MARGIN, EPSILON_MAX)
+                out[i] = min(lp.x[-1] + EPSILON_MARGIN * (1.0 + lp.x[-1]), EPSILON_MAX)
         return out
 
     # --- solving ---------------------------------------------------------------------------
