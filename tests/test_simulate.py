@@ -252,3 +252,22 @@ def test_scenario_runs_are_deterministic(abduction, generic_model):
         value, reference = getattr(again, name), getattr(first, name)
         assert value.shape == reference.shape, name
         assert np.abs(value - reference).max() <= 1e-6 * max(1.0, np.abs(reference).max()), name
+
+
+def test_the_forked_3dof_run_equals_the_run_in_this_process(near_90, generic_model,
+                                                              monkeypatch):
+    """With both models on a machine with a second core, the 3-DOF run goes on in a forked
+    process; the same runs in this process (no spare core) give the same series (to the
+    determinism test's 1e-6, ProxSuite's round-off) and the same order of runs."""
+    from shoulder_mj.forward import simulate as scenario
+
+    if not scenario.spare_core():
+        pytest.skip("one core: the runs are not forked")
+    monkeypatch.setattr(scenario, "spare_core", lambda: False)
+    here = simulate(NEAR_90, generic_model)
+    assert list(here) == list(near_90) == ["6dof", "3dof"]
+    for gh in here:
+        for name in ("time", "positions", "tensions", "joint_reaction"):
+            value, reference = getattr(here[gh].result, name), getattr(near_90[gh].result, name)
+            assert value.shape == reference.shape, (gh, name)
+            assert np.abs(value - reference).max() <= 1e-6 * max(1.0, np.abs(reference).max())

@@ -34,6 +34,7 @@ from shoulder_mj.dynamics.inverse_dynamics import hand_point
 from shoulder_mj.kinematics.motion import Motion
 from shoulder_mj.model.definition import ShoulderModel, load_model
 from shoulder_mj.io.figures import pyplot, save_figure
+from shoulder_mj.io.forked import forked, spare_core
 from shoulder_mj.kinematics.rhythm import PRESETS, preset_motion
 from shoulder_mj.kinematics.scaling import Scaling, model_of
 from shoulder_mj.model.skeleton import Skeleton
@@ -237,15 +238,23 @@ def _first_reached(elevation: np.ndarray, degrees: Sequence[float]) -> dict[floa
 
 def simulate(options: ScenarioOptions, model: ShoulderModel | None = None,
              progress: Callable[[str, int, int], None] | None = None) -> dict[str, GHRun]:
-    """Run the scenario on options.models; progress(gh, step, steps)."""
+    """Run the scenario on options.models; progress(gh, step, steps). With both models and a
+    second core, the 3-DOF run goes on in a forked process beside the six-DOF one (the same
+    results; it reports no progress: one bar a terminal line)."""
     model = model or load_model()
     motion = scenario_motion(options, Skeleton(model))
-    models = {gh: scenario_model(model, gh == "6dof", options.strings, options.load_kg)
-              for gh in options.models}  # compile before any contact callback is installed
+
+    def run(gh: str, report: Callable[[int, int], None] | None = None) -> GHRun:
+        mj_model = scenario_model(model, gh == "6dof", options.strings, options.load_kg)
+        return run_model(mj_model, model, motion, options, gh, report)
+
+    aside = {}
+    if len(options.models) == 2 and spare_core():
+        aside["3dof"] = forked(lambda: run("3dof"), "3-DOF run")
     runs = {}
-    for gh, mj_model in models.items():
+    for gh in options.models:
         report = None if progress is None else (lambda s, n, gh=gh: progress(gh, s, n))
-        runs[gh] = run_model(mj_model, model, motion, options, gh, report)
+        runs[gh] = aside[gh]() if gh in aside else run(gh, report)
     return runs
 
 

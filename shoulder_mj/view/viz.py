@@ -12,7 +12,7 @@ import numpy as np
 
 from shoulder_mj.dynamics.loadsharing import LoadSharingResult
 from shoulder_mj.view.animation import AnimatedView, MotionScene, animate
-from shoulder_mj.errors import InputFileError, InvalidParameterError, ShoulderModelError
+from shoulder_mj.errors import InputFileError, InvalidParameterError
 from shoulder_mj.kinematics.motion import Motion
 from shoulder_mj.model.definition import ShoulderModel, load_model
 from shoulder_mj.names import COORDINATES
@@ -156,47 +156,16 @@ def write_run_pages(out: str | Path, mjcf_path: str | Path, scene: MotionScene, 
                     ) -> dict[str, Path]:
     """A run's figures (`figures()`, drawn in a forked process on another core while the
     animated view.html is written here), then report.html over all of them."""
+    from shoulder_mj.io.forked import forked
     from shoulder_mj.view.report import REPORT_FILE, write_report
 
     out = Path(out)
-    drawing = _forked(figures)
+    drawing = forked(figures, "figures")
     pages = {"view.html": animate(mjcf_path, scene, magnify=magnify).save_html(
         out / "view.html")}
     pages.update(drawing())
     pages[REPORT_FILE] = write_report(out, title, settings, summary, {**files, **pages})
     return pages
-
-
-def _forked(function: Callable[[], dict]) -> Callable[[], dict]:
-    """Start `function` in a forked child; the returned call waits for its result (an error
-    in the child is raised again here, with its message)."""
-    import multiprocessing
-
-    context = multiprocessing.get_context("fork")
-    receive, send = context.Pipe(duplex=False)
-
-    def run() -> None:
-        try:
-            send.send(("ok", function()))
-        except BaseException as error:  # noqa: BLE001 - reported to the parent
-            send.send(("error", f"{type(error).__name__}: {error}"))
-
-    child = context.Process(target=run)
-    child.start()
-    send.close()
-
-    def result() -> dict:
-        try:
-            status, value = receive.recv()
-        except EOFError:
-            status, value = "error", f"the figure process ended with code {child.exitcode}"
-        finally:
-            child.join()
-        if status != "ok":
-            raise ShoulderModelError(f"figures: {value}")
-        return value
-
-    return result
 
 
 def view_model(model: ShoulderModel | Scaling | None = None, *, posture: np.ndarray | None = None,
