@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shoulder_mj.view.animation import KEYFRAMES_PER_SECOND, MotionScene, animate, keyframes
+from shoulder_mj.view.animation import (KEYFRAMES_PER_SECOND, MotionScene, _padded_paths,
+                                        animate, keyframes)
 from shoulder_mj.cli.main import main
 from shoulder_mj.errors import InputFileError, InvalidParameterError
 from shoulder_mj.dynamics.loadsharing import LoadSharing
@@ -104,6 +105,19 @@ def test_keyframes_are_thinned_to_the_page_rate():
     assert scene.time[0] == 0.0 and scene.time[-1] == 2.0
     assert np.diff(scene.time).max() <= 1.0 / KEYFRAMES_PER_SECOND + 1e-12
     assert scene.time.size <= 2 * (2 * KEYFRAMES_PER_SECOND) + 2  # 2 s, < 2 × 30 per second
+
+
+def test_string_paths_drop_unused_points_and_pad_with_the_last():
+    """Per frame, a string's wrap points in order without MuJoCo's unused ones (at the
+    origin), padded with its last point to the longest path's length."""
+    points = np.zeros((2, 6, 3))
+    points[0, 1:4] = [[1, 0, 0], [2, 0, 0], [3, 0, 0]]
+    points[1, 1:5] = [[4, 0, 0], [0, 0, 0], [5, 0, 0], [6, 0, 0]]
+    padded = _padded_paths(points, np.array([1, 1]), np.array([3, 4]))
+    assert padded.shape == (2, 3, 3)
+    assert padded[0, :, 0].tolist() == [1, 2, 3] and padded[1, :, 0].tolist() == [4, 5, 6]
+    short = _padded_paths(points, np.array([2, 1]), np.array([2, 4]))
+    assert short[:, :, 0].tolist() == [[2, 3, 3], [4, 5, 6]]
 
 
 def test_bad_scenes_are_clear_errors(generic_model, exported, tmp_path):

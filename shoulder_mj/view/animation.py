@@ -339,36 +339,56 @@ def _sample_frames(mj_model, data, scene: MotionScene, qpos: np.ndarray,
     positions = np.empty((n, mj_model.nbody, 3))
     quaternions = np.empty((n, mj_model.nbody, 4))
     tendons = muscle_tendons(mj_model)
-    paths: list[list[np.ndarray]] = [[] for _ in tendons]
-    starts = np.empty((n, 3)) if scene.reaction is not None else None
+    points = np.empty((n, *data.wrap_xpos.reshape(-1, 3).shape))
+    starts, counts = np.empty((n, tendons.size), int), np.empty((n, tendons.size), int)
     fossa = mj_model.geom("glenoid_fossa").id if scene.reaction is not None else -1
     humerus = mj_model.body("humerus").id
+    centres, normals, heads = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
     for i in range(n):
         data.qpos[:] = 0.0
         data.qpos[qpos] = scene.q[i] if scene.translations is None else np.concatenate(
             [scene.q[i], magnify * scene.translations[i]])
         mujoco.mj_fwdPosition(mj_model, data)
         positions[i], quaternions[i] = data.xpos, data.xquat
-        points = data.wrap_xpos.reshape(-1, 3)
-        for k, t in enumerate(tendons):
-            start, count = data.ten_wrapadr[t], data.ten_wrapnum[t]
-            path = points[start:start + count]
-            paths[k].append(path[np.any(path != 0, axis=1)].copy())
-        if starts is not None:
-            centre, normal = data.geom_xpos[fossa], data.geom_xmat[fossa].reshape(3, 3)[:, 2]
-            head, force = data.xpos[humerus], np.nan_to_num(scene.reaction[i])
-            along = force @ normal
-            hit = (centre - head) @ normal / along if abs(along) > 1e-9 else 0.0
-            starts[i] = head + hit * force
+        points[i] = data.wrap_xpos.reshape(-1, 3)
+        starts[i], counts[i] = data.ten_wrapadr[tendons], data.ten_wrapnum[tendons]
+        if fossa >= 0:
+            centres[i], normals[i] = data.geom_xpos[fossa], data.geom_xmat[fossa][2::3]
+            heads[i] = data.xpos[humerus]
     bodies = {mj_model.body(b).name: (positions[:, b], quaternions[:, b])
               for b in range(1, mj_model.nbody)}
     strings = []
-    for frames in paths:
-        count = max(len(p) for p in frames) - 1
-        padded = np.array([np.vstack([p, np.repeat(p[-1:], count + 1 - len(p), axis=0)])
-                           for p in frames])  # (n, count + 1, 3)
-        strings.append([(padded[:, k], padded[:, k + 1]) for k in range(count)])
-    return _Frames(bodies, tendons, strings, starts)
+    for k in range(tendons.size):
+        padded = _padded_paths(points, starts[:, k], counts[:, k])  # (n, count + 1, 3)
+        strings.append([(padded[:, j], padded[:, j + 1]) for j in range(padded.shape[1] - 1)])
+    reaction_start = None
+    if fossa >= 0:
+        force = np.nan_to_num(scene.reaction)
+        along = _dot(force, normals)
+        hit = np.zeros(n)
+        crossing = np.abs(along) > 1e-9
+        hit[crossing] = _dot(centres - heads, normals)[crossing] / along[crossing]
+        reaction_start = heads + hit[:, None] * force
+    return _Frames(bodies, tendons, strings, reaction_start)
+
+
+def _padded_paths(points: np.ndarray, starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """One string's path points per frame (n, count + 1, 3): of points (n, P, 3), the rows
+    starts[i] .. starts[i] + counts[i] that are not at the origin (MuJoCo's unused wrap
+    points), in order, padded with the last one to the longest path's count + 1 points."""
+    n, width = starts.size, max(int(counts.max()), 1)
+    rows = np.minimum(starts[:, None] + np.arange(width), points.shape[1] - 1)
+    path = points[np.arange(n)[:, None], rows]  # (n, width, 3)
+    used = (np.arange(width) < counts[:, None]) & np.any(path != 0, axis=2)
+    order = np.argsort(~used, axis=1, kind="stable")  # the used points first, in order
+    kept = used.sum(axis=1)
+    last = np.minimum(np.arange(kept.max()), kept[:, None] - 1)
+    return path[np.arange(n)[:, None], np.take_along_axis(order, last, axis=1)]
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise dot products of (n, 3) arrays."""
+    return a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1] + a[:, 2] * b[:, 2]
 
 
 def _draw_bodies(root, mj_model: mujoco.MjModel, bones: str) -> None:
