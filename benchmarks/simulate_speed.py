@@ -19,6 +19,7 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one core: no BLAS threads
 
 import argparse  # noqa: E402
+import shutil  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
@@ -77,13 +78,14 @@ def reference_tree(revision: str, folder: Path) -> Path:
     return folder
 
 
-def child(tree: Path, gh: str, margin, out: Path, core: int, argv=None) -> float:
-    """Run CHILD (or the command `argv`) with `tree` first on the path, pinned to `core` with
-    one BLAS thread; returns the wall time [s] of the whole process."""
+def child(tree: Path, gh: str, margin, out: Path, core: int | None, argv=None) -> float:
+    """Run CHILD (or the command `argv`) with `tree` first on the path, pinned to `core` (None:
+    not pinned) with one BLAS thread; returns the wall time [s] of the whole process."""
     env = dict(os.environ, PYTHONPATH=str(tree), OPENBLAS_NUM_THREADS="1")
     command = argv or [sys.executable, "-c", CHILD, gh, str(margin or "none"), str(out)]
     started = clock.perf_counter()
-    subprocess.run(["taskset", "-c", str(core), *command], env=env, check=True,
+    pinned = [] if core is None else ["taskset", "-c", str(core)]
+    subprocess.run([*pinned, *command], env=env, check=True,
                    capture_output=True, cwd=tree)  # not the caller's folder first on the path
     return clock.perf_counter() - started
 
@@ -128,30 +130,68 @@ def same_run(revision: str, core: int, repeats: int = 2) -> None:
                   f"{tension:.1e} | {hht:.3f} | {force:.4f} |")
         load = os.getloadavg()
         print(f"\nLoad average after: {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f}\n")
-        end_to_end(reference, this, folder, core)
+        end_to_end(reference, this, folder)
 
 
-def end_to_end(reference: Path, this: Path, folder: Path, core: int) -> None:
-    """`shoulder-mj simulate` (both models, 7.2 s) as a user runs it, wall time of the whole
-    process on one core: this tree with --no-plots and with its figures and pages, the
-    reference with its figures and pages (it has no --no-plots)."""
-    print("### `shoulder-mj simulate` end to end (wall time of the process, one core)\n")
-    print("| command | wall time [s] | real-time factor | view.html [MB] |")
-    print("|---|---|---|---|")
-    runs = (("this tree, --no-plots", this, ["--no-plots"]), ("this tree, figures and pages",
-                                                                this, []),
-            ("reference, figures and pages", reference, []))
-    for label, tree, extra in runs:
-        out = folder / label.replace(" ", "_").replace(",", "")
-        argv = [sys.executable, "-m", "shoulder_mj.cli.main", "simulate", "--out", str(out),
-                *extra]
-        wall = child(tree, "", None, out, core, argv)
-        view = out / "view.html"
+COMMAND = """
+import resource, sys
+from shoulder_mj.cli.main import main
+code = main(sys.argv[2:])
+own, forks = (resource.getrusage(who) for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+with open(sys.argv[1], "w") as file:
+    file.write(f"{own.ru_utime + own.ru_stime} {forks.ru_utime + forks.ru_stime}")
+sys.exit(code)
+"""
+"""`shoulder-mj <argv[2:]>` in this process; writes to argv[1] the CPU time [s] (user + sys)
+of the process itself and of its forked children (the 3-DOF run, the figures)."""
+
+
+def end_to_end(reference: Path, this: Path, folder: Path, repeats: int = 2) -> None:
+    """`shoulder-mj simulate` (both models, 7.2 s) as a user runs it, on both cores, this tree
+    and the reference alternating (best of `repeats` by wall time): with --no-plots and with
+    its figures and pages (each where the tree has it). Wall time, the CPU time of the whole
+    command (with its forked processes) and of its main process alone: the wall time on two
+    idle cores is at least the latter (more by what it waits for its forks). A command the
+    reference does not have gets a row of dashes."""
+    load = os.getloadavg()
+    print("### `shoulder-mj simulate` end to end (both cores)\n")
+    print(f"Load average before: {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} (2 cores, "
+          f"shared); best of {repeats} by wall time, alternating.\n")
+    print("| command | wall time [s] | real-time factor (wall) | CPU, whole command [s] | "
+          "CPU, main process [s] | real-time factor (main process CPU) | view.html [MB] |")
+    print("|---|---|---|---|---|---|---|")
+    runs = [(f"{name}, {label}", tree, extra) for label, extra in
+            (("--no-plots", ["--no-plots"]), ("figures and pages", []))
+            for name, tree in (("reference", reference), ("this tree", this))]
+    best: dict[str, tuple[float, float, float]] = {}
+    for repeat in range(repeats + 1):  # the first round fills the trees' numba caches
+        for label, tree, extra in runs:
+            out = folder / label.replace(" ", "_").replace(",", "")
+            shutil.rmtree(out, ignore_errors=True)
+            times = folder / "cpu.txt"
+            argv = [sys.executable, "-c", COMMAND, str(times), "simulate", "--out", str(out),
+                    *extra]
+            try:
+                wall = child(tree, "", None, out, None, argv)
+            except subprocess.CalledProcessError:  # e.g. a reference without --no-plots
+                continue
+            own, forks = map(float, times.read_text().split())
+            if repeat and (label not in best or wall < best[label][0]):
+                best[label] = (wall, own + forks, own)
+    for label, _, _ in runs:
+        if label not in best:
+            print(f"| {label} | – | – | – | – | – | – |")
+            continue
+        wall, whole, own = best[label]
+        view = folder / label.replace(" ", "_").replace(",", "") / "view.html"
         size = f"{view.stat().st_size / 1e6:.1f}" if view.exists() else "–"
-        print(f"| {label} | {wall:.1f} | {7.2 / wall:.2f} | {size} |")
+        print(f"| {label} | {wall:.2f} | {7.2 / wall:.2f} | {whole:.2f} | {own:.2f} | "
+              f"{7.2 / own:.2f} | {size} |")
+    load = os.getloadavg()
+    print(f"\nLoad average after: {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f}")
     pages = [folder / label.replace(" ", "_").replace(",", "") / "view.html"
              for label, _, extra in runs if not extra]
-    old, new = (animation_tracks(page) for page in reversed(pages))
+    old, new = (animation_tracks(page) for page in pages)
     print(f"\nview.html keyframes: {sum(t.size for t, _ in old.values())} (reference) → "
           f"{sum(t.size for t, _ in new.values())}; largest difference of the new tracks' "
           "interpolation from the reference's keyframes: " + ", ".join(
@@ -362,7 +402,14 @@ def main() -> None:
     parser.add_argument("--sweep", action="store_true", help="also sweep λ and the margin")
     parser.add_argument("--control-periods", action="store_true",
                         help="also the results against the control period (about 2 min)")
+    parser.add_argument("--end-to-end", action="store_true",
+                        help="only the command end to end beside the reference (about 2 min)")
     args = parser.parse_args()
+    if args.end_to_end:
+        with tempfile.TemporaryDirectory() as folder:
+            end_to_end(reference_tree(args.reference, Path(folder) / "reference"),
+                       Path(__file__).resolve().parent.parent, Path(folder))
+        return
     same_run(args.reference, args.core)
     model = load_model()
     breakdown(model)
