@@ -12,10 +12,15 @@ from shoulder_mj.errors import ShoulderModelError
 T = TypeVar("T")
 
 
+def usable_cores() -> int:
+    """The cores this process may run on (its affinity where the system has one)."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
+        else os.cpu_count() or 1
+
+
 def spare_core() -> bool:
     """Whether this process may run on more than one core (a fork would not overlap else)."""
-    return len(os.sched_getaffinity(0)) > 1 if hasattr(os, "sched_getaffinity") \
-        else (os.cpu_count() or 1) > 1
+    return usable_cores() > 1
 
 
 def forked(function: Callable[[], T], what: str) -> Callable[[], T]:

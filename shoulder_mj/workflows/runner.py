@@ -29,6 +29,7 @@ from importlib import import_module
 from pathlib import Path
 
 from shoulder_mj.errors import InvalidParameterError
+from shoulder_mj.io.forked import usable_cores
 
 WORKER = "shoulder_mj.workflows.runner"  # the worker process: python -m WORKER task.pickle
 RECORD_FILE = "shoulder_mj_case.json"
@@ -64,11 +65,6 @@ class Outcome:
     cpu_s: float = float("nan")
     peak_rss_mb: float = float("nan")
     value: object = field(default=None, repr=False)
-
-
-def default_jobs() -> int:
-    """The cores this process may run on."""
-    return len(os.sched_getaffinity(0))
 
 
 def _folder_files(folder: Path) -> dict[str, int]:
@@ -179,7 +175,7 @@ def run_tasks(tasks: Sequence[Task], jobs: int | None = None, dask: str | None =
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
         raise InvalidParameterError(f"case names given more than once: {', '.join(repeated)}")
-    jobs = jobs or default_jobs()
+    jobs = jobs or usable_cores()
     outcomes: dict[str, Outcome] = {t.name: Outcome(t, "skipped") for t in tasks
                                     if is_finished(t)}
     pending = [t for t in tasks if t.name not in outcomes]
