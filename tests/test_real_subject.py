@@ -65,16 +65,20 @@ def test_chain_ik_scale_auto_analyze_view_on_the_excerpt(tmp_path, capsys):
     admissible_motion(skeleton, read_motion(motion, skeleton), str(motion))  # no exception
     residuals = read_storage(tmp_path / "abd_residuals.sto")
     # OpenSim 4.6 IK of the subject-scaled TSM on the full trials (issue 24): gu 8.4, ts 12.0,
-    # aa 6.1, ai 19.6, epicondyles 5 mm; aa met here with the placed AA marker (4.2 mm; 10 mm
-    # with the landmark as the marker point)
-    for name, limit in (("GH", 8.4), ("TS", 12.0), ("AI", 19.6), ("EL", 5.0), ("AA", 6.1)):
+    # aa 6.1, ai 19.6, epicondyles 5 mm; aa met here with the placed AA marker (4.1 mm; 10 mm
+    # with the landmark as the marker point), gu with the placed GH marker 4.2 mm (5.3 at the
+    # head centre)
+    for name, limit in (("GH", 4.7), ("TS", 12.0), ("AI", 19.6), ("EL", 5.0), ("AA", 6.1)):
         assert _rms_mm(residuals, name) <= limit, name
     report = (tmp_path / "abd_report.txt").read_text()
     turn = float(report.split("AA-TS-AI triangle [deg]: rms ")[1].split(",")[0])
-    assert turn <= 5.8  # the issue's target is 5 deg: not met, 5.3 deg on this second (was 6.0)
-    # the skin marker over AA placed on the fitted scapula: [marker_points], about 1 cm off
-    placed = np.linalg.norm(read_subject(subject).marker_points["AA"])
-    assert 0.005 < placed < 0.015 and "AA marker placed" in report
+    assert turn <= 5.8  # the issue's target is 5 deg: not met, 5.1 deg on this second (was 6.0)
+    # the skin marker over AA placed on the fitted scapula and gu on the humerus:
+    # [marker_points], about 1 cm and 5 mm off their landmarks
+    points = read_subject(subject).marker_points
+    assert 0.005 < np.linalg.norm(points["AA"]) < 0.015 and "AA marker placed" in report
+    assert 0.002 < np.linalg.norm(points["GH"]) < 0.01
+    assert "GH marker placed 4.9 mm from the landmark (humerus frame" in report
     assert "0 frames not converged" in capsys.readouterr().out
     # the humerus distances ik's GH estimate took on this trial go into the subject file ...
     humerus = read_subject(subject).gh_estimate
@@ -231,3 +235,78 @@ def test_gh_without_gu_on_the_excerpt_with_the_fitted_subject():
     alone = prepare_markers(without, Skeleton(subject), mapping=mapping)
     assert alone.estimated == ("GH",)
     np.testing.assert_allclose(alone.thorax.marker("GH"), prepared.gh_estimate, atol=1e-9)
+
+
+def _excerpt_fit():
+    """The excerpt as `ik --scale auto` fits it: the markers read, the markers low-passed (lab
+    frame), the mapping, the weights, the fit."""
+    from shoulder_mj.kinematics.reconstruction import prepare_markers
+    from shoulder_mj.kinematics.subject_fit import fit_subject
+    from shoulder_mj.model.definition import load_model
+    from shoulder_mj.model.skeleton import Skeleton
+
+    mapping = read_marker_mapping(MARKER_SET)
+    markers = read_markers(TRC, mapping)
+    weights = read_weights(MARKER_SET, (*marker_definitions(markers.names, mapping),
+                                        "AA", "TS", "AI"))
+    generic = load_model()
+    clean = prepare_markers(markers, Skeleton(generic), mapping=mapping).lab.subset(markers.names)
+    return markers, clean, mapping, weights, fit_subject(generic, clean, mapping, weights)
+
+
+def test_placed_markers_are_the_least_squares_offsets():
+    """The fit places `gu` on the humerus and the AA marker on the scapula at the offsets that
+    leave the smallest weighted residuals on the fit's frames, the postures solved with them:
+    moving either point by 1 mm along an axis of its body frame raises them. (The mean of the
+    measured marker in the bone's frame at the postures of the previous solve, main's placement
+    in two rounds, is not that optimum: it stops short of it, on ABD02 at 7.2 mm for gu where
+    the optimum is 12.5 mm, gu 10.2 against 8.7 mm.)"""
+    from dataclasses import replace
+
+    from shoulder_mj.kinematics.reconstruction import prepare_markers, reconstruct
+    from shoulder_mj.model.skeleton import Skeleton
+
+    _, clean, mapping, weights, fit = _excerpt_fit()
+    model = fit.scaling.model
+    assert set(model.marker_offsets) == {"AA", "GH"}
+    sample = type(clean)(clean.names, clean.time[fit.frames], clean.positions[fit.frames],
+                         clean.rate, clean.units)
+
+    def cost(offsets) -> float:
+        skeleton = Skeleton(replace(model, marker_offsets=offsets))
+        found = reconstruct(prepare_markers(sample, skeleton, mapping=mapping, cutoff=None),
+                            skeleton, weights=weights).result
+        w = np.array([weights.get(m, 1.0) for m in found.markers])
+        return float(np.sum(w * found.residuals**2))
+
+    best = cost(model.marker_offsets)
+    for code in ("GH", "AA"):
+        for axis in range(3):
+            for sign in (-1.0, 1.0):
+                moved = dict(model.marker_offsets)
+                moved[code] = moved[code] + sign * 1e-3 * np.eye(3)[axis]
+                assert cost(moved) > best, (code, axis, sign)
+
+
+def test_an_estimated_gh_is_matched_to_the_head_centre_not_to_the_placed_gu():
+    """A subject whose `gu` was placed on the humerus, on a trial without `gu`: the GH that
+    `prepare_markers` estimates is the model's head centre, and the IK matches it to the GH
+    landmark, not to the placed marker point (the postures as with no marker point for GH)."""
+    from dataclasses import replace
+
+    from shoulder_mj.kinematics.reconstruction import prepare_markers, reconstruct
+    from shoulder_mj.model.skeleton import Skeleton
+
+    markers, _, mapping, weights, fit = _excerpt_fit()
+    model = fit.scaling.model
+    without = markers.subset(tuple(n for n in markers.names if n != "GH"))
+    solved = {}
+    for label, offsets in (("placed", model.marker_offsets),
+                           ("landmark", {"AA": model.marker_offsets["AA"]})):
+        skeleton = Skeleton(replace(model, marker_offsets=offsets))
+        prepared = prepare_markers(without, skeleton, mapping=mapping)
+        assert prepared.estimated == ("GH",)
+        solved[label] = reconstruct(prepared, skeleton, weights=weights).result
+    np.testing.assert_allclose(solved["placed"].q, solved["landmark"].q, atol=1e-12)
+    np.testing.assert_allclose(solved["placed"].residuals, solved["landmark"].residuals,
+                               atol=1e-12)

@@ -204,7 +204,9 @@ def reconstruct(prepared: PreparedMarkers, skeleton: Skeleton, *,
     sc_elevation, sc_protraction, ac_upward_rotation; without GH and epicondyle markers, the
     elevation of a first solve without the prior), for a poorly observed scapula; with
     ``sensitivity_sigma`` [m], the bands for that marker uncertainty; ``start``: the warm start
-    of ``MultiSegmentIK.solve`` (default rest)."""
+    of ``MultiSegmentIK.solve`` (default rest). A landmark the markers lack and
+    ``prepare_markers`` estimated (GH) is matched to the landmark itself, not to the subject's
+    skin-marker point (``marker_offsets``)."""
     if sensitivity_sigma is not None and not (np.isfinite(sensitivity_sigma)
                                               and sensitivity_sigma > 0):
         raise InvalidParameterError(f"sensitivity sigma must be positive, got "
@@ -223,6 +225,10 @@ def reconstruct(prepared: PreparedMarkers, skeleton: Skeleton, *,
     n = prepared.thorax.time.size
     prescribed = (*DEFAULT_PRESCRIBED, *held)
     targets = prepared.thorax.subset(tuple(markers)).positions
+    offsets = skeleton.model.marker_offsets
+    if set(offsets) & set(prepared.estimated):  # an estimate is the bone's point, no skin's
+        skeleton = Skeleton(replace(skeleton.model, marker_offsets={
+            code: p for code, p in offsets.items() if code not in prepared.estimated}))
 
     def solve(clavicle: np.ndarray | None, prior: np.ndarray | None,
               prior_weight: float) -> tuple[MultiSegmentIK, IKResult]:

@@ -10,18 +10,22 @@ inner IK's (``reconstruction.reconstruct``), its Jacobian from the IK optimum's 
 move (``_Problem``). Without a GH marker the scapula keeps its distance factors (GH is then
 estimated from the model's scapula, which the fit would otherwise move to meet its own
 estimate). So the measured scapula is reachable on the ribcage and the clavicle spans the
-measured IJ/C7-AA distances. Last, the skin marker over AA is placed on the fitted scapula
-(``_placed_markers``, the Subject's ``marker_points``, as OpenSim's Scale tool places a model's
-markers): the mean of the measured AA in the scapula's frame over the fit's frames, solved again
-with it (PLACEMENT_ROUNDS), no farther than MARKER_OFFSET_LIMIT_M from the landmark. TS and AI
-keep their landmarks: they are the points that touch the ribcage, which the fit has just placed,
-and with all three markers free the scapula's mean turn would be absorbed into them. The result
-is a Subject file (``model.subject.write_subject``) every command rebuilds the same model from.
+measured IJ/C7-AA distances. Last, the markers of PLACED_MARKERS are placed on the fitted
+bones (``_placed_markers``, the Subject's ``marker_points``, as OpenSim's Scale tool places a
+model's markers): the skin marker over AA on the scapula and `gu`, the lab's GH, on the humerus
+(the subject's `gu` is a point fixed in the humerus's marker frame, which turns with the arm,
+not the head centre: docs/real_subject.md), at the offsets from their landmarks that leave the
+smallest weighted residuals of Eq 4.6 on the fit's frames with the postures solved anew (a least
+squares over the offsets, PLACEMENT_ITERATIONS), no farther than MARKER_OFFSET_LIMIT_M from the
+landmark. The bones keep their landmarks. TS and AI keep theirs as marker points: they are the
+points that touch the ribcage, which the fit has just placed, and with all three scapula markers
+free the scapula's mean turn would be absorbed into them. The result is a Subject file
+(``model.subject.write_subject``) every command rebuilds the same model from.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -56,10 +60,10 @@ RIBCAGE_SHIFT_M = 0.05
 """Largest move of the ribcage centre from the thorax-scaled generic one [m] ..."""
 RIBCAGE_RATIO = (0.7, 1.4)
 """... and range of its semi-axes against the generic ones."""
-PLACED_MARKERS: tuple[str, ...] = ("AA",)
-"""Landmarks whose skin marker the fit places on the fitted bone (module docstring)."""
-PLACEMENT_ROUNDS = 2
-"""IK solves of the fit's frames, each followed by placing the markers anew."""
+PLACED_MARKERS: tuple[str, ...] = ("AA", "GH")
+"""Landmarks whose marker the fit places on the fitted bone (module docstring)."""
+PLACEMENT_ITERATIONS = 6
+"""Most solves of the placement's least squares (each an IK solve of the fit's frames)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,7 +90,8 @@ class SubjectFit:
             "  ribcage centre [mm] " + " ".join(f"{1e3 * v:.1f}" for v in rib.center)
             + ", semi-axes [mm] " + " ".join(f"{1e3 * v:.1f}" for v in rib.semi_axes),
             *(f"  {code} marker placed {1e3 * np.linalg.norm(p):.1f} mm from the landmark "
-              "(scapula frame [mm] " + " ".join(f"{1e3 * v:.1f}" for v in p) + ")"
+              f"({self.scaling.model.landmark_bodies[code]} frame [mm] "
+              + " ".join(f"{1e3 * v:.1f}" for v in p) + ")"
               for code, p in self.subject.marker_points.items()),
             "  rms residual on those frames [mm], distance factors -> fitted: " + ", ".join(
                 f"{name} {1e3 * self.before[name]:.1f} -> {1e3 * self.after[name]:.1f}"
@@ -194,26 +199,47 @@ def _start(model: ShoulderModel, sample: MarkerTrajectories,
 def _placed_markers(problem: _Problem, x: np.ndarray,
                     definitions: Mapping[str, Mapping[str, float]]
                     ) -> dict[str, tuple[float, float, float]]:
-    """The PLACED_MARKERS measured as themselves (a marker of that one landmark), each at the
-    mean of its measured position in its bone's frame over the fit's frames at their IK
-    postures for the model of x, solved PLACEMENT_ROUNDS times; offsets [m] from the landmark
-    in its body frame, shortened to MARKER_OFFSET_LIMIT_M."""
+    """The PLACED_MARKERS measured as themselves (a marker of that one landmark) placed on the
+    model of x: offsets [m] from the landmark in its body frame that leave the smallest
+    weighted residuals of Eq 4.6 on the fit's frames, the postures solved with them (a least
+    squares over the offsets, its Jacobian the IK optimum's first-order move, from the mean
+    of each measured marker in its bone's frame at the postures of the landmarks), each within
+    MARKER_OFFSET_LIMIT_M of its landmark."""
     names = {code: name for name, d in definitions.items() for code in PLACED_MARKERS
              if dict(d) == {code: 1.0}}
-    points: dict[str, tuple[float, float, float]] = {}
-    for _ in range(PLACEMENT_ROUNDS if names else 0):
-        found = problem.evaluate(x)
-        if found is None:
-            break
-        skeleton, markers = found.solver.skeleton, found.result.markers
-        for code, name in names.items():
-            targets = found.targets[:, markers.index(name)]
-            offset = np.mean([skeleton.in_body_frame(q, code, t[None])[0]
-                              for q, t in zip(found.result.q, targets)], axis=0)
-            offset *= min(1.0, 0.999 * MARKER_OFFSET_LIMIT_M / np.linalg.norm(offset))
-            points[code] = tuple(float(v) for v in offset)
-        problem.marker_points = points
-    return points
+    codes = list(names)
+    found = problem.evaluate(x)
+    if not codes or found is None:
+        return {}
+    skeleton, markers = found.solver.skeleton, found.result.markers
+    start = np.concatenate([np.mean([skeleton.in_body_frame(q, code, t[None])[0] for q, t in
+                                     zip(found.result.q,
+                                         found.targets[:, markers.index(names[code])])],
+                                    axis=0) for code in codes])
+    bound = MARKER_OFFSET_LIMIT_M * 0.999
+
+    def points(offsets: np.ndarray) -> dict[str, tuple[float, float, float]]:
+        out = {}
+        for code, offset in zip(codes, offsets.reshape(-1, 3)):
+            norm = np.linalg.norm(offset)
+            if norm > bound:
+                offset = offset * (bound / norm)
+            out[code] = tuple(float(v) for v in offset)
+        return out
+
+    def residuals(offsets: np.ndarray) -> np.ndarray:
+        problem.marker_points = points(offsets)
+        return problem.residuals(x)
+
+    def jacobian(offsets: np.ndarray) -> np.ndarray:
+        problem.marker_points = points(offsets)
+        return problem.placement_jacobian(x, codes)
+
+    start = np.clip(start, -bound + 1e-6, bound - 1e-6)
+    solution = least_squares(residuals, start, jac=jacobian, bounds=(-bound, bound),
+                             max_nfev=PLACEMENT_ITERATIONS, ftol=FIT_TOLERANCE, x_scale=0.01)
+    problem.marker_points = points(solution.x)
+    return problem.marker_points
 
 
 def _scaling(model: ShoulderModel, factors: Mapping[str, np.ndarray], x: np.ndarray,
@@ -275,6 +301,8 @@ class _Problem:
 
     @marker_points.setter
     def marker_points(self, points: Mapping[str, tuple[float, float, float]]) -> None:
+        if dict(points) == self._marker_points:
+            return
         self._marker_points = dict(points)
         if self._last is not None:  # solve again, warm-started from the last postures
             self._last = (np.full_like(self._last[0], np.nan), self._last[1])
@@ -323,9 +351,8 @@ class _Problem:
         if found is None:  # not an accepted point: no direction from here
             return np.zeros((self._size, int(np.sum(columns))))
         solver, q, targets = found.solver, found.result.q, found.targets
-        base = [solver.linearised(qi, ti) for qi, ti in zip(q, targets)]
         landmarks = solver.skeleton.model.landmarks
-        changes: list[list[tuple]] = [[] for _ in q]
+        moved_models = []
         for j in np.flatnonzero(columns):
             moved = np.array(x, dtype=float)
             moved[j] += self.STEP
@@ -333,14 +360,41 @@ class _Problem:
                 skeleton = Skeleton(self._model(moved))
                 other = solver.on(skeleton)
                 shifted = self._prepared(skeleton).thorax.subset(solver.markers).positions
-                now = [other.linearised(qi, ti) for qi, ti in zip(q, shifted)]
+                moved_models.append([other.linearised(qi, ti) for qi, ti in zip(q, shifted)])
             else:
                 rib = _ribcage(self.model, self.factors, moved)
                 ellipsoids = tuple(rib.dilated(dilation_through(rib, landmarks[c]))
                                    for c in ("TS", "AI"))
-                now = [solver.linearised(qi, ti, ellipsoids) for qi, ti in zip(q, targets)]
-            for i, (after, before) in enumerate(zip(now, base)):
-                changes[i].append(tuple((u - v) / self.STEP for u, v in zip(after, before)))
+                moved_models.append([solver.linearised(qi, ti, ellipsoids)
+                                     for qi, ti in zip(q, targets)])
+        return self._carried(found, moved_models)
+
+    def placement_jacobian(self, x: np.ndarray, codes: Sequence[str]) -> np.ndarray:
+        """The Jacobian over the skin-marker offsets of ``codes`` (three each, x y z in the
+        landmark's body frame) at the model of x: the marker points moved, the targets not."""
+        found = self.evaluate(x)
+        if found is None:
+            return np.zeros((self._size, 3 * len(codes)))
+        solver, q, targets = found.solver, found.result.q, found.targets
+        model = solver.skeleton.model
+        moved_models = []
+        for code in codes:
+            for axis in range(3):
+                offsets = {c: np.array(p) for c, p in model.marker_offsets.items()}
+                offsets[code] = offsets.get(code, np.zeros(3)) + self.STEP * np.eye(3)[axis]
+                other = solver.on(Skeleton(replace(model, marker_offsets=offsets)))
+                moved_models.append([other.linearised(qi, ti) for qi, ti in zip(q, targets)])
+        return self._carried(found, moved_models)
+
+    def _carried(self, found: Reconstruction, moved_models: Sequence[Sequence[tuple]]
+                 ) -> np.ndarray:
+        """The weighted residuals' change per parameter at the optimum postures of ``found``:
+        ``moved_models`` holds per parameter the ``linearised`` terms of every frame with
+        that parameter stepped by STEP, carried through ``MultiSegmentIK.optimum_change``."""
+        solver, q, targets = found.solver, found.result.q, found.targets
+        base = [solver.linearised(qi, ti) for qi, ti in zip(q, targets)]
+        changes = [[tuple((u - v) / self.STEP for u, v in zip(moved[i], base[i]))
+                    for moved in moved_models] for i in range(len(q))]
         scale = self._scale(solver)[:, None]
         return np.vstack([scale * solver.optimum_change(qi, ti, ci)
                           for qi, ti, ci in zip(q, targets, changes)])

@@ -21,7 +21,7 @@ A subject file is flat TOML; every key is optional (omitted keys take the generi
     gh_em_m = 0.2496               # GH estimated from a tracked scapula (SPEC §4), measured on
     gh_el_m = 0.2404               # `trial`; all three keys needed
     trial = "ABD02.trc"
-    [marker_points]                # optional: where the subject's skin marker sits against the
+    [marker_points]                # optional: where the subject's marker sits against the
     AA = [0.009, -0.003, 0.005]    # model's landmark, in the landmark's body frame at rest [m]
                                    # (norm <= MARKER_OFFSET_LIMIT_M); the IK matches the marker
                                    # to landmark + offset, the bones keep their landmarks
@@ -55,9 +55,9 @@ BODIES: tuple[str, ...] = ("thorax", *PARENT)
 HUMERUS_DISTANCE_RANGE_M = (0.0, 1.0)
 """GH-EM and GH-EL distances [m] of ``HumerusDistances`` (exclusive)."""
 MARKER_OFFSET_LIMIT_M = 0.03
-"""Largest distance [m] of a skin marker's point from its landmark (``[marker_points]``): the
-marker sits on the skin over the bone (9-14 mm for the AA of the Seth et al. 2019 subject,
-docs/real_subject.md)."""
+"""Largest distance [m] of a marker's point from its landmark (``[marker_points]``): a skin
+marker sits over the bone, a lab's GH near the head centre (the Seth et al. 2019 subject: AA
+9.8-19.2 mm, GH 1.8-12.6 mm; docs/real_subject.md)."""
 GLENOID_ANGLE_LIMIT_DEG = 90.0  # |alpha| below it: the fossa still faces laterally
 SUBJECT_KEYS: tuple[str, ...] = (
     "gender", "height_m", "weight_kg", "shoulder_width_m", "glenoid_inclination_deg",
