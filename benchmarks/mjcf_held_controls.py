@@ -1,6 +1,7 @@
 """Plain-MuJoCo stability of the shipped MJCFs under random controls held 1, 10, 20, 50 and
 100 ms (issue 27): seeds failed per hold and file, and each failure's cause (first warning,
-|Φ| of TS/AI, GH head beyond its limits, elbow past its stop).
+|Φ| of TS/AI, GH head beyond its limits, elbow past its stop); first, each file's passive drop
+of the arm (the reading every element added for stability is stated against).
 
     python benchmarks/mjcf_held_controls.py [--seeds 20] [--duration 60] [--jobs 3] \\
         [--files mjcf ...] [--holds 20 50 ...] > benchmarks/mjcf_held_controls.txt
@@ -14,6 +15,7 @@ import time
 from multiprocessing import Pool
 
 import mujoco
+import numpy as np
 
 from shoulder_mj import model_files
 from shoulder_mj.envs.held_controls import SLIDE_EXCESS, held_random_controls
@@ -28,6 +30,34 @@ def run(task: tuple[int, str, int, float]):
     hold, key, seed, duration = task
     m = mujoco.MjModel.from_xml_path(str(model_files()[key]))
     return held_random_controls(m, hold / 1000, seed, duration, slide_excess=float("inf"))
+
+
+def passive_drop(m: mujoco.MjModel) -> str:
+    """From keyframe `rest` with gh_elevation and elbow_flexion at 90°, zero controls, 1 s: the
+    humerothoracic elevation (GH to the epicondyles' midpoint against the vertical) and the
+    elbow at 0.25 s and 1 s, and the GH head's extremes on its slides over the second."""
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("rest").id)
+    for joint in ("gh_elevation", "elbow_flexion"):
+        d.qpos[m.joint(joint).qposadr[0]] = np.pi / 2
+    gh, em, el = (m.site(f"landmark_{code}").id for code in ("GH", "EM", "EL"))
+    names = {m.joint(i).name for i in range(m.njnt)}
+    slides = [m.joint(n).qposadr[0] for n in ("gh_tx", "gh_ty", "gh_tz") if n in names]
+    low, high = np.zeros(len(slides)), np.zeros(len(slides))
+    readings = []
+    for k in range(1, 1001):
+        mujoco.mj_step(m, d)
+        low, high = np.minimum(low, d.qpos[slides]), np.maximum(high, d.qpos[slides])
+        if k in (250, 1000):
+            arm = (d.site_xpos[em] + d.site_xpos[el]) / 2 - d.site_xpos[gh]
+            readings += [np.degrees(np.arccos(-arm[2] / np.linalg.norm(arm))),
+                         np.degrees(d.qpos[m.joint("elbow_flexion").qposadr[0]])]
+    text = ("elevation {:.3f}°, elbow {:.2f}° at 0.25 s; {:.3f}°, {:.2f}° at 1 s"
+            .format(*readings))
+    if slides:
+        text += (f"; head over 1 s {np.round(low * 1e3, 2).tolist()} to "
+                 f"{np.round(high * 1e3, 2).tolist()} mm (gh_tx, ty, tz)")
+    return text
 
 
 def failure(outcome) -> str | None:
@@ -51,6 +81,10 @@ def main() -> None:
           f"{mujoco.__version__}; cell = seeds failed (largest |Φ|, GH head beyond limits "
           f"[mm], past a stop [deg] over the runs); a failure: a MuJoCo warning, |Φ| > 0.05, "
           f"the GH head > {SLIDE_EXCESS * 1e3:g} mm beyond its limits, > 15 deg past a stop")
+    print("passive drop (90° elevation, elbow 90°, zero controls):")
+    for key in args.files:
+        print(f"  {key}: "
+              + passive_drop(mujoco.MjModel.from_xml_path(str(model_files()[key]))))
     print("| hold [ms] | " + " | ".join(args.files) + " |")
     print("|---|" + "---|" * len(args.files))
     failures = []

@@ -125,6 +125,34 @@ def test_mjcf_holds_under_held_random_controls(key, hold):
     assert run.time == pytest.approx(3.0)
 
 
+def test_tension_falls_with_shortening_speed():
+    """The tension files' actuators (issue 27): tension ctrl (1 - v / v_max) within [0, F_max],
+    v the string's shortening speed, v_max the speed at which the MuJoCo-muscle file's force
+    vanishes (vmax L0); exactly ctrl at rest and, at every speed, in the package's dynamics."""
+    muscles = mujoco.MjModel.from_xml_path(str(FILES["mjcf_muscles"]))
+    optimal = (np.diff(muscles.actuator_lengthrange, axis=1).ravel()
+               / np.diff(muscles.actuator_gainprm[:, :2], axis=1).ravel())
+    v_max = dict(zip((muscles.actuator(i).name for i in range(muscles.nu)),
+                     muscles.actuator_gainprm[:, 6] * optimal))
+    for key in ("mjcf", "mjcf_gh6"):
+        m = mujoco.MjModel.from_xml_path(str(FILES[key]))
+        d = mujoco.MjData(m)
+        mujoco.mj_resetDataKeyframe(m, d, m.key("rest").id)
+        d.ctrl[:] = m.actuator_ctrlrange[:, 1] * np.random.default_rng(1).uniform(size=m.nu)
+        mujoco.mj_forward(m, d)
+        np.testing.assert_allclose(d.actuator_force, d.ctrl, rtol=1e-12)
+        d.qvel[:] = np.random.default_rng(2).normal(0.0, 50.0, m.nv)
+        mujoco.mj_forward(m, d)
+        shortening = d.actuator_velocity  # gear -1: -dL/dt
+        limit = np.array([v_max[m.actuator(i).name] for i in range(m.nu)])
+        assert np.any(shortening > limit) and np.any(shortening < -0.1 * limit)
+        expected = np.clip(d.ctrl * (1.0 - shortening / limit), 0.0, m.actuator_ctrlrange[:, 1])
+        # 1e-7: both files' numbers are written to 10 digits (v_max from the muscle file's three)
+        np.testing.assert_allclose(d.actuator_force, expected, rtol=1e-7, atol=1e-9)
+        mujoco.mj_forward(package_dynamics(m), d)
+        np.testing.assert_allclose(d.actuator_force, d.ctrl, rtol=1e-12)
+
+
 STOP_REST_CASES = [("elbow_flexion", "lower", 1.0), ("elbow_flexion", "lower", 3.0),
                    ("elbow_flexion", "lower", 5.0), ("elbow_flexion", "upper", 3.0),
                    ("forearm_pronation", "lower", 1.0), ("forearm_pronation", "lower", 5.0),

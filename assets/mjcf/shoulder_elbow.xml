@@ -798,70 +798,70 @@
     <tendon name="scapulothoracic_AI" tendon1="scapulothoracic_AI" polycoef="0 0 0 0 0" solref="-1000000 -1000" solimp="0.99 0.999 0.001 0.5 2" />
   </equality>
   <actuator>
-    <general name="subclavius_1" tendon="subclavius_1" gear="-1" ctrlrange="0 66.022" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="serratus_anterior_upper_1" tendon="serratus_anterior_upper_1" gear="-1" ctrlrange="0 388" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="serratus_anterior_middle_1" tendon="serratus_anterior_middle_1" gear="-1" ctrlrange="0 254" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="serratus_anterior_middle_2" tendon="serratus_anterior_middle_2" gear="-1" ctrlrange="0 254" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="serratus_anterior_lower_1" tendon="serratus_anterior_lower_1" gear="-1" ctrlrange="0 215" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="serratus_anterior_lower_2" tendon="serratus_anterior_lower_2" gear="-1" ctrlrange="0 215" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="trapezius_c1_c6_1" tendon="trapezius_c1_c6_1" gear="-1" ctrlrange="0 202" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="trapezius_c7_1" tendon="trapezius_c7_1" gear="-1" ctrlrange="0 1043" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="trapezius_t1_1" tendon="trapezius_t1_1" gear="-1" ctrlrange="0 470" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="trapezius_t2_t7_1" tendon="trapezius_t2_t7_1" gear="-1" ctrlrange="0 138" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="trapezius_t2_t7_2" tendon="trapezius_t2_t7_2" gear="-1" ctrlrange="0 138" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="trapezius_t2_t7_3" tendon="trapezius_t2_t7_3" gear="-1" ctrlrange="0 138" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="levator_scapulae_1" tendon="levator_scapulae_1" gear="-1" ctrlrange="0 280" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="rhomboid_minor_1" tendon="rhomboid_minor_1" gear="-1" ctrlrange="0 200" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="rhomboid_major_t1_t2_1" tendon="rhomboid_major_t1_t2_1" gear="-1" ctrlrange="0 203.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="rhomboid_major_t3_t4_1" tendon="rhomboid_major_t3_t4_1" gear="-1" ctrlrange="0 203.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="pectoralis_minor_1" tendon="pectoralis_minor_1" gear="-1" ctrlrange="0 430" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="pectoralis_major_clavicular_1" tendon="pectoralis_major_clavicular_1" gear="-1" ctrlrange="0 409" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="pectoralis_major_sternal_1" tendon="pectoralis_major_sternal_1" gear="-1" ctrlrange="0 227.6666667" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="pectoralis_major_sternal_2" tendon="pectoralis_major_sternal_2" gear="-1" ctrlrange="0 227.6666667" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="pectoralis_major_sternal_3" tendon="pectoralis_major_sternal_3" gear="-1" ctrlrange="0 227.6666667" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="pectoralis_major_ribs_1" tendon="pectoralis_major_ribs_1" gear="-1" ctrlrange="0 285.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="pectoralis_major_ribs_2" tendon="pectoralis_major_ribs_2" gear="-1" ctrlrange="0 285.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="latissimus_dorsi_thoracic_1" tendon="latissimus_dorsi_thoracic_1" gear="-1" ctrlrange="0 101" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="latissimus_dorsi_thoracic_2" tendon="latissimus_dorsi_thoracic_2" gear="-1" ctrlrange="0 101" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="latissimus_dorsi_lumbar_1" tendon="latissimus_dorsi_lumbar_1" gear="-1" ctrlrange="0 315" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="latissimus_dorsi_iliac_1" tendon="latissimus_dorsi_iliac_1" gear="-1" ctrlrange="0 270" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_clavicular_1" tendon="deltoid_clavicular_1" gear="-1" ctrlrange="0 236" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_clavicular_2" tendon="deltoid_clavicular_2" gear="-1" ctrlrange="0 236" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_clavicular_3" tendon="deltoid_clavicular_3" gear="-1" ctrlrange="0 236" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_acromial_1" tendon="deltoid_acromial_1" gear="-1" ctrlrange="0 649.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_acromial_2" tendon="deltoid_acromial_2" gear="-1" ctrlrange="0 649.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_acromial_3" tendon="deltoid_acromial_3" gear="-1" ctrlrange="0 649.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_acromial_4" tendon="deltoid_acromial_4" gear="-1" ctrlrange="0 649.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_scapular_1" tendon="deltoid_scapular_1" gear="-1" ctrlrange="0 331" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_scapular_2" tendon="deltoid_scapular_2" gear="-1" ctrlrange="0 331" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_scapular_3" tendon="deltoid_scapular_3" gear="-1" ctrlrange="0 331" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="deltoid_scapular_4" tendon="deltoid_scapular_4" gear="-1" ctrlrange="0 331" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="supraspinatus_1" tendon="supraspinatus_1" gear="-1" ctrlrange="0 343.97462" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="supraspinatus_2" tendon="supraspinatus_2" gear="-1" ctrlrange="0 343.97462" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="infraspinatus_1" tendon="infraspinatus_1" gear="-1" ctrlrange="0 366.6421733" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="infraspinatus_2" tendon="infraspinatus_2" gear="-1" ctrlrange="0 366.6421733" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="infraspinatus_3" tendon="infraspinatus_3" gear="-1" ctrlrange="0 366.6421733" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="subscapularis_1" tendon="subscapularis_1" gear="-1" ctrlrange="0 392.6108267" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="subscapularis_2" tendon="subscapularis_2" gear="-1" ctrlrange="0 392.6108267" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="subscapularis_3" tendon="subscapularis_3" gear="-1" ctrlrange="0 392.6108267" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="teres_minor_1" tendon="teres_minor_1" gear="-1" ctrlrange="0 224.4748" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="teres_major_1" tendon="teres_major_1" gear="-1" ctrlrange="0 425.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="teres_major_2" tendon="teres_major_2" gear="-1" ctrlrange="0 425.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="coracobrachialis_1" tendon="coracobrachialis_1" gear="-1" ctrlrange="0 648" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="triceps_long_1" tendon="triceps_long_1" gear="-1" ctrlrange="0 798.5" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="triceps_medial_1" tendon="triceps_medial_1" gear="-1" ctrlrange="0 624.3" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="triceps_lateral_1" tendon="triceps_lateral_1" gear="-1" ctrlrange="0 624.3" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="biceps_short_1" tendon="biceps_short_1" gear="-1" ctrlrange="0 435.6" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="biceps_long_1" tendon="biceps_long_1" gear="-1" ctrlrange="0 624.3" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="brachialis_1" tendon="brachialis_1" gear="-1" ctrlrange="0 987.3" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="brachioradialis_1" tendon="brachioradialis_1" gear="-1" ctrlrange="0 261.3" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="supinator_1" tendon="supinator_1" gear="-1" ctrlrange="0 838" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="pronator_teres_1" tendon="pronator_teres_1" gear="-1" ctrlrange="0 566.2" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="flexor_carpi_radialis_1" tendon="flexor_carpi_radialis_1" gear="-1" ctrlrange="0 408" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="flexor_carpi_ulnaris_1" tendon="flexor_carpi_ulnaris_1" gear="-1" ctrlrange="0 480" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="extensor_carpi_radialis_longus_1" tendon="extensor_carpi_radialis_longus_1" gear="-1" ctrlrange="0 337" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="extensor_carpi_radialis_brevis_1" tendon="extensor_carpi_radialis_brevis_1" gear="-1" ctrlrange="0 252" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
-    <general name="extensor_carpi_ulnaris_1" tendon="extensor_carpi_ulnaris_1" gear="-1" ctrlrange="0 193" ctrllimited="true" gainprm="1" biasprm="0 0 0" />
+    <general name="subclavius_1" tendon="subclavius_1" gear="-1" ctrlrange="0 66.022" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.608552755" biasprm="0 0 0" forcerange="0 66.022" forcelimited="true" />
+    <general name="serratus_anterior_upper_1" tendon="serratus_anterior_upper_1" gear="-1" ctrlrange="0 388" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.5296672302" biasprm="0 0 0" forcerange="0 388" forcelimited="true" />
+    <general name="serratus_anterior_middle_1" tendon="serratus_anterior_middle_1" gear="-1" ctrlrange="0 254" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.4348995979" biasprm="0 0 0" forcerange="0 254" forcelimited="true" />
+    <general name="serratus_anterior_middle_2" tendon="serratus_anterior_middle_2" gear="-1" ctrlrange="0 254" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.4348995979" biasprm="0 0 0" forcerange="0 254" forcelimited="true" />
+    <general name="serratus_anterior_lower_1" tendon="serratus_anterior_lower_1" gear="-1" ctrlrange="0 215" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.3140580629" biasprm="0 0 0" forcerange="0 215" forcelimited="true" />
+    <general name="serratus_anterior_lower_2" tendon="serratus_anterior_lower_2" gear="-1" ctrlrange="0 215" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.3140580629" biasprm="0 0 0" forcerange="0 215" forcelimited="true" />
+    <general name="trapezius_c1_c6_1" tendon="trapezius_c1_c6_1" gear="-1" ctrlrange="0 202" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.8649286184" biasprm="0 0 0" forcerange="0 202" forcelimited="true" />
+    <general name="trapezius_c7_1" tendon="trapezius_c7_1" gear="-1" ctrlrange="0 1043" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.8203427682" biasprm="0 0 0" forcerange="0 1043" forcelimited="true" />
+    <general name="trapezius_t1_1" tendon="trapezius_t1_1" gear="-1" ctrlrange="0 470" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.9707213803" biasprm="0 0 0" forcerange="0 470" forcelimited="true" />
+    <general name="trapezius_t2_t7_1" tendon="trapezius_t2_t7_1" gear="-1" ctrlrange="0 138" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.203465507" biasprm="0 0 0" forcerange="0 138" forcelimited="true" />
+    <general name="trapezius_t2_t7_2" tendon="trapezius_t2_t7_2" gear="-1" ctrlrange="0 138" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.203465507" biasprm="0 0 0" forcerange="0 138" forcelimited="true" />
+    <general name="trapezius_t2_t7_3" tendon="trapezius_t2_t7_3" gear="-1" ctrlrange="0 138" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.203465507" biasprm="0 0 0" forcerange="0 138" forcelimited="true" />
+    <general name="levator_scapulae_1" tendon="levator_scapulae_1" gear="-1" ctrlrange="0 280" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.785860314" biasprm="0 0 0" forcerange="0 280" forcelimited="true" />
+    <general name="rhomboid_minor_1" tendon="rhomboid_minor_1" gear="-1" ctrlrange="0 200" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.018444681" biasprm="0 0 0" forcerange="0 200" forcelimited="true" />
+    <general name="rhomboid_major_t1_t2_1" tendon="rhomboid_major_t1_t2_1" gear="-1" ctrlrange="0 203.5" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.012312884" biasprm="0 0 0" forcerange="0 203.5" forcelimited="true" />
+    <general name="rhomboid_major_t3_t4_1" tendon="rhomboid_major_t3_t4_1" gear="-1" ctrlrange="0 203.5" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.8586185404" biasprm="0 0 0" forcerange="0 203.5" forcelimited="true" />
+    <general name="pectoralis_minor_1" tendon="pectoralis_minor_1" gear="-1" ctrlrange="0 430" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.9307792967" biasprm="0 0 0" forcerange="0 430" forcelimited="true" />
+    <general name="pectoralis_major_clavicular_1" tendon="pectoralis_major_clavicular_1" gear="-1" ctrlrange="0 409" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.8971887303" biasprm="0 0 0" forcerange="0 409" forcelimited="true" />
+    <general name="pectoralis_major_sternal_1" tendon="pectoralis_major_sternal_1" gear="-1" ctrlrange="0 227.6666667" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.6821428997" biasprm="0 0 0" forcerange="0 227.6666667" forcelimited="true" />
+    <general name="pectoralis_major_sternal_2" tendon="pectoralis_major_sternal_2" gear="-1" ctrlrange="0 227.6666667" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.6821428997" biasprm="0 0 0" forcerange="0 227.6666667" forcelimited="true" />
+    <general name="pectoralis_major_sternal_3" tendon="pectoralis_major_sternal_3" gear="-1" ctrlrange="0 227.6666667" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.6821428997" biasprm="0 0 0" forcerange="0 227.6666667" forcelimited="true" />
+    <general name="pectoralis_major_ribs_1" tendon="pectoralis_major_ribs_1" gear="-1" ctrlrange="0 285.5" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.5997055307" biasprm="0 0 0" forcerange="0 285.5" forcelimited="true" />
+    <general name="pectoralis_major_ribs_2" tendon="pectoralis_major_ribs_2" gear="-1" ctrlrange="0 285.5" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.5997055307" biasprm="0 0 0" forcerange="0 285.5" forcelimited="true" />
+    <general name="latissimus_dorsi_thoracic_1" tendon="latissimus_dorsi_thoracic_1" gear="-1" ctrlrange="0 101" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.4656706793" biasprm="0 0 0" forcerange="0 101" forcelimited="true" />
+    <general name="latissimus_dorsi_thoracic_2" tendon="latissimus_dorsi_thoracic_2" gear="-1" ctrlrange="0 101" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.4656706793" biasprm="0 0 0" forcerange="0 101" forcelimited="true" />
+    <general name="latissimus_dorsi_lumbar_1" tendon="latissimus_dorsi_lumbar_1" gear="-1" ctrlrange="0 315" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.3954988631" biasprm="0 0 0" forcerange="0 315" forcelimited="true" />
+    <general name="latissimus_dorsi_iliac_1" tendon="latissimus_dorsi_iliac_1" gear="-1" ctrlrange="0 270" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.3062419339" biasprm="0 0 0" forcerange="0 270" forcelimited="true" />
+    <general name="deltoid_clavicular_1" tendon="deltoid_clavicular_1" gear="-1" ctrlrange="0 236" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.103706474" biasprm="0 0 0" forcerange="0 236" forcelimited="true" />
+    <general name="deltoid_clavicular_2" tendon="deltoid_clavicular_2" gear="-1" ctrlrange="0 236" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.103706474" biasprm="0 0 0" forcerange="0 236" forcelimited="true" />
+    <general name="deltoid_clavicular_3" tendon="deltoid_clavicular_3" gear="-1" ctrlrange="0 236" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.103706474" biasprm="0 0 0" forcerange="0 236" forcelimited="true" />
+    <general name="deltoid_acromial_1" tendon="deltoid_acromial_1" gear="-1" ctrlrange="0 649.5" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.9930742612" biasprm="0 0 0" forcerange="0 649.5" forcelimited="true" />
+    <general name="deltoid_acromial_2" tendon="deltoid_acromial_2" gear="-1" ctrlrange="0 649.5" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.9930742612" biasprm="0 0 0" forcerange="0 649.5" forcelimited="true" />
+    <general name="deltoid_acromial_3" tendon="deltoid_acromial_3" gear="-1" ctrlrange="0 649.5" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.9930742612" biasprm="0 0 0" forcerange="0 649.5" forcelimited="true" />
+    <general name="deltoid_acromial_4" tendon="deltoid_acromial_4" gear="-1" ctrlrange="0 649.5" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.9930742612" biasprm="0 0 0" forcerange="0 649.5" forcelimited="true" />
+    <general name="deltoid_scapular_1" tendon="deltoid_scapular_1" gear="-1" ctrlrange="0 331" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.117761068" biasprm="0 0 0" forcerange="0 331" forcelimited="true" />
+    <general name="deltoid_scapular_2" tendon="deltoid_scapular_2" gear="-1" ctrlrange="0 331" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.117761068" biasprm="0 0 0" forcerange="0 331" forcelimited="true" />
+    <general name="deltoid_scapular_3" tendon="deltoid_scapular_3" gear="-1" ctrlrange="0 331" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.117761068" biasprm="0 0 0" forcerange="0 331" forcelimited="true" />
+    <general name="deltoid_scapular_4" tendon="deltoid_scapular_4" gear="-1" ctrlrange="0 331" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.117761068" biasprm="0 0 0" forcerange="0 331" forcelimited="true" />
+    <general name="supraspinatus_1" tendon="supraspinatus_1" gear="-1" ctrlrange="0 343.97462" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.733693812" biasprm="0 0 0" forcerange="0 343.97462" forcelimited="true" />
+    <general name="supraspinatus_2" tendon="supraspinatus_2" gear="-1" ctrlrange="0 343.97462" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.733693812" biasprm="0 0 0" forcerange="0 343.97462" forcelimited="true" />
+    <general name="infraspinatus_1" tendon="infraspinatus_1" gear="-1" ctrlrange="0 366.6421733" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.889317611" biasprm="0 0 0" forcerange="0 366.6421733" forcelimited="true" />
+    <general name="infraspinatus_2" tendon="infraspinatus_2" gear="-1" ctrlrange="0 366.6421733" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.889317611" biasprm="0 0 0" forcerange="0 366.6421733" forcelimited="true" />
+    <general name="infraspinatus_3" tendon="infraspinatus_3" gear="-1" ctrlrange="0 366.6421733" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.889317611" biasprm="0 0 0" forcerange="0 366.6421733" forcelimited="true" />
+    <general name="subscapularis_1" tendon="subscapularis_1" gear="-1" ctrlrange="0 392.6108267" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.576609481" biasprm="0 0 0" forcerange="0 392.6108267" forcelimited="true" />
+    <general name="subscapularis_2" tendon="subscapularis_2" gear="-1" ctrlrange="0 392.6108267" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.576609481" biasprm="0 0 0" forcerange="0 392.6108267" forcelimited="true" />
+    <general name="subscapularis_3" tendon="subscapularis_3" gear="-1" ctrlrange="0 392.6108267" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.576609481" biasprm="0 0 0" forcerange="0 392.6108267" forcelimited="true" />
+    <general name="teres_minor_1" tendon="teres_minor_1" gear="-1" ctrlrange="0 224.4748" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.52253194" biasprm="0 0 0" forcerange="0 224.4748" forcelimited="true" />
+    <general name="teres_major_1" tendon="teres_major_1" gear="-1" ctrlrange="0 425.5" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.5880045193" biasprm="0 0 0" forcerange="0 425.5" forcelimited="true" />
+    <general name="teres_major_2" tendon="teres_major_2" gear="-1" ctrlrange="0 425.5" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.5880045193" biasprm="0 0 0" forcerange="0 425.5" forcelimited="true" />
+    <general name="coracobrachialis_1" tendon="coracobrachialis_1" gear="-1" ctrlrange="0 648" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.427779558" biasprm="0 0 0" forcerange="0 648" forcelimited="true" />
+    <general name="triceps_long_1" tendon="triceps_long_1" gear="-1" ctrlrange="0 798.5" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.6825225324" biasprm="0 0 0" forcerange="0 798.5" forcelimited="true" />
+    <general name="triceps_medial_1" tendon="triceps_medial_1" gear="-1" ctrlrange="0 624.3" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.041827228" biasprm="0 0 0" forcerange="0 624.3" forcelimited="true" />
+    <general name="triceps_lateral_1" tendon="triceps_lateral_1" gear="-1" ctrlrange="0 624.3" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.008568764" biasprm="0 0 0" forcerange="0 624.3" forcelimited="true" />
+    <general name="biceps_short_1" tendon="biceps_short_1" gear="-1" ctrlrange="0 435.6" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.6937919765" biasprm="0 0 0" forcerange="0 435.6" forcelimited="true" />
+    <general name="biceps_long_1" tendon="biceps_long_1" gear="-1" ctrlrange="0 624.3" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.8338410905" biasprm="0 0 0" forcerange="0 624.3" forcelimited="true" />
+    <general name="brachialis_1" tendon="brachialis_1" gear="-1" ctrlrange="0 987.3" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.344767279" biasprm="0 0 0" forcerange="0 987.3" forcelimited="true" />
+    <general name="brachioradialis_1" tendon="brachioradialis_1" gear="-1" ctrlrange="0 261.3" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.5794944125" biasprm="0 0 0" forcerange="0 261.3" forcelimited="true" />
+    <general name="supinator_1" tendon="supinator_1" gear="-1" ctrlrange="0 838" ctrllimited="true" gaintype="affine" gainprm="1 0 -3.846153846" biasprm="0 0 0" forcerange="0 838" forcelimited="true" />
+    <general name="pronator_teres_1" tendon="pronator_teres_1" gear="-1" ctrlrange="0 566.2" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.782691067" biasprm="0 0 0" forcerange="0 566.2" forcelimited="true" />
+    <general name="flexor_carpi_radialis_1" tendon="flexor_carpi_radialis_1" gear="-1" ctrlrange="0 408" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.358730477" biasprm="0 0 0" forcerange="0 408" forcelimited="true" />
+    <general name="flexor_carpi_ulnaris_1" tendon="flexor_carpi_ulnaris_1" gear="-1" ctrlrange="0 480" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.717388338" biasprm="0 0 0" forcerange="0 480" forcelimited="true" />
+    <general name="extensor_carpi_radialis_longus_1" tendon="extensor_carpi_radialis_longus_1" gear="-1" ctrlrange="0 337" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.170426099" biasprm="0 0 0" forcerange="0 337" forcelimited="true" />
+    <general name="extensor_carpi_radialis_brevis_1" tendon="extensor_carpi_radialis_brevis_1" gear="-1" ctrlrange="0 252" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.613918273" biasprm="0 0 0" forcerange="0 252" forcelimited="true" />
+    <general name="extensor_carpi_ulnaris_1" tendon="extensor_carpi_ulnaris_1" gear="-1" ctrlrange="0 193" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.562581938" biasprm="0 0 0" forcerange="0 193" forcelimited="true" />
   </actuator>
   <keyframe>
     <key name="rest" qpos="0 0 0 0 0 0 0 0 0 0 0" />

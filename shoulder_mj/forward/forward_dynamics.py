@@ -62,10 +62,13 @@ def package_dynamics(mj_model: mujoco.MjModel) -> mujoco.MjModel:
     """Switch off, in place, what the exported files carry for plain MuJoCo only (issue 13): the
     scapulothoracic tendon equalities and reach limits, the backstops behind the passive stops,
     the girdle springs and dampers, the GH slides' capsule spring and damper, the GH hinges'
-    singularity damping; the GH hinges' armature back to PACKAGE_GH_ARMATURE (the files carry
-    more for plain MuJoCo, issue 27). The package prescribes the girdle and models the cartilage
+    singularity damping, the tension actuators' force-velocity slope (ctrl is then the tension
+    at every speed); the GH hinges' armature back to PACKAGE_GH_ARMATURE (the files carry more
+    for plain MuJoCo, issue 27). The package prescribes the girdle and models the cartilage
     contact itself, so its results do not depend on them. Returns the model."""
     mj_model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EQUALITY
+    affine = mj_model.actuator_gaintype == mujoco.mjtGain.mjGAIN_AFFINE
+    mj_model.actuator_gainprm[affine, 2] = 0.0
     for i in range(mj_model.ntendon):
         if mj_model.tendon(i).name.endswith(PLAIN_MUJOCO_LIMITS):
             mj_model.tendon_limited[i] = 0

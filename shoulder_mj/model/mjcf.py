@@ -136,6 +136,16 @@ BRAKE_IMPEDANCE = (1e-4, 0.999, 0.5, 2.0)  # d at the margin's edge, at the limi
 # prescribe the girdle and switch these off (forward.package_dynamics).
 GIRDLE_STIFFNESS = 50.0  # [N m/rad]
 GIRDLE_DAMPING = 0.5  # [N m s/rad]
+# The tension actuators' force-velocity relation (issue 27): a tension source that keeps its
+# commanded tension at any shortening speed puts unbounded power into the light girdle (scapula
+# 0.7 kg): held 100 ms, random tensions whipped it to 50 rad/s, AI hit its reach limit at 19 m/s
+# (10.8 mm past it in one step), and the limit's 3 kN stop threw the GH head across its slides
+# at 9 m/s, 3.7 mm past the far limit (six-DOF file, seed 11, 1.008 s). A muscle's tension falls
+# with its shortening speed to 0 at v_max (Hill); the files' tension is ctrl (1 - v / v_max),
+# clamped to [0, F_max], v the string's shortening speed and v_max the MuJoCo-muscle file's (the
+# data's 10 l_opt/s in MuJoCo's optimal length l_opt cos α): the chord of Hill's curve, exact
+# at rest (ctrl = tension, as before), zero with zero controls (a passive drop is unchanged).
+# The package's own simulations command exact tensions (forward.package_dynamics).
 ACTUATOR_KINDS = ("tension", "muscle")
 MUSCLE_ACTIVATION_TIME = (0.01, 0.04)  # [s] activation, deactivation (MuJoCo's defaults)
 MUSCLE_OPERATING_RANGE = (0.75, 1.05)  # [L0] MuJoCo's default `range`, used to place L0, LT
@@ -320,16 +330,22 @@ def mjcf_string(model: ShoulderModel, counts: dict[str, int], gh_translations: b
 
 def _actuator(actuator: ET.Element, string, kind: str) -> None:
     """One actuator per string. "tension": gear -1, a positive command is a tension that pulls
-    (TOOLCHAIN.md). "muscle": MuJoCo's muscle with force = K·PCSA of the string; its length range
-    is computed so that MuJoCo's optimal length L0 = l_opt cos α_opt and its tendon length LT =
-    l_ts (MuJoCo: L0 = Δlengthrange / Δrange, LT = lengthrange₀ - range₀ L0), v_max in L0/s."""
-    if kind == "tension":
-        ET.SubElement(actuator, "general", name=string.name, tendon=string.name, gear="-1",
-                      ctrlrange=num([0.0, string.max_force]), ctrllimited="true",
-                      gainprm="1", biasprm="0 0 0")
-        return
+    (TOOLCHAIN.md), falling with the string's shortening speed (ACTUATOR_KINDS comment).
+    "muscle": MuJoCo's muscle with force = K·PCSA of the string; its length range is computed
+    so that MuJoCo's optimal length L0 = l_opt cos α_opt and its tendon length LT = l_ts
+    (MuJoCo: L0 = Δlengthrange / Δrange, LT = lengthrange₀ - range₀ L0), v_max in L0/s."""
     group = string.group
     optimal = group.optimal_fiber_length * np.cos(group.pennation_at_optimal)
+    if kind == "tension":
+        # force = ctrl (1 + gainprm[2] v_actuator), v_actuator = -dL/dt (gear -1) the
+        # shortening speed: ctrl (1 - v / v_max) (ACTUATOR_KINDS comment)
+        shortening_limit = group.max_contraction_velocity / group.optimal_fiber_length * optimal
+        ET.SubElement(actuator, "general", name=string.name, tendon=string.name, gear="-1",
+                      ctrlrange=num([0.0, string.max_force]), ctrllimited="true",
+                      gaintype="affine", gainprm=num([1.0, 0.0, -1.0 / shortening_limit]),
+                      biasprm="0 0 0", forcerange=num([0.0, string.max_force]),
+                      forcelimited="true")
+        return
     length_range = group.tendon_slack_length + optimal * np.array(MUSCLE_OPERATING_RANGE)
     ET.SubElement(actuator, "muscle", name=string.name, tendon=string.name,
                   ctrlrange="0 1", ctrllimited="true", force=num(string.max_force),
