@@ -100,11 +100,11 @@ def test_mjcf_simulates_natively(key):
     past_deg = np.degrees(past.max(axis=1))
     print(f"{key}: settled {settled} m, random controls |d| ≤ {worst} m, slides ≤ {slides} m, "
           f"past the stops {dict(zip(STOP_JOINTS, past_deg.round(2).tolist()))} deg")
-    bound = 0.015 if key == "mjcf_gh6" else 0.01  # measured 0.9 mm (gh6), 0.9 mm, 0.7 mm
+    bound = 0.015 if key == "mjcf_gh6" else 0.01  # measured 1.2 mm (gh6), 0.6 mm, 0.7 mm
     assert worst < bound, f"random controls: TS/AI up to {worst} m off the ribcage"
     assert slides < 0.025, f"the humeral head left the glenoid by {slides} m"
-    # the stops hold: measured 5.3, 6.7, 1.9 deg past the elbow's (26 N m of the stop's
-    # spring at 5.3 deg), 3.5, 4.8, 0 past the forearm's (mjcf, gh6, muscles); with MuJoCo's
+    # the stops hold: measured 4.3, 4.5, 1.9 deg past the elbow's (21 N m of the stop's
+    # spring at 4.3 deg), 0, 0, 0 past the forearm's (mjcf, gh6, muscles); with MuJoCo's
     # default limits at the coordinate ranges before, 19.4 and 24.6 deg
     assert past_deg[0] < 15.0 and past_deg[1] < 12.0, f"past the stops by {past_deg} deg"
 
