@@ -139,6 +139,25 @@ def test_two_kg_in_the_hand_solves_every_frame_with_the_trial_subject(tmp_path):
     assert '"solved_frames": 100' in (out / "summary.json").read_text()
 
 
+def test_held_shrug_solves_every_frame_with_the_trial_subject(tmp_path):
+    """SLS on one second of the unloaded shrug SHRUG02 with its shoulders held up (frames
+    110-209), the subject ik fitted on the whole trial: every frame solved (issue 24). With the
+    levator scapulae's l_M0 and l_TS set where the TSM's are at our q = 0 (l̃_M 0.79 at the
+    subject's rest, the TSM's 0.89) the shrug ran it down to 0.51, where it could not hold the
+    scapula up: 90 of these 100 frames failed; set at the same posture as the TSM's (the rest of
+    the trials, tools/derive_generic_model.py SAME_POSTURE) it runs at 0.89 at rest, 0.58 here."""
+    from shoulder_mj.cli.main import main
+
+    motion, subject = tmp_path / "shrug.mot", EXCERPT / "SHRUG02_subject.toml"
+    assert main(["ik", str(EXCERPT / "SHRUG02_excerpt.trc"), "--mapping", str(MARKER_SET),
+                 "--weights", str(MARKER_SET), "--subject", str(subject), "--no-plots",
+                 "--out", str(motion)]) == 0
+    out = tmp_path / "shrug"
+    assert main(["analyze", "--motion", str(motion), "--subject", str(subject), "--out", str(out),
+                 "--no-plots"]) == 0
+    assert '"solved_frames": 100' in (out / "summary.json").read_text()
+
+
 def test_subject_file_round_trip(tmp_path):
     """write_subject writes what read_subject reads back; the model it scales is the fit's."""
     from shoulder_mj.kinematics.scaling import scale_with_factors, scale_model

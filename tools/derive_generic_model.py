@@ -435,11 +435,12 @@ GP = "Garner & Pandy 2003"
 # per group, l_MT,mid / (L_ts + L_opt cos α), so that the fibre is at its optimal length in the
 # middle of the group's length range over the standard motions (mid_range_lengths), with the
 # published tendon-to-fibre proportion (as OpenSim's scaling keeps that proportion).
-# Groups in TSM_REST instead keep the TSM's own operating point at rest: the factor is our rest
-# path length over the TSM's (OpenSim's scaling rule, Delp et al. 2007), so l̃_M at q = 0 is the
-# TSM's at its default pose. The levator scapulae: the presets only lengthen it, so the mid-range
-# rule put its rest at l̃_M 0.79 and (on its former origin) a shrug of the Seth 2019 trials at 0.34,
-# where it cannot hold the scapula up (issue 24); the TSM has 0.92 at rest, 0.73-0.89 there.
+# Groups in TSM_REST instead keep the TSM's own operating point at rest: the factor is our path
+# length over the TSM's in the same posture (OpenSim's scaling rule, Delp et al. 2007): our rest
+# path over the TSM's at its default pose, times SAME_POSTURE (below). The levator scapulae: the
+# presets only lengthen it, so the mid-range rule put its rest at l̃_M 0.79 and (on its former
+# origin) a shrug of the Seth 2019 trials at 0.34, where it cannot hold the scapula up (issue 24);
+# the TSM has 0.92 at rest, 0.73-0.89 there.
 PARAMETERS = {
     "subclavius": (None, 2.0, 8.0, 1.0, 0.0, "no published model has it: PCSA 2 cm² estimated "
                    "from its size relative to pectoralis minor (about 1/6 of its volume), L_opt "
@@ -957,6 +958,16 @@ def rest_length(mus: dict) -> float:
 # group -> the TSM muscle's musculotendon length [m] at the TSM's default pose
 # (ThoracoscapularShoulderModel.osim, OpenSim 4.6: LevatorScapulae 0.163621, l̃_M 0.9165)
 TSM_REST = {"levator_scapulae": 0.163621}
+# group -> our path over the TSM's in one posture, relative to our q = 0 against the TSM's default:
+# q = 0 is not the posture of the TSM's default (the Ludewig rest on our ribcage has the scapula
+# upward rotated 10.3° ISB, the TSM's default 1.1° downward, and TS 27-32 mm lower than both
+# models put it at the Seth et al. 2019 subject's rest), and our levator, on the superior angle,
+# is 1.3-2.9 cm (9-20 %) shorter at that rest than at q = 0. Measured at the first frame (arm at
+# the side) of the 12 Seth 2019 trials, each model posed by its own IK of the same markers (ours
+# `ik --scale auto`, main 8300688; the TSM the authors' ik_opensim): l_MT / (l_TS + l̃_M,TSM
+# l_M0) with our rest-rule parameters, median 0.8976 (0.877-0.919); with it our l̃_M at those
+# frames is the TSM's (0.82-0.91; it was 0.71-0.82) and 1.03 at q = 0 (issue 24).
+SAME_POSTURE = {"levator_scapulae": 0.8976}
 
 
 def mid_range_lengths() -> dict[str, float]:
@@ -986,7 +997,7 @@ def mid_range_lengths() -> dict[str, float]:
     for k, g in enumerate(s.rsplit("_", 1)[0] for s in paths.string_names):
         if g in TSM_REST:  # optimal where the TSM's would be at our rest length's scale
             l_opt, l_ts = PARAMETERS[g][2:4]
-            out[g] = rest[k] * (l_ts + l_opt) / 100 / TSM_REST[g]
+            out[g] = rest[k] * (l_ts + l_opt) / 100 / TSM_REST[g] * SAME_POSTURE[g]
         else:
             out[g] = 0.5 * (lengths[:, k].min() + lengths[:, k].max())
     return out

@@ -822,7 +822,7 @@
     <general name="trapezius_t2_t7_1" tendon="trapezius_t2_t7_1" gear="-1" ctrlrange="0 138" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.203465507" biasprm="0 0 0" forcerange="0 138" forcelimited="true" />
     <general name="trapezius_t2_t7_2" tendon="trapezius_t2_t7_2" gear="-1" ctrlrange="0 138" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.203465507" biasprm="0 0 0" forcerange="0 138" forcelimited="true" />
     <general name="trapezius_t2_t7_3" tendon="trapezius_t2_t7_3" gear="-1" ctrlrange="0 138" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.203465507" biasprm="0 0 0" forcerange="0 138" forcelimited="true" />
-    <general name="levator_scapulae_1" tendon="levator_scapulae_1" gear="-1" ctrlrange="0 280" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.785860314" biasprm="0 0 0" forcerange="0 280" forcelimited="true" />
+    <general name="levator_scapulae_1" tendon="levator_scapulae_1" gear="-1" ctrlrange="0 280" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.8755128276" biasprm="0 0 0" forcerange="0 280" forcelimited="true" />
     <general name="rhomboid_minor_1" tendon="rhomboid_minor_1" gear="-1" ctrlrange="0 200" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.018444681" biasprm="0 0 0" forcerange="0 200" forcelimited="true" />
     <general name="rhomboid_major_t1_t2_1" tendon="rhomboid_major_t1_t2_1" gear="-1" ctrlrange="0 203.5" ctrllimited="true" gaintype="affine" gainprm="1 0 -1.012312884" biasprm="0 0 0" forcerange="0 203.5" forcelimited="true" />
     <general name="rhomboid_major_t3_t4_1" tendon="rhomboid_major_t3_t4_1" gear="-1" ctrlrange="0 203.5" ctrllimited="true" gaintype="affine" gainprm="1 0 -0.8586185404" biasprm="0 0 0" forcerange="0 203.5" forcelimited="true" />

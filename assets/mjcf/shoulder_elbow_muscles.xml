@@ -810,7 +810,7 @@
     <muscle name="trapezius_t2_t7_1" tendon="trapezius_t2_t7_1" ctrlrange="0 1" ctrllimited="true" force="138" lengthrange="0.08540151518 0.110329525" range="0.75 1.05" timeconst="0.01 0.04" vmax="10" />
     <muscle name="trapezius_t2_t7_2" tendon="trapezius_t2_t7_2" ctrlrange="0 1" ctrllimited="true" force="138" lengthrange="0.08540151518 0.110329525" range="0.75 1.05" timeconst="0.01 0.04" vmax="10" />
     <muscle name="trapezius_t2_t7_3" tendon="trapezius_t2_t7_3" ctrlrange="0 1" ctrllimited="true" force="138" lengthrange="0.08540151518 0.110329525" range="0.75 1.05" timeconst="0.01 0.04" vmax="10" />
-    <muscle name="levator_scapulae_1" tendon="levator_scapulae_1" ctrlrange="0 1" ctrllimited="true" force="280" lengthrange="0.1107389124 0.1489136356" range="0.75 1.05" timeconst="0.01 0.04" vmax="10" />
+    <muscle name="levator_scapulae_1" tendon="levator_scapulae_1" ctrlrange="0 1" ctrllimited="true" force="280" lengthrange="0.09939924775 0.1336648793" range="0.75 1.05" timeconst="0.01 0.04" vmax="10" />
     <muscle name="rhomboid_minor_1" tendon="rhomboid_minor_1" ctrlrange="0 1" ctrllimited="true" force="200" lengthrange="0.08851881384 0.1179754947" range="0.75 1.05" timeconst="0.01 0.04" vmax="10" />
     <muscle name="rhomboid_major_t1_t2_1" tendon="rhomboid_major_t1_t2_1" ctrlrange="0 1" ctrllimited="true" force="203.5" lengthrange="0.09813944648 0.1277745529" range="0.75 1.05" timeconst="0.01 0.04" vmax="10" />
     <muscle name="rhomboid_major_t3_t4_1" tendon="rhomboid_major_t3_t4_1" ctrlrange="0 1" ctrllimited="true" force="203.5" lengthrange="0.1157065931 0.1506464396" range="0.75 1.05" timeconst="0.01 0.04" vmax="10" />

@@ -568,7 +568,7 @@
       <point kind="origin" link="thorax" xyz="3.047153567e-05 -0.1125161088 -0.1050370436" />
       <point kind="insertion" link="scapula" xyz="-0.1270351466 -0.04521093529 -0.01602055499" />
     </muscle>
-    <muscle name="levator_scapulae_1" group="levator_scapulae" pcsa_cm2="8.482021144" max_force="280" optimal_fiber_length="0.1272490775" tendon_slack_length="0.01530210426" pennation="0" max_contraction_velocity="1.272490775">
+    <muscle name="levator_scapulae_1" group="levator_scapulae" pcsa_cm2="8.482021144" max_force="280" optimal_fiber_length="0.114218772" tendon_slack_length="0.01373516878" pennation="0" max_contraction_velocity="1.14218772">
       <point kind="origin" link="thorax" xyz="0.03262686141 -0.04381133062 0.1187393042" />
       <point kind="insertion" link="scapula" xyz="-0.1010440318 -0.02293801542 0.01114977696" />
     </muscle>
