@@ -7,6 +7,7 @@ as soft joint limits (issue 11), bone meshes."""
 from __future__ import annotations
 
 import copy
+import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -160,8 +161,8 @@ def num(values) -> str:
     SIGNIFICANT_DIGITS (round-off of another CPU or BLAS kernel, ~1e-16 relative, does not reach
     the written digits)."""
     out = []
-    for v in np.atleast_1d(values).astype(float).ravel():
-        if not np.isfinite(v):
+    for v in np.asarray(values, dtype=float).ravel().tolist():  # Python floats: 10x faster
+        if not math.isfinite(v):
             raise ModelDataError(f"cannot export a non-finite number ({v})")
         out.append("0" if abs(v) < ROUND_OFF else f"{v:.{SIGNIFICANT_DIGITS}g}")
     return " ".join(out)

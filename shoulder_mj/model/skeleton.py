@@ -17,8 +17,8 @@ class Skeleton:
 
     def __init__(self, model: ShoulderModel):
         self.model = model
-        counts = model.string_counts(1)
-        self.pin_model = pin.buildModelFromXML(urdf_string(model, counts, tool_inertials=False))
+        self.pin_model = pin.buildModelFromXML(urdf_string(model, {}, tool_inertials=False,
+                                                           extension=False))
         self.pin_data = self.pin_model.createData()
         self._index = np.array([self.pin_model.joints[self.pin_model.getJointId(n)].idx_q
                                 for n in COORDINATES])
