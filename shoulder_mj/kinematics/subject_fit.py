@@ -36,7 +36,8 @@ from shoulder_mj.io.markers import (MarkerMapping, MarkerTrajectories, marker_de
                                     resolved_landmarks)
 from shoulder_mj.kinematics.multisegment_ik import MultiSegmentIK
 from shoulder_mj.kinematics.reconstruction import (PreparedMarkers, Reconstruction,
-                                                   prepare_markers, reconstruct)
+                                                   clean_markers, prepare_markers,
+                                                   reconstruct)
 from shoulder_mj.kinematics.scaling import Scaling, marker_scale_factors, scale_with_factors
 from shoulder_mj.model.definition import Ellipsoid, ShoulderModel, dilation_through
 from shoulder_mj.model.skeleton import Skeleton
@@ -287,7 +288,8 @@ class _Problem:
     def __init__(self, model: ShoulderModel, factors: Mapping[str, np.ndarray],
                  sample: MarkerTrajectories, mapping: MarkerMapping | None,
                  weights: Mapping[str, float]):
-        self.model, self.factors, self.sample = model, factors, sample
+        self.model, self.factors = model, factors
+        self.sample = clean_markers(sample, mapping, None)  # once: every solve's markers
         self.mapping, self.weights = mapping, weights
         self.solves = 0
         self._marker_points: dict[str, tuple[float, float, float]] = {}
@@ -312,8 +314,8 @@ class _Problem:
 
     def _prepared(self, skeleton: Skeleton) -> PreparedMarkers:
         """The sample in the skeleton's thorax frame (GH estimated only where not measured)."""
-        return prepare_markers(self.sample, skeleton, mapping=self.mapping, cutoff=None,
-                               gh_estimator=None if "GH" in self.sample.names
+        return prepare_markers(self.sample, skeleton, mapping=self.mapping,
+                               gh_estimator=None if "GH" in self.sample.trajectories.names
                                else "trial-model")
 
     def evaluate(self, x: np.ndarray) -> Reconstruction | None:
