@@ -27,13 +27,30 @@ def colormap(name: str):
     return matplotlib.colormaps[name]
 
 
+def figure(figsize: tuple[float, float]):
+    """A matplotlib Figure drawn by Agg without pyplot (neither its import nor its figure
+    manager: nothing to close)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+PNG_COMPRESSION = 1
+"""zlib level of the PNG files: 1 writes a figure in 60 % of the default 6's time (24 vs 40 ms
+for `ik`'s), 10 % larger."""
+
+
 def save_figure(fig, path: str | Path, dpi: int = 100, tight: bool = True) -> Path:
     """Lay out (tight_layout unless the figure set its own margins), write and close a
-    figure; returns its path."""
+    figure (pyplot's; one of ``figure`` needs no closing); returns its path."""
     if tight:
         fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    pyplot().close(fig)
+    fig.savefig(path, dpi=dpi, pil_kwargs={"compress_level": PNG_COMPRESSION})
+    if fig.canvas.manager is not None:
+        pyplot().close(fig)
     return Path(path)
 
 
@@ -64,8 +81,8 @@ line each (four axes draw in a fraction of the time of eleven)."""
 def plot_coordinates(motion, path: Path, bands: np.ndarray | None = None) -> Path:
     """The 11 coordinates [deg] over time, a panel per joint (COORDINATE_PANELS), with ±1σ
     bands when given (n, 11) [rad]."""
-    plt = pyplot()
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    fig = figure((11, 7))
+    axes = fig.subplots(2, 2, sharex=True)
     for (title, first, last), ax in zip(COORDINATE_PANELS, axes.flat):
         for j in range(first, last):
             angle = np.degrees(motion.q[:, j])
