@@ -1,13 +1,14 @@
 """Zero-phase Butterworth filters and residual analysis for marker and EMG signals (SPEC §4).
 
-SPEC §4 (thesis 4.2.2, 6.2.2): "zero-phase Butterworth low-pass (8th order overall) with the
-cut-off chosen by residual analysis (Winter)". A 4th-order Butterworth section is run forward and
-backward (``scipy.signal.sosfiltfilt``): zero phase, 8th-order roll-off. The cut-off given or
-reported is the design cut-off of the 4th-order filter, i.e. the -3 dB point of one pass and the
--6 dB point of the forward-backward filter (no pass-count correction is applied). The signal is
-extended at both ends by one period of the cut-off (at least scipy's default pad) before filtering:
-by point reflection ("odd", the default: keeps the slope of kinematic signals continuous) or by
-mirror reflection ("even": for rectified EMG, whose end value is a single noisy sample).
+SPEC §4 (thesis 4.2.2, 6.2.2): "zero-phase Butterworth low-pass (8th order overall) with the cut-off
+chosen by residual analysis (Winter)". A 4th-order Butterworth section is run forward and backward
+(``scipy.signal.sosfiltfilt``'s arithmetic, compiled: ``io.sections``): zero phase, 8th-order
+roll-off. The cut-off given or reported is the design cut-off of the 4th-order filter, i.e. the -3
+dB point of one pass and the -6 dB point of the forward-backward filter (no pass-count correction is
+applied). The signal is extended at both ends by one period of the cut-off (at least scipy's default
+pad) before filtering: by point reflection ("odd", the default: keeps the slope of kinematic signals
+continuous) or by mirror reflection ("even": for rectified EMG, whose end value is a single noisy
+sample).
 
 Residual analysis: Winter DA (2009) Biomechanics and Motor Control of Human Movement, 4th ed.,
 Wiley, ch. 3. The rms residual R(fc) between a signal and its filtered version is computed over
@@ -249,13 +250,15 @@ def _filter_columns(
 def _filter(
     x: np.ndarray, sampling_rate: float, cutoff: float, kind: str, padding: str
 ) -> np.ndarray:
-    """Forward-backward filter of x (n_samples,) or (n_samples, n_signals) along axis 0."""
-    from scipy.signal import sosfiltfilt  # 1 s of imports: only where a filter runs
+    """Forward-backward filter of x (n_samples,) or (n_samples, n_signals) along axis 0
+    (``sections.forward_backward``: scipy's sosfiltfilt, its numbers, compiled)."""
+    from shoulder_mj.io.sections import forward_backward  # scipy and numba: only where needed
 
     sos = _butterworth_sections(cutoff, sampling_rate, kind)
     period = int(np.ceil(sampling_rate / cutoff))  # one period of the cut-off [samples]
-    return sosfiltfilt(sos, x, axis=0, padtype=padding,
-                       padlen=min(x.shape[0] - 1, max(_MIN_SAMPLES - 1, period)))
+    columns = np.asarray(x, dtype=float).reshape(x.shape[0], -1)
+    return forward_backward(sos, columns, min(x.shape[0] - 1, max(_MIN_SAMPLES - 1, period)),
+                            padding).reshape(x.shape)
 
 
 def _butterworth_sections(cutoff: float, sampling_rate: float, kind: str) -> np.ndarray:
