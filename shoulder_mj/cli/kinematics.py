@@ -10,7 +10,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from shoulder_mj.choices import CLAVICLE_ROTATIONS, DEFAULT_CUTOFF, GH_ESTIMATORS, PRESETS
-from shoulder_mj.cli.common import add_model_options, model_and_subject, model_from_args, number
+from shoulder_mj.cli.common import (add_model_options, model_and_subject, model_from_args,
+                                     number, spare_imports_from_collector)
 from shoulder_mj.errors import InputFileError, InvalidParameterError
 from shoulder_mj.io.progress import progress_bar
 from shoulder_mj.names import COORDINATES
@@ -83,6 +84,7 @@ def cmd_ik(args: argparse.Namespace) -> None:
     from shoulder_mj.model.skeleton import Skeleton
     from shoulder_mj.io.storage import Storage, write_storage
 
+    spare_imports_from_collector()
     model, subject = model_and_subject(args)
     humerus = subject.gh_estimate if subject is not None else None
     mapping = read_marker_mapping(args.mapping) if args.mapping else None

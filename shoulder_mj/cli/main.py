@@ -6,6 +6,7 @@ starts fast): a command's modules are imported when it runs."""
 from __future__ import annotations
 
 import argparse
+import gc
 import io
 import json
 import sys
@@ -377,6 +378,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"shoulder-mj: error: {run.final_text(str(exc)) if run else exc}", file=sys.stderr)
         return 2
     finally:
+        gc.unfreeze()  # a command's spare_imports_from_collector ends with it
         if run is not None:
             run.discard()
     return code
