@@ -150,3 +150,24 @@ def test_butterworth_sections_are_scipys():
                 expected = butter(FILTER_ORDER, cutoff, btype=kind, fs=rate, output="sos")
                 np.testing.assert_allclose(_butterworth_sections(cutoff, rate, kind), expected,
                                            rtol=1e-12, atol=1e-15 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("padding", ["odd", "even"])
+def test_forward_backward_is_scipys_sosfiltfilt(padding):
+    """io.sections' compiled filter gives scipy's sosfiltfilt to the last bit: low- and
+    high-pass, cut-offs across the residual analysis's range, padded and not, many columns
+    and one."""
+    from scipy.signal import sosfiltfilt
+
+    from shoulder_mj.io.filtering import _butterworth_sections
+    from shoulder_mj.io.sections import forward_backward
+
+    rng = np.random.default_rng(3)
+    for x in (rng.normal(size=(300, 7)).cumsum(axis=0), rng.normal(size=(20, 1))):
+        for kind in ("lowpass", "highpass"):
+            for cutoff in np.geomspace(0.05, 45.0, 12):
+                sections = _butterworth_sections(cutoff, RATE, kind)
+                for padlen in (0, 5, x.shape[0] - 1):
+                    expected = sosfiltfilt(sections, x, axis=0, padtype=padding, padlen=padlen)
+                    assert np.array_equal(forward_backward(sections, x, padlen, padding),
+                                          expected)

@@ -48,3 +48,28 @@ def test_landmarks_agree_with_mujoco_sites(skeleton, mj_model):
     for code, p in skeleton.landmark_positions(q).items():
         np.testing.assert_allclose(p, d.site_xpos[mj_model.site(f"landmark_{code}").id],
                                    atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_rescaled_copy_is_the_parsed_urdf(generic_model, seed):
+    """Skeleton(model, like=...) (the subject fit's skeletons) has the joint and landmark
+    placements of the model's parsed URDF to the last bit and its inertias to round-off."""
+    from shoulder_mj.kinematics.scaling import scale_with_factors
+
+    rng = np.random.default_rng(seed)
+    factors = {body: rng.uniform(0.8, 1.2, 3) for body in
+               ("thorax", "clavicle", "scapula", "humerus", "ulna", "radius")}
+    model = scale_with_factors(generic_model, factors).model
+    parsed = Skeleton(model).pin_model
+    copied = Skeleton(model, like=Skeleton(generic_model)).pin_model
+    assert [f.name for f in copied.frames] == [f.name for f in parsed.frames]
+    for one, other in zip(copied.jointPlacements, parsed.jointPlacements):
+        assert np.array_equal(one.homogeneous, other.homogeneous)
+    for one, other in zip(copied.frames, parsed.frames):
+        assert np.array_equal(one.placement.homogeneous, other.placement.homogeneous)
+    for one, other in zip(copied.inertias, parsed.inertias):
+        np.testing.assert_allclose(one.toDynamicParameters(), other.toDynamicParameters(),
+                                   rtol=1e-14, atol=1e-18)
+    generic = Skeleton(generic_model).pin_model  # the copy's numbers are the scaled model's
+    assert not np.array_equal(copied.jointPlacements[4].homogeneous,
+                              generic.jointPlacements[4].homogeneous)

@@ -295,6 +295,7 @@ class _Problem:
         self._marker_points: dict[str, tuple[float, float, float]] = {}
         self._last: tuple[np.ndarray, Reconstruction | None] | None = None
         self._size = 0
+        self._like: Skeleton | None = None  # the last skeleton built: the next one copies it
 
     @property
     def marker_points(self) -> dict[str, tuple[float, float, float]]:
@@ -326,7 +327,8 @@ class _Problem:
         warm = self._last[1].result.q if self._last and self._last[1] else None
         self.solves += 1
         try:
-            skeleton = Skeleton(self._model(x))
+            skeleton = Skeleton(self._model(x), like=self._like)
+            self._like = skeleton
             found = reconstruct(self._prepared(skeleton), skeleton, weights=self.weights,
                                 start=warm)
         except (SolverError, ValueError):
@@ -359,7 +361,7 @@ class _Problem:
             moved = np.array(x, dtype=float)
             moved[j] += self.STEP
             if j < self.KINEMATIC:
-                skeleton = Skeleton(self._model(moved))
+                skeleton = Skeleton(self._model(moved), like=solver.skeleton)
                 other = solver.on(skeleton)
                 shifted = self._prepared(skeleton).thorax.subset(solver.markers).positions
                 moved_models.append([other.linearised(qi, ti) for qi, ti in zip(q, shifted)])

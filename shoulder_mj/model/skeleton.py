@@ -3,22 +3,31 @@ Jacobians (SPEC §1, Eq 2.10 / 4.2), in the coordinate order of DESIGN.md."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 from numba import njit
 
-from shoulder_mj.model.urdf import urdf_string
-from shoulder_mj.model.definition import ShoulderModel
+from shoulder_mj.model.mjcf import num
+from shoulder_mj.model.urdf import body_inertial, body_placements, landmark_origin, urdf_string
+from shoulder_mj.model.definition import BODIES, ShoulderModel
 from shoulder_mj.names import COORDINATES
 
 
 class Skeleton:
-    """Pinocchio model built from the model's URDF; q is always in COORDINATES order [rad]."""
+    """Pinocchio model built from the model's URDF; q is always in COORDINATES order [rad].
+    ``like``: a skeleton of another scaling of the same model (the same coordinates, joint
+    stops and landmark bodies), whose Pinocchio model is copied and given this model's numbers
+    instead (``_replaced``: four times faster than writing and parsing the URDF)."""
 
-    def __init__(self, model: ShoulderModel):
+    def __init__(self, model: ShoulderModel, like: Skeleton | None = None):
         self.model = model
-        self.pin_model = pin.buildModelFromXML(urdf_string(model, {}, tool_inertials=False,
-                                                           extension=False))
+        if like is not None and _same_tree(like.model, model):
+            self.pin_model = _replaced(like.pin_model, model)
+        else:
+            self.pin_model = pin.buildModelFromXML(urdf_string(model, {}, tool_inertials=False,
+                                                               extension=False))
         self.pin_data = self.pin_model.createData()
         self._index = np.array([self.pin_model.joints[self.pin_model.getJointId(n)].idx_q
                                 for n in COORDINATES])
@@ -75,6 +84,58 @@ class Skeleton:
             grad = 2.0 * (p - e.center) / e.semi_axes**2
             rows.append(self.from_pinocchio(grad @ jac))
         return np.array(rows)
+
+
+def _same_tree(one: ShoulderModel, other: ShoulderModel) -> bool:
+    """Whether the two models' URDFs differ only in numbers ``_replaced`` sets: the same
+    coordinates (names, axes, ranges), joint stops and landmark bodies (a scaling keeps them)."""
+    return (one.coordinates is other.coordinates and one.joint_stops is other.joint_stops
+            and one.landmark_bodies == other.landmark_bodies)
+
+
+def _replaced(template: pin.Model, model: ShoulderModel) -> pin.Model:
+    """A copy of ``template`` (Skeleton's Pinocchio model of a model of the same tree) with
+    ``model``'s joint and landmark placements and body inertias, the numbers its URDF writes
+    (``num``) read as Pinocchio's URDF parser reads them: the placements of the parsed URDF to
+    the last bit, the inertias to round-off (1e-14 relative; tests/test_skeleton.py)."""
+    out = pin.Model(template)
+    placements = body_placements(model)
+    for body in BODIES[1:]:
+        joints = [c.name for c in model.coordinates if c.body == body]
+        xyz, rpy = placements[body]
+        out.jointPlacements[out.getJointId(joints[0])] = pin.SE3(_urdf_rotation(_written(rpy)),
+                                                                 _written(xyz))
+        com, mass, inertia = body_inertial(model, body)
+        (ixx, ixy, ixz), (_, iyy, iyz), (_, _, izz) = _written(inertia).reshape(3, 3)
+        out.inertias[out.getJointId(joints[-1])] = pin.Inertia(
+            float(_written(mass)[0]), _written(com),
+            np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
+    for code in model.landmarks:
+        place = pin.SE3(np.eye(3), _written(landmark_origin(model, code)))
+        for name in (f"landmark_{code}_joint", f"landmark_{code}"):  # the fixed joint, its link
+            frame = out.frames[out.getFrameId(name)]
+            frame.placement = place
+            out.frames[out.getFrameId(name)] = frame
+    return out
+
+
+def _written(values) -> np.ndarray:
+    """The numbers as the URDF writes them (``num``: 10 significant digits) and reads them."""
+    return np.array(num(values).split(), dtype=float)
+
+
+def _urdf_rotation(rpy: np.ndarray) -> np.ndarray:
+    """The rotation of a URDF origin's rpy as the URDF parser builds it: urdfdom's quaternion
+    (``Rotation::setFromRPY``, normalised), then Eigen's matrix of it."""
+    phi, the, psi = (float(v) / 2.0 for v in rpy)
+    sr, cr, sp, cp = math.sin(phi), math.cos(phi), math.sin(the), math.cos(the)
+    sy, cy = math.sin(psi), math.cos(psi)
+    x = sr * cp * cy - cr * sp * sy
+    y = cr * sp * cy + sr * cp * sy
+    z = cr * cp * sy - sr * sp * cy
+    w = cr * cp * cy + sr * sp * sy
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    return pin.Quaternion(w / norm, x / norm, y / norm, z / norm).matrix()
 
 
 def minimum_norm_step(rows: np.ndarray, phi: np.ndarray) -> np.ndarray:

@@ -42,6 +42,28 @@ def rpy_of(rotation: np.ndarray) -> np.ndarray:
     return Rotation.from_matrix(rotation).as_euler("xyz")
 
 
+def body_placements(model: ShoulderModel) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Each moving body's first joint in its parent's frame: its origin (xyz [m]) and rotation
+    (URDF roll-pitch-yaw [rad]); the body's further joints sit at that same place."""
+    frames = model.frames
+    turns = rpy_of(np.array([frames[PARENT[body]].rotation.T @ frames[body].rotation
+                             for body in BODIES[1:]]))  # one scipy call: 0.2 ms each
+    return {body: (frames[PARENT[body]].to_local(frames[body].origin), turn)
+            for body, turn in zip(BODIES[1:], turns)}
+
+
+def body_inertial(model: ShoulderModel, body: str) -> tuple[np.ndarray, float, np.ndarray]:
+    """The body's centre of mass [m], mass [kg] and inertia about the centre [kg m²], all in
+    its frame."""
+    frame, seg = model.frames[body], model.segments[body]
+    return frame.to_local(seg.com), seg.mass, frame.rotation.T @ seg.inertia @ frame.rotation
+
+
+def landmark_origin(model: ShoulderModel, code: str) -> np.ndarray:
+    """The landmark in its body's frame [m]."""
+    return model.frames[model.landmark_bodies[code]].to_local(model.landmarks[code])
+
+
 def urdf_string(model: ShoulderModel, counts: dict[str, int], mesh_dir: str | None = None,
                 tool_inertials: bool = True, extension: bool = True) -> str:
     """The model as URDF text; with `mesh_dir` (relative to the file), `<visual>` bone meshes;
@@ -49,7 +71,6 @@ def urdf_string(model: ShoulderModel, counts: dict[str, int], mesh_dir: str | No
     package's own Pinocchio model, Skeleton, keeps them massless: exactly the MJCF's tree);
     `extension`: the <shoulder_mj> element (Skeleton's Pinocchio, which ignores it, goes
     without: its muscle strings are most of the text's cost)."""
-    frames = model.frames
     tiny = _tiny_inertial if tool_inertials else (lambda link, inertia=0.0: None)
     robot = ET.Element("robot", name="shoulder_elbow")
     if mesh_dir is not None:
@@ -59,10 +80,8 @@ def urdf_string(model: ShoulderModel, counts: dict[str, int], mesh_dir: str | No
     thorax = ET.SubElement(robot, "link", name="thorax")
     tiny(thorax)  # the fixed base: pybullet would give it 1 kg
     _visual(thorax, model, "thorax", mesh_dir)
-    turns = dict(zip(BODIES[1:], rpy_of(np.array([  # one scipy call: 0.2 ms each
-        frames[PARENT[body]].rotation.T @ frames[body].rotation for body in BODIES[1:]]))))
+    placements = body_placements(model)
     for body in BODIES[1:]:
-        frame, pf = frames[body], frames[PARENT[body]]
         joints = [c for c in model.coordinates if c.body == body]
         parent = PARENT[body]
         for i, c in enumerate(joints):
@@ -71,8 +90,8 @@ def urdf_string(model: ShoulderModel, counts: dict[str, int], mesh_dir: str | No
                 tiny(ET.SubElement(robot, "link", name=child))
             joint = ET.SubElement(robot, "joint", name=c.name, type="revolute")
             if i == 0:
-                ET.SubElement(joint, "origin", xyz=num(pf.to_local(frame.origin)),
-                              rpy=num(turns[body]))
+                xyz, rpy = placements[body]
+                ET.SubElement(joint, "origin", xyz=num(xyz), rpy=num(rpy))
             else:
                 ET.SubElement(joint, "origin", xyz="0 0 0", rpy="0 0 0")
             ET.SubElement(joint, "parent", link=parent)
@@ -83,21 +102,20 @@ def urdf_string(model: ShoulderModel, counts: dict[str, int], mesh_dir: str | No
                           effort="1000", velocity="20")
             parent = child
         link = ET.SubElement(robot, "link", name=body)
-        seg = model.segments[body]
-        inertia = frame.rotation.T @ seg.inertia @ frame.rotation
+        com, mass, inertia = body_inertial(model, body)
         inertial = ET.SubElement(link, "inertial")
-        ET.SubElement(inertial, "origin", xyz=num(frame.to_local(seg.com)), rpy="0 0 0")
-        ET.SubElement(inertial, "mass", value=num(seg.mass))
+        ET.SubElement(inertial, "origin", xyz=num(com), rpy="0 0 0")
+        ET.SubElement(inertial, "mass", value=num(mass))
         ET.SubElement(inertial, "inertia", ixx=num(inertia[0, 0]), iyy=num(inertia[1, 1]),
                       izz=num(inertia[2, 2]), ixy=num(inertia[0, 1]), ixz=num(inertia[0, 2]),
                       iyz=num(inertia[1, 2]))
         _visual(link, model, body, mesh_dir)
-    for code, position in model.landmarks.items():
+    for code in model.landmarks:
         body = model.landmark_bodies[code]
         # fixed: only pybullet needs a mass (MuJoCo fuses it, Pinocchio adds it to the body)
         tiny(ET.SubElement(robot, "link", name=f"landmark_{code}"), inertia=0.0)
         joint = ET.SubElement(robot, "joint", name=f"landmark_{code}_joint", type="fixed")
-        ET.SubElement(joint, "origin", xyz=num(frames[body].to_local(position)), rpy="0 0 0")
+        ET.SubElement(joint, "origin", xyz=num(landmark_origin(model, code)), rpy="0 0 0")
         ET.SubElement(joint, "parent", link=body)
         ET.SubElement(joint, "child", link=f"landmark_{code}")
     robot.insert(0, ET.Comment(LIMITATIONS))
