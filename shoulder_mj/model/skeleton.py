@@ -110,12 +110,15 @@ def _replaced(template: pin.Model, model: ShoulderModel) -> pin.Model:
         out.inertias[out.getJointId(joints[-1])] = pin.Inertia(
             float(_written(mass)[0]), _written(com),
             np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
-    for code in model.landmarks:
-        place = pin.SE3(np.eye(3), _written(landmark_origin(model, code)))
+    codes = tuple(model.landmarks)
+    origins = _written([landmark_origin(model, code) for code in codes]).reshape(-1, 3)
+    for code, origin in zip(codes, origins):
+        place = pin.SE3(np.eye(3), origin)
         for name in (f"landmark_{code}_joint", f"landmark_{code}"):  # the fixed joint, its link
-            frame = out.frames[out.getFrameId(name)]
+            index = out.getFrameId(name)
+            frame = out.frames[index]
             frame.placement = place
-            out.frames[out.getFrameId(name)] = frame
+            out.frames[index] = frame
     return out
 
 
