@@ -265,7 +265,8 @@ def smooth_motion(skeleton: Skeleton, time: np.ndarray, q: np.ndarray,
             raise InvalidParameterError(f"smoothing needs uniformly sampled time; steps range "
                                         f"{steps.min():.4g}..{steps.max():.4g} s (use cut-off 0)")
         q = lowpass(q, 1.0 / steps.mean(), cutoff, names=COORDINATES).data
-        q = np.array([_on_constraints(skeleton, qi, f"sample {i} (t = {t:.4g} s)")
+        bounds = tuple(np.array(b) for b in zip(*(c.range for c in skeleton.model.coordinates)))
+        q = np.array([_on_constraints(skeleton, qi, bounds, i, t)
                       for i, (qi, t) in enumerate(zip(q, time))])
     qdot = np.gradient(q, time, axis=0, edge_order=2)
     qddot = np.gradient(qdot, time, axis=0, edge_order=2)
@@ -273,21 +274,22 @@ def smooth_motion(skeleton: Skeleton, time: np.ndarray, q: np.ndarray,
     return Motion(time, q, qdot, qddot)
 
 
-def _on_constraints(skeleton: Skeleton, q: np.ndarray, where: str,
-                    max_iterations: int = 30) -> np.ndarray:
-    """q clipped to the coordinates' ranges, then moved onto Φ = 0 by minimum-norm Newton steps
-    q -= J⁺ Φ in the coordinates strictly inside their ranges, each step clipped again: the
-    ranges are the model's anatomy, so smoothing may not carry a posture past them."""
-    lower, upper = (np.array(bounds) for bounds in
-                    zip(*(c.range for c in skeleton.model.coordinates)))
+def _on_constraints(skeleton: Skeleton, q: np.ndarray, bounds: tuple[np.ndarray, np.ndarray],
+                    sample: int, time: float, max_iterations: int = 30) -> np.ndarray:
+    """q clipped to the coordinates' ranges (``bounds``: lower, upper), then moved onto Φ = 0
+    by minimum-norm Newton steps q -= J⁺ Φ in the coordinates strictly inside their ranges,
+    each step clipped again: the ranges are the model's anatomy, so smoothing may not carry a
+    posture past them; an error names the ``sample`` and its ``time`` [s]."""
+    lower, upper = bounds
     q = np.clip(np.array(q, dtype=float), lower, upper)
     for _ in range(max_iterations):
-        phi = skeleton.constraints(q)
+        phi, jacobian = skeleton.constraints_and_jacobian(q)
         if np.max(np.abs(phi)) < CONSTRAINT_TOLERANCE:
             return q
         inside = np.flatnonzero((q > lower) & (q < upper))
-        step = minimum_norm_step(skeleton.constraint_jacobian(q)[:, inside], phi)
+        step = minimum_norm_step(jacobian[:, inside], phi)
         q[inside] = np.clip(q[inside] - step, lower[inside], upper[inside])
+    where = f"sample {sample} (t = {time:.4g} s)"
     raise SolverError(f"{where}: the smoothed posture cannot be put back on the ribcage "
                       f"inside the coordinates' ranges "
                       f"(|Φ| = {np.max(np.abs(skeleton.constraints(q))):.3g})")

@@ -73,17 +73,23 @@ class Skeleton:
 
     def constraint_jacobian(self, q: np.ndarray) -> np.ndarray:
         """J = ∂Φ/∂q (2 × 11) analytically: 2 (p - c)ᵀ E · ∂p/∂q with Pinocchio frame Jacobians."""
+        return self.constraints_and_jacobian(q)[1]
+
+    def constraints_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``constraints`` and ``constraint_jacobian`` at q from one kinematics pass (the same
+        numbers: the pass's placements are those of ``landmark_positions``)."""
         pin.computeJointJacobians(self.pin_model, self.pin_data, self.to_pinocchio(q))
         pin.updateFramePlacements(self.pin_model, self.pin_data)  # of that pass's kinematics
-        rows = []
-        for code in ("TS", "AI"):
+        values, rows = np.empty(2), []
+        for i, code in enumerate(("TS", "AI")):
             e = self._ellipsoids[code]
             p = self.pin_data.oMf[self._frame[code]].translation
+            values[i] = e.level(p)
             jac = pin.getFrameJacobian(self.pin_model, self.pin_data, self._frame[code],
                                        pin.LOCAL_WORLD_ALIGNED)[:3]
             grad = 2.0 * (p - e.center) / e.semi_axes**2
             rows.append(self.from_pinocchio(grad @ jac))
-        return np.array(rows)
+        return values, np.array(rows)
 
 
 def _same_tree(one: ShoulderModel, other: ShoulderModel) -> bool:
