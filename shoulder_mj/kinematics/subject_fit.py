@@ -296,6 +296,7 @@ class _Problem:
         self._last: tuple[np.ndarray, Reconstruction | None] | None = None
         self._size = 0
         self._like: Skeleton | None = None  # the last skeleton built: the next one copies it
+        self._pose_codes: tuple[str, ...] | None = None
 
     @property
     def marker_points(self) -> dict[str, tuple[float, float, float]]:
@@ -329,14 +330,28 @@ class _Problem:
         try:
             skeleton = Skeleton(self._model(x), like=self._like)
             self._like = skeleton
-            found = reconstruct(self._prepared(skeleton), skeleton, weights=self.weights,
-                                start=warm)
+            prepared = self._prepared(skeleton)
+            # the landmarks that place the thorax frame, unless a marker is estimated from
+            # the model: then the targets depend on nothing else of it (``_targets``)
+            self._pose_codes = None if prepared.estimated else tuple(
+                {c for name in prepared.pose.markers for c in prepared.definitions[name]})
+            found = reconstruct(prepared, skeleton, weights=self.weights, start=warm)
         except (SolverError, ValueError):
             found = None
         if found is not None:
             self._size = found.targets.size
         self._last = (np.array(x, dtype=float), found)
         return found
+
+    def _targets(self, skeleton: Skeleton, found: Reconstruction) -> np.ndarray:
+        """The sample's targets (thorax frame) for ``found``'s markers on ``skeleton``: those
+        of ``found`` where the thorax frame's landmarks are the same (the clavicle and scapula
+        factors leave them) and no marker was estimated from the model; else prepared anew."""
+        base = found.solver.skeleton.model.landmarks
+        if self._pose_codes is not None and all(
+                np.array_equal(skeleton.model.landmarks[c], base[c]) for c in self._pose_codes):
+            return found.targets
+        return self._prepared(skeleton).thorax.subset(found.solver.markers).positions
 
     def _scale(self, solver: MultiSegmentIK) -> np.ndarray:
         return np.sqrt(np.repeat(solver.weights, 3))
@@ -363,7 +378,7 @@ class _Problem:
             if j < self.KINEMATIC:
                 skeleton = Skeleton(self._model(moved), like=solver.skeleton)
                 other = solver.on(skeleton)
-                shifted = self._prepared(skeleton).thorax.subset(solver.markers).positions
+                shifted = self._targets(skeleton, found)
                 moved_models.append([other.linearised(qi, ti) for qi, ti in zip(q, shifted)])
             else:
                 rib = _ribcage(self.model, self.factors, moved)
