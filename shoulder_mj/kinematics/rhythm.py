@@ -141,10 +141,10 @@ class RhythmMapping:
                 jacobians.append(pin.Jlog3(error_rotation) @ skeleton.from_pinocchio(local.T).T)
             residual = np.concatenate(errors)
             jac = np.vstack(jacobians)[:, _GIRDLE]
-            constraint_jac = skeleton.constraint_jacobian(q)[:, _GIRDLE]
+            phi, constraint_jac = skeleton.constraints_and_jacobian(q)
+            constraint_jac = constraint_jac[:, _GIRDLE]
             kkt = np.block([[jac.T @ jac, constraint_jac.T], [constraint_jac, np.zeros((2, 2))]])
-            step = np.linalg.solve(kkt, np.concatenate([-jac.T @ residual,
-                                                        -skeleton.constraints(q)]))[:6]
+            step = np.linalg.solve(kkt, np.concatenate([-jac.T @ residual, -phi]))[:6]
             q[_GIRDLE] += step
             if np.max(np.abs(step)) < 1e-13:
                 return q
