@@ -401,7 +401,8 @@ class _Problem:
             for axis in range(3):
                 offsets = {c: np.array(p) for c, p in model.marker_offsets.items()}
                 offsets[code] = offsets.get(code, np.zeros(3)) + self.STEP * np.eye(3)[axis]
-                other = solver.on(Skeleton(replace(model, marker_offsets=offsets)))
+                other = solver.on(Skeleton(replace(model, marker_offsets=offsets),
+                                           like=solver.skeleton))
                 moved_models.append([other.linearised(qi, ti) for qi, ti in zip(q, targets)])
         return self._carried(found, moved_models)
 
