@@ -42,6 +42,15 @@ DEFAULT_CUTOFF = 6.0
 the usual choice for human arm motion sampled at 100 Hz (Winter 2009, ch. 3: most movement
 energy lies below 6 Hz)."""
 
+DERIVATIVE_CUTOFF = 4.0
+"""[Hz] cut-off of the q whose differences give ``smooth_motion``'s q̇ and q̈ (at most its q's
+cut-off): differentiating twice weights a band by f⁴, and a lower cut-off for the derivatives
+than for the positions is the strategy Giakas & Baltzopoulos (1997, J Biomech 30:851) found
+optimal. On the 12 trials of Seth et al. (2019) the arm's inertial load above 4 Hz made most of
+the frames with a GH-reaction jump > 5 %BW (164 → 50) and agreed less with the EMG than the
+rest (SLS's r rose on 8 trials without it); a fast movement needs more (SHRUG23, a 0.2 s jerk
+of the arm: 6 Hz). docs/real_subject.md §5."""
+
 METHODS: tuple[str, ...] = ("sls", "eals")
 """Load-sharing criteria: SLS (Eq 2.12) and EMG-assisted EALS (Eq 6.6)."""
 

@@ -147,6 +147,23 @@ def test_ik_compares_a_measured_gh_with_its_estimate(flexion_trc, generic_model,
     assert found and float(found[2]) < 1.0  # measured 0.2 mm mean without artefact
 
 
+def test_ik_takes_speeds_and_accelerations_from_q_at_their_own_cutoff(flexion_trc):
+    """q at --smooth (6 Hz), q̇ and q̈ from q at --smooth-derivatives (default 4 Hz)."""
+    folder, _ = flexion_trc
+    motions, reports = [], []
+    for name, extra in (("default", ()), ("six", ("--smooth-derivatives", "6"))):
+        out = folder / "derivatives" / f"{name}.mot"
+        run("ik", str(folder / "flex.trc"), "--out", str(out), "--filter", "none", "--no-plots",
+            *extra)
+        motions.append(read_motion(out))
+        reports.append((folder / "derivatives" / f"{name}_report.txt").read_text())
+    np.testing.assert_array_equal(motions[0].q, motions[1].q)
+    assert np.abs(motions[0].qddot - motions[1].qddot).max() > 1e-3
+    assert "q smoothed: zero-phase Butterworth, 6 Hz; speeds and accelerations from q smoothed " \
+           "at 4 Hz" in reports[0]
+    assert "from q smoothed at 6 Hz" in reports[1]
+
+
 def test_ik_reports_cutoffs_and_rejects_bad_filters(flexion_trc, capsys):
     folder, _ = flexion_trc
     out = folder / "auto" / "a.mot"

@@ -9,7 +9,8 @@ import pytest
 from shoulder_mj.errors import InputFileError, InvalidParameterError, SolverError
 from shoulder_mj.kinematics.motion import (DEPENDENT, INDEPENDENT, Motion, constraint_bias,
                                            generate_motion, project_derivatives, quintic,
-                                           read_motion, solve_dependent, write_motion)
+                                           read_motion, smooth_motion, solve_dependent,
+                                           write_motion)
 from shoulder_mj.names import COORDINATES
 from shoulder_mj.model.skeleton import Skeleton
 from shoulder_mj.io.storage import Storage, read_storage, write_storage
@@ -154,14 +155,38 @@ def test_a_coordinate_only_opensim_mot_gets_its_derivatives(tmp_path, skeleton, 
     read = read_motion(path, skeleton, cutoff=6.0)  # smooth_motion, as `ik --smooth 6`
     inner = slice(10, -10)  # the ends of a zero-phase filter see the padding
     np.testing.assert_allclose(read.q, motion.q[::4], atol=2e-3)
-    np.testing.assert_allclose(read.qdot[inner], motion.qdot[::4][inner], atol=0.02)
-    # 6 Hz takes some of a 1 s quintic's acceleration peak: 11 % of it measured
+    # q̇, q̈ from q at 4 Hz (DERIVATIVE_CUTOFF): the 1 s quintic ends moving; measured q̇ 0.029
+    # rad/s off (0.009 from the 6 Hz q), q̈ 7.7 % of its peak (8.8 %)
+    np.testing.assert_allclose(read.qdot[inner], motion.qdot[::4][inner], atol=0.04)
     assert np.abs(read.qddot[inner] - motion.qddot[::4][inner]).max() \
-        < 0.15 * np.abs(motion.qddot).max()
+        < 0.12 * np.abs(motion.qddot).max()
     assert max(np.abs(skeleton.constraints(q)).max() for q in read.q) < 1e-11
     exact = read_motion(path, skeleton, cutoff=0.0)  # no smoothing: q as written
     np.testing.assert_allclose(exact.q, np.radians(np.round(np.degrees(motion.q[::4]), 8)),
                                atol=1e-12)
+
+
+def test_smoothed_derivatives_come_from_the_lower_cutoff(skeleton):
+    """smooth_motion: q at its cut-off (6 Hz), q̇ and q̈ from q at DERIVATIVE_CUTOFF (4 Hz),
+    consistent with the constraints at the smoothed q; on a 2 s motion with 0.05° of white
+    noise on q (about the marker noise floor of the Seth 2019 trials) the accelerations are
+    closer to the truth than those of the 6 Hz q (measured RMS error 0.053 against 0.162
+    rad/s², the motion's own RMS 0.51)."""
+    truth = generate_motion(skeleton, START, END, 2.0, 201)
+    noisy = truth.q + np.radians(0.05) * np.random.default_rng(0).standard_normal(truth.q.shape)
+    split = smooth_motion(skeleton, truth.time, noisy)
+    same = smooth_motion(skeleton, truth.time, noisy, 6.0, 6.0)
+    np.testing.assert_array_equal(split.q, same.q)
+    inner = slice(20, -20)  # the filter's ends see its padding
+    error = [np.sqrt(np.mean((m.qddot[inner] - truth.qddot[inner]) ** 2)) for m in (split, same)]
+    assert error[0] < 0.5 * error[1]
+    for q, qdot in zip(split.q[::20], split.qdot[::20]):
+        assert np.abs(skeleton.constraint_jacobian(q) @ qdot).max() < 1e-10
+    low = smooth_motion(skeleton, truth.time, truth.q, 3.0)  # a q cut-off below 4 Hz: its own
+    np.testing.assert_array_equal(low.qddot,
+                                  smooth_motion(skeleton, truth.time, truth.q, 3.0, 3.0).qddot)
+    with pytest.raises(InvalidParameterError, match="derivative cut-off"):
+        smooth_motion(skeleton, truth.time, truth.q, 6.0, -1.0)
 
 
 @pytest.mark.parametrize("in_degrees", [False, True])

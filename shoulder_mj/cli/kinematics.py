@@ -9,9 +9,10 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from shoulder_mj.choices import CLAVICLE_ROTATIONS, DEFAULT_CUTOFF, GH_ESTIMATORS, PRESETS
+from shoulder_mj.choices import (CLAVICLE_ROTATIONS, DEFAULT_CUTOFF, DERIVATIVE_CUTOFF,
+                                 GH_ESTIMATORS, PRESETS)
 from shoulder_mj.cli.common import (add_model_options, model_and_subject, model_from_args,
-                                     number, spare_imports_from_collector)
+                                    number, spare_imports_from_collector)
 from shoulder_mj.errors import InputFileError, InvalidParameterError
 from shoulder_mj.io.progress import progress_bar
 from shoulder_mj.names import COORDINATES
@@ -161,7 +162,7 @@ def cmd_ik(args: argparse.Namespace) -> None:
     for name, value in reconstruction.held.items():
         report.append(f"held (no marker sees it): {name} = {np.degrees(value):g}°")
     out.parent.mkdir(parents=True, exist_ok=True)
-    motion = result.motion(skeleton, args.smooth)
+    motion = result.motion(skeleton, args.smooth, args.smooth_derivatives)
     write_motion(out, motion, name="shoulder_mj ik")
     if fit is not None:
         from shoulder_mj.kinematics.subject_fit import with_measured_humerus
@@ -180,8 +181,11 @@ def cmd_ik(args: argparse.Namespace) -> None:
         [result.time, prepared.pose.residuals, result.residuals]), False,
         "shoulder_mj ik marker residuals", {"units": "m (distance model - marker)"}))
     smooth = args.smooth if args.smooth is not None else DEFAULT_CUTOFF
-    report.append("q smoothed before differentiation: "
-                  + (f"zero-phase Butterworth, {smooth:g} Hz" if smooth else "no"))
+    derivatives = (args.smooth_derivatives if args.smooth_derivatives is not None
+                   else min(smooth, DERIVATIVE_CUTOFF))
+    report.append("q smoothed: " + (f"zero-phase Butterworth, {smooth:g} Hz" if smooth else "no")
+                  + "; speeds and accelerations from q " + (f"smoothed at {derivatives:g} Hz"
+                                                            if derivatives else "unsmoothed"))
     report += ["", "residual per marker [mm]: rms, max", *(
         f"  {name:10s} {1e3 * np.sqrt(np.mean(r**2)):7.2f} {1e3 * r.max():7.2f}"
         for name, r in zip(labels, np.column_stack([prepared.pose.residuals,
@@ -305,8 +309,11 @@ def register(subparsers) -> None:
                    help="weight [m²/rad²] pulling the girdle towards the rhythm at the "
                    "measured elevation (default 0: none), for a poorly observed scapula")
     p.add_argument("--smooth", type=number(low=0), metavar="HZ",
-                   help=f"low-pass cut-off for q before differentiation (default "
-                   f"{DEFAULT_CUTOFF:g} Hz; 0: none)")
+                   help=f"low-pass cut-off for q (default {DEFAULT_CUTOFF:g} Hz; 0: none)")
+    p.add_argument("--smooth-derivatives", type=number(low=0), metavar="HZ",
+                   help="low-pass cut-off of the q differentiated for the speeds and "
+                   f"accelerations (default the lower of --smooth and {DERIVATIVE_CUTOFF:g} Hz; "
+                   "0: none)")
     p.add_argument("--no-plots", action="store_true",
                    help="skip the figure of the coordinates (OUT.png)")
     p.add_argument("--max-gap", type=number(int, low=0), default=10,

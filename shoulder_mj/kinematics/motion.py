@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.interpolate import CubicSpline
 
-from shoulder_mj.choices import DEFAULT_CUTOFF
+from shoulder_mj.choices import DEFAULT_CUTOFF, DERIVATIVE_CUTOFF
 from shoulder_mj.errors import InputFileError, InvalidParameterError, SolverError
 from shoulder_mj.io.markers import MarkerTrajectories
 from shoulder_mj.model.definition import ShoulderModel
@@ -242,36 +242,50 @@ def project_derivatives(skeleton: Skeleton, q: np.ndarray, qdot: np.ndarray,
 
 
 def smooth_motion(skeleton: Skeleton, time: np.ndarray, q: np.ndarray,
-                  cutoff: float | None = None) -> Motion:
+                  cutoff: float | None = None,
+                  derivative_cutoff: float | None = None) -> Motion:
     """A motion fit for dynamics from sampled coordinates q (n, 11) [rad]: q low-passed
     (``filtering.lowpass``, zero-phase 4th-order Butterworth forward and backward, ``cutoff``
     [Hz], default DEFAULT_CUTOFF; 0 = not smoothed), kept inside the coordinates' ranges and
-    moved back onto Φ = 0 by the smallest change (minimum-norm Newton steps), q̇ and q̈ by
-    second-order central differences of the smoothed q and made consistent with the constraints
-    (J q̇ = 0, J q̈ = -J̇ q̇) by the smallest correction. Smoothing needs uniformly sampled
-    time."""
-    from shoulder_mj.io.filtering import lowpass
-
+    moved back onto Φ = 0 by the smallest change (minimum-norm Newton steps); q̇ and q̈ by
+    second-order central differences of q low-passed the same way at ``derivative_cutoff`` [Hz]
+    (default the lower of ``cutoff`` and DERIVATIVE_CUTOFF; 0 = of q unsmoothed), made
+    consistent with the constraints at the smoothed q (J q̇ = 0, J q̈ = -J̇ q̇) by the smallest
+    correction. Smoothing needs uniformly sampled time."""
     time = np.asarray(time, dtype=float)
     q = np.array(q, dtype=float)
     if time.size < 3:
         raise InvalidParameterError("velocities of a motion need at least 3 samples")
     cutoff = DEFAULT_CUTOFF if cutoff is None else float(cutoff)
-    if cutoff < 0 or not np.isfinite(cutoff):
-        raise InvalidParameterError(f"smoothing cut-off must be >= 0 Hz, got {cutoff}")
-    if cutoff > 0:
-        steps = np.diff(time)
-        if np.ptp(steps) > 0.01 * steps.mean():
-            raise InvalidParameterError(f"smoothing needs uniformly sampled time; steps range "
-                                        f"{steps.min():.4g}..{steps.max():.4g} s (use cut-off 0)")
-        q = lowpass(q, 1.0 / steps.mean(), cutoff, names=COORDINATES).data
-        bounds = tuple(np.array(b) for b in zip(*(c.range for c in skeleton.model.coordinates)))
-        q = np.array([_on_constraints(skeleton, qi, bounds, i, t)
-                      for i, (qi, t) in enumerate(zip(q, time))])
-    qdot = np.gradient(q, time, axis=0, edge_order=2)
+    derivative_cutoff = (min(cutoff, DERIVATIVE_CUTOFF) if derivative_cutoff is None
+                         else float(derivative_cutoff))
+    for name, value in (("smoothing", cutoff), ("derivative", derivative_cutoff)):
+        if value < 0 or not np.isfinite(value):
+            raise InvalidParameterError(f"{name} cut-off must be >= 0 Hz, got {value}")
+    smoothed = _low_passed(skeleton, time, q, cutoff)
+    source = (smoothed if derivative_cutoff == cutoff
+              else _low_passed(skeleton, time, q, derivative_cutoff))
+    qdot = np.gradient(source, time, axis=0, edge_order=2)
     qddot = np.gradient(qdot, time, axis=0, edge_order=2)
-    qdot, qddot = project_derivatives(skeleton, q, qdot, qddot)
-    return Motion(time, q, qdot, qddot)
+    qdot, qddot = project_derivatives(skeleton, smoothed, qdot, qddot)
+    return Motion(time, smoothed, qdot, qddot)
+
+
+def _low_passed(skeleton: Skeleton, time: np.ndarray, q: np.ndarray,
+                cutoff: float) -> np.ndarray:
+    """q low-passed at cutoff [Hz] (0: q itself) and put back on Φ = 0 (`_on_constraints`)."""
+    from shoulder_mj.io.filtering import lowpass
+
+    if cutoff == 0:
+        return q
+    steps = np.diff(time)
+    if np.ptp(steps) > 0.01 * steps.mean():
+        raise InvalidParameterError(f"smoothing needs uniformly sampled time; steps range "
+                                    f"{steps.min():.4g}..{steps.max():.4g} s (use cut-off 0)")
+    q = lowpass(q, 1.0 / steps.mean(), cutoff, names=COORDINATES).data
+    bounds = tuple(np.array(b) for b in zip(*(c.range for c in skeleton.model.coordinates)))
+    return np.array([_on_constraints(skeleton, qi, bounds, i, t)
+                     for i, (qi, t) in enumerate(zip(q, time))])
 
 
 def _on_constraints(skeleton: Skeleton, q: np.ndarray, bounds: tuple[np.ndarray, np.ndarray],

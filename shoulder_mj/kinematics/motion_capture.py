@@ -129,6 +129,7 @@ def motion_from_markers(model: ShoulderModel | Scaling,
                         clavicle_rotation: str = CLAVICLE_ROTATIONS[0],
                         sensitivity: float | None = None,
                         smooth: float | None = None,
+                        smooth_derivatives: float | None = None,
                         progress: Callable[[int, int], None] | None = None) -> MarkerIK:
     """Reconstruct a marker trial (.trc/.c3d path, or trajectories in [m]) on `model`.
 
@@ -138,8 +139,10 @@ def motion_from_markers(model: ShoulderModel | Scaling,
     (the whole trial and model) or "per-frame" (Eq 4.3-4.5); clavicle_rotation:
     sc_axial_rotation held at the Ludewig "rhythm" of the measured elevation (default) or at
     "zero";
-    sensitivity: marker uncertainty σ [m] for ±1σ bands; smooth: low-pass cut-off [Hz] of q
-    before differentiation (`smooth_motion`, default its 6 Hz, 0: none; `ik --smooth`);
+    sensitivity: marker uncertainty σ [m] for ±1σ bands; smooth: low-pass cut-off [Hz]
+    of q (`smooth_motion`, default its 6 Hz, 0: none; `ik --smooth`); smooth_derivatives: the
+    cut-off [Hz] of the q differentiated for q̇ and q̈ (default the lower of smooth and 4 Hz;
+    `ik --smooth-derivatives`);
     progress(done, total) per frame."""
     if clavicle_rotation not in CLAVICLE_ROTATIONS:
         raise InvalidParameterError(f"clavicle_rotation {clavicle_rotation!r}: choose "
@@ -157,5 +160,6 @@ def motion_from_markers(model: ShoulderModel | Scaling,
     reconstruction = reconstruct(prepared, skeleton, weights=weights,
                                  clavicle_axial_rotation=rotation,
                                  sensitivity_sigma=sensitivity, progress=progress)
-    return MarkerIK(reconstruction.result.motion(skeleton, smooth), markers, prepared,
+    motion = reconstruction.result.motion(skeleton, smooth, smooth_derivatives)
+    return MarkerIK(motion, markers, prepared,
                     reconstruction.result, reconstruction.bands, sensitivity)

@@ -100,10 +100,12 @@ class IKResult:
     prescribed: tuple[str, ...]
     converged: np.ndarray
 
-    def motion(self, skeleton: Skeleton, cutoff: float | None = None) -> Motion:
+    def motion(self, skeleton: Skeleton, cutoff: float | None = None,
+               derivative_cutoff: float | None = None) -> Motion:
         """The motion with q smoothed and differentiated by ``kinematics.smooth_motion``
-        (``cutoff`` [Hz], default its DEFAULT_CUTOFF; 0 = no smoothing)."""
-        return smooth_motion(skeleton, self.time, self.q, cutoff)
+        (``cutoff`` [Hz] of q, default its DEFAULT_CUTOFF, and ``derivative_cutoff`` of q̇, q̈,
+        default the lower of it and DERIVATIVE_CUTOFF; 0 = no smoothing)."""
+        return smooth_motion(skeleton, self.time, self.q, cutoff, derivative_cutoff)
 
 
 class MultiSegmentIK:
