@@ -251,7 +251,8 @@ def smooth_motion(skeleton: Skeleton, time: np.ndarray, q: np.ndarray,
     second-order central differences of q low-passed the same way at ``derivative_cutoff`` [Hz]
     (default the lower of ``cutoff`` and DERIVATIVE_CUTOFF; 0 = of q unsmoothed), made
     consistent with the constraints at the smoothed q (J q̇ = 0, J q̈ = -J̇ q̇) by the smallest
-    correction. Smoothing needs uniformly sampled time."""
+    correction (which also takes the place of the Newton steps for that second low-pass).
+    Smoothing needs uniformly sampled time."""
     time = np.asarray(time, dtype=float)
     q = np.array(q, dtype=float)
     if time.size < 3:
@@ -264,16 +265,17 @@ def smooth_motion(skeleton: Skeleton, time: np.ndarray, q: np.ndarray,
             raise InvalidParameterError(f"{name} cut-off must be >= 0 Hz, got {value}")
     smoothed = _low_passed(skeleton, time, q, cutoff)
     source = (smoothed if derivative_cutoff == cutoff
-              else _low_passed(skeleton, time, q, derivative_cutoff))
+              else _low_passed(skeleton, time, q, derivative_cutoff, on_constraints=False))
     qdot = np.gradient(source, time, axis=0, edge_order=2)
     qddot = np.gradient(qdot, time, axis=0, edge_order=2)
     qdot, qddot = project_derivatives(skeleton, smoothed, qdot, qddot)
     return Motion(time, smoothed, qdot, qddot)
 
 
-def _low_passed(skeleton: Skeleton, time: np.ndarray, q: np.ndarray,
-                cutoff: float) -> np.ndarray:
-    """q low-passed at cutoff [Hz] (0: q itself) and put back on Φ = 0 (`_on_constraints`)."""
+def _low_passed(skeleton: Skeleton, time: np.ndarray, q: np.ndarray, cutoff: float,
+                on_constraints: bool = True) -> np.ndarray:
+    """q low-passed at cutoff [Hz] (0: q itself), put back on Φ = 0 (`_on_constraints`)
+    unless on_constraints is False."""
     from shoulder_mj.io.filtering import lowpass
 
     if cutoff == 0:
@@ -283,6 +285,8 @@ def _low_passed(skeleton: Skeleton, time: np.ndarray, q: np.ndarray,
         raise InvalidParameterError(f"smoothing needs uniformly sampled time; steps range "
                                     f"{steps.min():.4g}..{steps.max():.4g} s (use cut-off 0)")
     q = lowpass(q, 1.0 / steps.mean(), cutoff, names=COORDINATES).data
+    if not on_constraints:
+        return q
     bounds = tuple(np.array(b) for b in zip(*(c.range for c in skeleton.model.coordinates)))
     return np.array([_on_constraints(skeleton, qi, bounds, i, t)
                      for i, (qi, t) in enumerate(zip(q, time))])
