@@ -47,9 +47,9 @@ DERIVATIVE_CUTOFF = 4.0
 cut-off): differentiating twice weights a band by f⁴, and a lower cut-off for the derivatives
 than for the positions is the strategy Giakas & Baltzopoulos (1997, J Biomech 30:851) found
 optimal. On the 12 trials of Seth et al. (2019) the arm's inertial load above 4 Hz made most of
-the frames with a GH-reaction jump > 5 %BW (164 → 50) and agreed less with the EMG than the
-rest (SLS's r rose on 8 trials without it); a fast movement needs more (SHRUG23, a 0.2 s jerk
-of the arm: 6 Hz). docs/real_subject.md §5."""
+the frames with a GH-reaction jump > 5 %BW (169 → 48 without it) and agreed less with the EMG
+than the rest (SLS's r rose on 7 trials without it, fell on 2); a fast movement needs more
+(SHRUG23, a 0.2 s jerk of the arm: 6 Hz). docs/real_subject.md §5."""
 
 METHODS: tuple[str, ...] = ("sls", "eals")
 """Load-sharing criteria: SLS (Eq 2.12) and EMG-assisted EALS (Eq 6.6)."""
