@@ -100,7 +100,7 @@ def test_mjcf_simulates_natively(key):
     past_deg = np.degrees(past.max(axis=1))
     print(f"{key}: settled {settled} m, random controls |d| ≤ {worst} m, slides ≤ {slides} m, "
           f"past the stops {dict(zip(STOP_JOINTS, past_deg.round(2).tolist()))} deg")
-    bound = 0.015 if key == "mjcf_gh6" else 0.01  # measured 1.2 mm (gh6), 0.6 mm, 0.7 mm
+    bound = 0.015 if key == "mjcf_gh6" else 0.01  # measured 0.5 mm (gh6), 0.6 mm, 0.7 mm
     assert worst < bound, f"random controls: TS/AI up to {worst} m off the ribcage"
     assert slides < 0.025, f"the humeral head left the glenoid by {slides} m"
     # the stops hold: measured 4.3, 4.5, 1.9 deg past the elbow's (21 N m of the stop's
@@ -161,20 +161,23 @@ STOP_REST_CASES = [("elbow_flexion", "lower", 1.0), ("elbow_flexion", "lower", 3
 
 @pytest.mark.parametrize("key", ("mjcf", "mjcf_gh6"))
 def test_stops_rest_where_passive_predicts(key, generic_model):
-    """Plain MuJoCo, zero tensions, gravity off, every joint's damping raised in memory only so
-    that the arm comes to rest (statics do not depend on it): a torque on the elbow (forearm)
+    """Plain MuJoCo, zero tensions, gravity off, every other joint's damping raised in memory
+    only so that the arm comes to rest (the tested joint's own stays 0: under the six-DOF file's
+    `discrete` integrator a limit's impedance is set against its row's effective inertia
+    M + h D, so its statics depend on that joint's damping): a torque on the elbow (forearm)
     that model.passive's stop balances 1, 3 or 5 deg past a limit leaves the joint at rest
     where the stop's moment equals it to 1 % of K w (MuJoCo's impedance sigmoid against the
     quintic step, within the transition w; measured 0.65 %), at the predicted angle to 0.01 deg
     beyond the transition (measured < 1e-4 deg), the limit carrying the whole torque."""
     m = mujoco.MjModel.from_xml_path(str(FILES[key]))
     m.opt.gravity[:] = 0.0
-    m.dof_damping[:] = 1.0  # [N m s/rad]
     stops = {s.coordinate: s for s in generic_model.joint_stops}
     assert set(stops) == set(STOP_JOINTS)
     for name, side, past_deg in STOP_REST_CASES:
         stop, joint = stops[name], m.joint(name)
         qpos, dof = joint.qposadr[0], joint.dofadr[0]
+        m.dof_damping[:] = 1.0  # [N m s/rad]
+        m.dof_damping[dof] = 0.0
         np.testing.assert_allclose(m.jnt_range[joint.id], [stop.lower, stop.upper], atol=1e-9)
         limit = stop.lower if side == "lower" else stop.upper
         target = limit + np.radians(past_deg) * (-1.0 if side == "lower" else 1.0)

@@ -9,7 +9,7 @@
     <mesh name="ulna_mesh" file="ulna.stl" />
     <mesh name="radius_mesh" file="radius.stl" />
   </asset>
-  <option timestep="0.001" gravity="0 0 -9.81" integrator="implicitfast" />
+  <option timestep="0.001" gravity="0 0 -9.81" integrator="discrete" />
   <default>
     <geom contype="0" conaffinity="0" group="1" />
     <site size="0.003" group="2" />

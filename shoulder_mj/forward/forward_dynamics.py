@@ -64,9 +64,12 @@ def package_dynamics(mj_model: mujoco.MjModel) -> mujoco.MjModel:
     the girdle springs and dampers, the GH slides' capsule spring and damper, the GH hinges'
     singularity damping, the tension actuators' force-velocity slope (ctrl is then the tension
     at every speed); the GH hinges' armature back to PACKAGE_GH_ARMATURE (the files carry more
-    for plain MuJoCo, issue 27). The package prescribes the girdle and models the cartilage
+    for plain MuJoCo, issue 27); the six-DOF file's `discrete` integrator back to implicitfast
+    (model.mjcf INTEGRATOR comment). The package prescribes the girdle and models the cartilage
     contact itself, so its results do not depend on them. Returns the model."""
     mj_model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EQUALITY
+    if mj_model.opt.integrator == mujoco.mjtIntegrator.mjINT_DISCRETE:
+        mj_model.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     affine = mj_model.actuator_gaintype == mujoco.mjtGain.mjGAIN_AFFINE
     mj_model.actuator_gainprm[affine, 2] = 0.0
     for i in range(mj_model.ntendon):

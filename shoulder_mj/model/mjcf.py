@@ -106,8 +106,9 @@ PLAIN_MUJOCO_LIMITS = ("_reach", "_backstop", "_brake")
 SCAPULOTHORACIC_LANDMARKS = ("TS", "AI")
 # GH slide limits [m] (glenoid axes inferior→superior, posterior→anterior, lateral→medial): the
 # head centre stays inside the fossa (half-height 19.5, half-width 14.5 mm), separates at most
-# 5 mm laterally (capsule laxity) and sinks at most 3 mm into the glenoid (cartilage); MuJoCo's
-# soft limit acts as the capsule. The cartilage contact itself is the package's callback.
+# 5 mm laterally (capsule laxity) and sinks at most 3 mm into the glenoid (cartilage). The
+# capsule is the spring below; the limits are walls (stopped in one step, GH_SLIDE_LIMIT_SOLREF).
+# The cartilage contact itself is the package's callback.
 GH_SLIDE_RANGES = {"gh_tx": (-0.01, 0.01), "gh_ty": (-0.01, 0.01), "gh_tz": (-0.005, 0.003)}
 GH_SLIDE_STIFFNESS = 2000.0  # [N/m] capsule-like spring about the centred head
 GH_SLIDE_DAMPING = 100.0  # [N s/m]
@@ -131,6 +132,22 @@ GH_SLIDE_DAMPING = 100.0  # [N s/m]
 GH_SLIDE_LIMIT_SOLREF = (-1.0 / TIMESTEP**2, -1.0 / TIMESTEP)  # [1/s², 1/s] direct form
 BRAKE_SOLREF = (0.0, -1.0 / TIMESTEP)  # [1/s², 1/s] direct form: damping only
 BRAKE_IMPEDANCE = (1e-4, 0.999, 0.5, 2.0)  # d at the margin's edge, at the limit; midpoint, power
+# The files' integrator. implicitfast steps v' = v + h (M + h D)^-1 M a, D the velocity
+# derivative of the smooth forces (here mostly the tension actuators' force-velocity slope,
+# Σ ctrl / v_max Jᵀ J), while the constraint solve finds a for M alone (MuJoCo docs, "Numerical
+# integration"): a limit's one-step stop is diluted by m / (m + h D) along its row. Along the GH
+# slides (six-DOF) the head's effective mass is 0.42-0.44 kg and h D 2.3-3.0 kg under full random
+# tensions, so the medial (cartilage) limit removed about 1/6 of the head's approach speed per
+# step and let it creep 1.1 mm past (held random controls, 1 ms, seed 19, 9 ms after the start).
+# MuJoCo's `discrete` integrator solves the constraints in the same metric M + h D (+ h² K) that
+# performs the update: 0.04 mm there (a passive drop of the arm: elevation at 0.25 s 0.045°
+# lower, the head 0.04 mm further inferior, assets/README.md). It sets a limit's impedance
+# against its row's effective joint inertia (joint damping and stiffness; the stopped joints
+# have none, so the stops' static moments are unchanged). The 3-DOF and muscle files keep
+# implicitfast (no light limited DOF; 0 of 100 held-control runs fail there). The package's own
+# simulations step with implicitfast (forward.package_dynamics).
+INTEGRATOR = "implicitfast"
+SLIDE_INTEGRATOR = "discrete"
 # Passive girdle tissues for plain MuJoCo: without them zero controls let the girdle fall to its
 # joint limits (13 cm, off the fitted patch). A spring of 50 N m/rad about the rest posture holds
 # it within 6° under the arm's weight; 0.5 N m s/rad damps it. The package's own simulations
@@ -213,7 +230,7 @@ def mjcf_string(model: ShoulderModel, counts: dict[str, int], gh_translations: b
         for body in BODIES:
             ET.SubElement(asset, "mesh", name=f"{body}_mesh", file=f"{body}.stl")
     ET.SubElement(root, "option", timestep=num(TIMESTEP), gravity="0 0 -9.81",
-                  integrator="implicitfast")
+                  integrator=SLIDE_INTEGRATOR if gh_translations else INTEGRATOR)
     default = ET.SubElement(root, "default")
     ET.SubElement(default, "geom", contype="0", conaffinity="0", group="1")
     ET.SubElement(default, "site", size="0.003", group="2")
