@@ -136,9 +136,10 @@ BRAKE_IMPEDANCE = (1e-4, 0.999, 0.5, 2.0)  # d at the margin's edge, at the limi
 # derivative of the smooth forces (here mostly the tension actuators' force-velocity slope,
 # Σ ctrl / v_max Jᵀ J), while the constraint solve finds a for M alone (MuJoCo docs, "Numerical
 # integration"): a limit's one-step stop is diluted by m / (m + h D) along its row. Along the GH
-# slides (six-DOF) the head's effective mass is 0.42-0.44 kg and h D 2.3-3.0 kg under full random
-# tensions, so the medial (cartilage) limit removed about 1/6 of the head's approach speed per
-# step and let it creep 1.1 mm past (held random controls, 1 ms, seed 19, 9 ms after the start).
+# slides (six-DOF) the head's effective mass is 0.42-0.44 kg, 1.6-2.8 kg with h D (h D on the
+# gh_tz diagonal 1.1-3.0 kg) under random tensions, so the medial (cartilage) limit removed about
+# 1/6 of the head's approach speed per step and let it creep 1.1 mm past (held random controls,
+# 1 ms, seed 19, 9 ms after the start).
 # MuJoCo's `discrete` integrator solves the constraints in the same metric M + h D (+ h² K) that
 # performs the update: 0.04 mm there (a passive drop of the arm: elevation at 0.25 s 0.045°
 # lower, the head 0.04 mm further inferior, assets/README.md). It sets a limit's impedance
