@@ -65,20 +65,18 @@ def test_chain_ik_scale_auto_analyze_view_on_the_excerpt(tmp_path, capsys):
     admissible_motion(skeleton, read_motion(motion, skeleton), str(motion))  # no exception
     residuals = read_storage(tmp_path / "abd_residuals.sto")
     # OpenSim 4.6 IK of the subject-scaled TSM on the full trials (issue 24): gu 8.4, ts 12.0,
-    # aa 6.1, ai 19.6, epicondyles 5 mm; aa met here with the placed AA marker (4.1 mm; 10 mm
-    # with the landmark as the marker point), gu with the placed GH marker 4.2 mm (5.3 at the
-    # head centre)
-    for name, limit in (("GH", 4.7), ("TS", 12.0), ("AI", 19.6), ("EL", 5.0), ("AA", 6.1)):
+    # aa 6.1, ai 19.6, epicondyles 5 mm; aa met here with the placed AA marker (10 mm with the
+    # landmark as the marker point), gu at the head centre
+    for name, limit in (("GH", 8.4), ("TS", 12.0), ("AI", 19.6), ("EL", 5.0), ("AA", 6.1)):
         assert _rms_mm(residuals, name) <= limit, name
     report = (tmp_path / "abd_report.txt").read_text()
     turn = float(report.split("AA-TS-AI triangle [deg]: rms ")[1].split(",")[0])
-    assert turn <= 5.8  # the issue's target is 5 deg: not met, 5.1 deg on this second (was 6.0)
-    # the skin marker over AA placed on the fitted scapula and gu on the humerus:
-    # [marker_points], about 1 cm and 5 mm off their landmarks
+    assert turn <= 5.8  # the issue's target is 5 deg: not met, 5.3 deg on this second (was 6.0)
+    # the skin marker over AA placed on the fitted scapula: [marker_points], about 1 cm off;
+    # gu stays at the head centre (subject_fit.PLACED_MARKERS)
     points = read_subject(subject).marker_points
     assert 0.005 < np.linalg.norm(points["AA"]) < 0.015 and "AA marker placed" in report
-    assert 0.002 < np.linalg.norm(points["GH"]) < 0.01
-    assert "GH marker placed 4.9 mm from the landmark (humerus frame" in report
+    assert set(points) == {"AA"}
     assert "0 frames not converged" in capsys.readouterr().out
     # the humerus distances ik's GH estimate took on this trial go into the subject file ...
     humerus = read_subject(subject).gh_estimate
@@ -274,12 +272,9 @@ def _excerpt_fit():
 
 
 def test_placed_markers_are_the_least_squares_offsets():
-    """The fit places `gu` on the humerus and the AA marker on the scapula at the offsets that
-    leave the smallest weighted residuals on the fit's frames, the postures solved with them:
-    moving either point by 1 mm along an axis of its body frame raises them. (The mean of the
-    measured marker in the bone's frame at the postures of the previous solve, main's placement
-    in two rounds, is not that optimum: it stops short of it, on ABD02 at 7.2 mm for gu where
-    the optimum is 12.5 mm, gu 10.2 against 8.7 mm.)"""
+    """The fit places the AA marker on the scapula at the offset that leaves the smallest
+    weighted residuals on the fit's frames, the postures solved with it: moving the point by
+    1 mm along an axis of the scapula's frame raises them."""
     from dataclasses import replace
 
     from shoulder_mj.kinematics.reconstruction import prepare_markers, reconstruct
@@ -287,7 +282,7 @@ def test_placed_markers_are_the_least_squares_offsets():
 
     _, clean, mapping, weights, fit = _excerpt_fit()
     model = fit.scaling.model
-    assert set(model.marker_offsets) == {"AA", "GH"}
+    assert set(model.marker_offsets) == {"AA"}
     sample = type(clean)(clean.names, clean.time[fit.frames], clean.positions[fit.frames],
                          clean.rate, clean.units)
 
@@ -299,7 +294,7 @@ def test_placed_markers_are_the_least_squares_offsets():
         return float(np.sum(w * found.residuals**2))
 
     best = cost(model.marker_offsets)
-    for code in ("GH", "AA"):
+    for code in ("AA",):
         for axis in range(3):
             for sign in (-1.0, 1.0):
                 moved = dict(model.marker_offsets)
@@ -308,9 +303,10 @@ def test_placed_markers_are_the_least_squares_offsets():
 
 
 def test_an_estimated_gh_is_matched_to_the_head_centre_not_to_the_placed_gu():
-    """A subject whose `gu` was placed on the humerus, on a trial without `gu`: the GH that
-    `prepare_markers` estimates is the model's head centre, and the IK matches it to the GH
-    landmark, not to the placed marker point (the postures as with no marker point for GH)."""
+    """A subject file whose `gu` point sits on the humerus (a [marker_points] GH entry, 10 mm
+    off), on a trial without `gu`: the GH that `prepare_markers` estimates is the model's head
+    centre, and the IK matches it to the GH landmark, not to the marker point (the postures as
+    with no marker point for GH)."""
     from dataclasses import replace
 
     from shoulder_mj.kinematics.reconstruction import prepare_markers, reconstruct
@@ -320,8 +316,8 @@ def test_an_estimated_gh_is_matched_to_the_head_centre_not_to_the_placed_gu():
     model = fit.scaling.model
     without = markers.subset(tuple(n for n in markers.names if n != "GH"))
     solved = {}
-    for label, offsets in (("placed", model.marker_offsets),
-                           ("landmark", {"AA": model.marker_offsets["AA"]})):
+    placed = {**model.marker_offsets, "GH": np.array([0.006, 0.0, 0.008])}
+    for label, offsets in (("placed", placed), ("landmark", dict(model.marker_offsets))):
         skeleton = Skeleton(replace(model, marker_offsets=offsets))
         prepared = prepare_markers(without, skeleton, mapping=mapping)
         assert prepared.estimated == ("GH",)

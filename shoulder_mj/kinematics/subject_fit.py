@@ -10,17 +10,16 @@ inner IK's (``reconstruction.reconstruct``), its Jacobian from the IK optimum's 
 move (``_Problem``). Without a GH marker the scapula keeps its distance factors (GH is then
 estimated from the model's scapula, which the fit would otherwise move to meet its own
 estimate). So the measured scapula is reachable on the ribcage and the clavicle spans the
-measured IJ/C7-AA distances. Last, the markers of PLACED_MARKERS are placed on the fitted
-bones (``_placed_markers``, the Subject's ``marker_points``, as OpenSim's Scale tool places a
-model's markers): the skin marker over AA on the scapula and `gu`, the lab's GH, on the humerus
-(the subject's `gu` is a point fixed in the humerus's marker frame, which turns with the arm,
-not the head centre: docs/real_subject.md), at the offsets from their landmarks that leave the
-smallest weighted residuals of Eq 4.6 on the fit's frames with the postures solved anew (a least
-squares over the offsets, PLACEMENT_ITERATIONS), no farther than MARKER_OFFSET_LIMIT_M from the
-landmark. The bones keep their landmarks. TS and AI keep theirs as marker points: they are the
-points that touch the ribcage, which the fit has just placed, and with all three scapula markers
-free the scapula's mean turn would be absorbed into them. The result is a Subject file
-(``model.subject.write_subject``) every command rebuilds the same model from.
+measured IJ/C7-AA distances. Last, the skin marker over AA (PLACED_MARKERS) is placed on the
+fitted scapula (``_placed_markers``, the Subject's ``marker_points``, as OpenSim's Scale tool
+places a model's markers), at the offset from its landmark that leaves the smallest weighted
+residuals of Eq 4.6 on the fit's frames with the postures solved anew (a least squares over the
+offset, PLACEMENT_ITERATIONS), no farther than MARKER_OFFSET_LIMIT_M from the landmark. The bones
+keep their landmarks. TS and AI keep theirs as marker points: they are the points that touch the
+ribcage, which the fit has just placed, and with all three scapula markers free the scapula's mean
+turn would be absorbed into them. `gu` stays at the head centre (PLACED_MARKERS' note). The
+result is a Subject file (``model.subject.write_subject``) every command rebuilds the same model
+from.
 """
 
 from __future__ import annotations
@@ -61,8 +60,12 @@ RIBCAGE_SHIFT_M = 0.05
 """Largest move of the ribcage centre from the thorax-scaled generic one [m] ..."""
 RIBCAGE_RATIO = (0.7, 1.4)
 """... and range of its semi-axes against the generic ones."""
-PLACED_MARKERS: tuple[str, ...] = ("AA", "GH")
-"""Landmarks whose marker the fit places on the fitted bone (module docstring)."""
+PLACED_MARKERS: tuple[str, ...] = ("AA",)
+"""Landmarks whose marker the fit places on the fitted bone (module docstring). Not GH: the
+lab's `gu` is a point of the humerus's marker frame, and placing it there (9-13 mm off the head
+centre) lowers gu by 1.4-3.9 mm on the Seth 2019 abductions and flexions but moves the girdle
+(the head centre 6-7 mm RMS), which drops SLS's median r against the EMG from 0.194 to 0.128,
+below OpenSim SO's 0.16 (docs/real_subject.md, residuals)."""
 PLACEMENT_ITERATIONS = 6
 """Most solves of the placement's least squares (each an IK solve of the fit's frames)."""
 
