@@ -122,6 +122,25 @@ def test_interrupted_batch_keeps_finished_cases(local_run):
             assert not list(case.rglob(".shoulder_mj_staging-*"))
 
 
+@pytest.mark.skipif(not os.path.exists("/proc/self/stat"), reason="reads a zombie's state "
+                    "from Linux's /proc")
+def test_interrupting_a_worker_that_just_exited_leaves_its_status_to_run_task():
+    """Ctrl-C can reach a worker just as it exits on its own: the batch's SIGINT to it must not
+    reap it (Popen.send_signal polls, and its poll took the exit status, so run_task's wait4
+    found no child, ChildProcessError, and the interrupted batch ended with no summary: the
+    failure of test_interrupted_batch_keeps_finished_cases seen under load)."""
+    from shoulder_mj.workflows.runner import _interrupt
+
+    process = subprocess.Popen([sys.executable, "-c", "pass"])
+    deadline = time.monotonic() + 60
+    while open(f"/proc/{process.pid}/stat").read().split(") ")[1][0] != "Z":
+        assert time.monotonic() < deadline
+        time.sleep(0.01)  # exited, not yet reaped (a zombie)
+    _interrupt(process)
+    pid, status, _ = os.wait4(process.pid, 0)  # still ours to reap
+    assert pid == process.pid and os.waitstatus_to_exitcode(status) == 0
+
+
 def test_resumed_batch_skips_finished_cases_and_fills_the_summary(local_run):
     _, _, finished, records, second, out = local_run
     assert second.returncode == 0, second.stdout + second.stderr

@@ -217,8 +217,11 @@ def _run_local(tasks: Sequence[Task], jobs: int, finished: Callable[[Outcome], N
 
 
 def _interrupt(process: subprocess.Popen) -> None:
+    """SIGINT to a worker that run_task waits for. Not Popen.send_signal: it polls first, and a
+    poll that reaps a worker which has just exited leaves run_task's wait4 without a child
+    (ChildProcessError, the interrupted batch then reported as an error)."""
     try:
-        process.send_signal(signal.SIGINT)
+        os.kill(process.pid, signal.SIGINT)
     except ProcessLookupError:
         pass
 
