@@ -108,13 +108,13 @@ def local_run(tmp_path_factory, motion):
     finished = sorted(p.parent.name for p in out.glob(f"*/{RECORD_FILE}"))
     records = {name: (out / name / RECORD_FILE).read_bytes() for name in finished}
     second = batch(str(plan), "--out", str(out), "--jobs", "2")
-    return first.returncode, stdout, finished, records, second, out
+    return first.returncode, stdout + stderr, finished, records, second, out
 
 
 def test_interrupted_batch_keeps_finished_cases(local_run):
     code, stdout, finished, _, _, out = local_run
     assert code == 130, stdout
-    assert "interrupted" in stdout
+    assert "interrupted: the finished cases are kept" in stdout, stdout
     assert 1 <= len(finished) < 4
     assert f"{len(finished)} done" in stdout  # a case is done once its record is written
     for case in out.iterdir():  # an interrupted command leaves no staged files behind
