@@ -55,8 +55,8 @@ FIGURES = Path(__file__).with_name("figures")
 LOWPASS_HZ = 6.0  # EMG envelope; the same cut-off OpenSim's AnalyzeTool applies to the IK
 ONSET_LEVEL = 0.25  # fraction of a signal's own range
 JUMP_BW = 0.05  # issue 24: no JRF jump between frames above 5 % BW
-EALS_STEP = 10  # EALS on every 10th frame (10 Hz, as OpenSim's SO here): its smallest-ε search
-# costs an LP per frame, ~0.3-1 s per frame on the shared machine
+EALS_STEP = 1  # EALS on every frame, as SLS (an LP and a QP per frame: 9-27 s a trial); its
+# jumps are then between frames 10 ms apart, as SLS's (every 10th frame before, as OpenSim's SO)
 GOOD_R = 0.5
 OPENSIM_SOLVED = 1e-2  # SO's reported constraint violation below which a frame counts as solved
 

@@ -1,6 +1,7 @@
 """The real-subject chain on one second of a real trial (tests/data/seth2019_excerpt, Seth et al.
 2019, CC BY 4.0; its README): the marker set of examples/marker_sets/seth2019.toml reads it."""
 
+import argparse
 from pathlib import Path
 
 import numpy as np
@@ -154,6 +155,40 @@ def test_held_shrug_solves_every_frame_with_the_trial_subject(tmp_path):
     assert main(["analyze", "--motion", str(motion), "--subject", str(subject), "--out", str(out),
                  "--no-plots"]) == 0
     assert '"solved_frames": 100' in (out / "summary.json").read_text()
+
+
+def test_eals_on_the_excerpt_has_no_jump_and_the_bare_threshold_had(tmp_path):
+    """EALS on this second with its own EMG (no MVC), the subject ik fitted on the whole trial:
+    every frame solved and no GH reaction jump over 5 %BW between frames (issue 24). At the
+    bare feasibility threshold (ε_t plus 0.001 (1 + ε_t), the margin before) the frame that sets
+    ε has one feasible point, which the constraints choose, not the criterion: a spike of
+    17.8 %BW there, 1.77 BW at the peak against 0.52 (loadsharing.EPSILON_MARGIN)."""
+    from shoulder_mj.cli.common import model_from_args, motion_from_argument
+    from shoulder_mj.cli.main import main
+    from shoulder_mj.dynamics.loadsharing import EPSILON_MARGIN
+    from shoulder_mj.model.skeleton import Skeleton
+    from shoulder_mj.workflows.analysis import analyze
+
+    motion, subject = tmp_path / "abd.mot", EXCERPT / "ABD02_subject.toml"
+    assert main(["ik", str(TRC), "--mapping", str(MARKER_SET), "--weights", str(MARKER_SET),
+                 "--subject", str(subject), "--no-plots", "--out", str(motion)]) == 0
+    excitations = tmp_path / "excitations.sto"
+    assert main(["emg", "process", str(EMG), "--peak-over", str(EMG), "--map",
+                 str(ROOT / "examples" / "emg_maps" / "seth2019_noraxon.toml"),
+                 "--lowpass-hz", "6", "--out", str(excitations)]) == 0
+    model = model_from_args(argparse.Namespace(model=None, subject=str(subject)))
+    frames = motion_from_argument(str(motion), Skeleton(model))
+
+    def largest_jump(epsilon=None):
+        result = analyze(model, frames, method="eals", emg=excitations, epsilon=epsilon).result
+        jrf = np.linalg.norm(result.joint_reaction, axis=1)
+        assert np.all(np.isfinite(jrf)), result.failures
+        return float(np.max(np.abs(np.diff(jrf)))) / result.body_weight, result.epsilon
+
+    jump, epsilon = largest_jump()
+    assert jump <= 0.05
+    threshold = (epsilon - EPSILON_MARGIN) / (1.0 + EPSILON_MARGIN)
+    assert largest_jump(threshold + 1e-3 * (1.0 + threshold))[0] > 0.1
 
 
 def test_subject_file_round_trip(tmp_path):

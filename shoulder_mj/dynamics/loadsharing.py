@@ -77,9 +77,12 @@ EPSILON_MAX = 100.0  # largest EALS ε considered: SPEC §2 takes the smallest �
 # frame feasible, which is finite wherever the EMG strings needed have F_T > 0; a cap of 5 left
 # frames of the real trials (issue 24) unsolved that need ε 5-9 (envelopes at 1-3 % of peak)
 MIN_STRENGTH = 0.05  # floor of s_k: f_L falls below it only under l̃_M ≈ 0.45 or above 1.8
-EPSILON_MARGIN = 1e-3  # the LP's smallest ε_t plus EPSILON_MARGIN (1 + ε_t): the upper EMG bounds
-# (1 + ε) F_T then clear the threshold's by this fraction; ProxSuite stalls on a one-point set, and
-# an absolute 1e-3 was too thin at ε_t = 7.9 (Seth 2019 ABD23: primal infeasible; 2e-3 solves it)
+EPSILON_MARGIN = 0.1  # the LP's smallest ε_t plus EPSILON_MARGIN (1 + ε_t): the upper EMG bounds
+# (1 + ε) F_T then clear the threshold's by this fraction. At ε_t the frame that sets it has one
+# feasible point, whose forces the constraints choose and not the criterion: the real trials'
+# EALS jumped there (Seth 2019 ABD22, frame 562: JRF 678, 1355, 860 N at 10 ms steps, a true
+# optimum) and ProxSuite stalled on it; EALS on every frame of the 12 trials had 102 frames with a
+# jump > 5 %BW at a margin of 0.001, 51 at 0.1 (48 SHRUG23's fast movement; docs/loadsharing.md)
 MAX_ITERATIONS = 100  # ProxSuite outer (and inner) iterations per QP; feasible frames take < 40
 ACTIVE_SET_UPDATES = 4  # trials from the previous frame's active set before ProxSuite
 _DUAL_ACTIVE = 1e-12  # ProxSuite multipliers: active ones are ≥ 1e-2, inactive ≤ 1e-30
