@@ -477,7 +477,11 @@ def test_bad_input_in_a_real_console(argv, text, workspace):
     assert "Traceback" not in done.stderr
 
 
-def test_ctrl_c_ends_with_one_line_and_keeps_the_earlier_result(workspace):
+@pytest.mark.parametrize("second", [None, 0.002], ids=["once", "twice"])
+def test_ctrl_c_ends_with_one_line_and_keeps_the_earlier_result(workspace, second):
+    """Twice: a second SIGINT 2 ms after the first, as a batch worker gets one from the terminal
+    and one from the batch; it fell in main's cleanup and skipped the staging folder's removal
+    (2 of 40 such runs left it) or came at exit with a traceback."""
     d, targets = workspace
     folder = targets["analyze"]
     before = _snapshot(folder)
@@ -493,6 +497,9 @@ def test_ctrl_c_ends_with_one_line_and_keeps_the_earlier_result(workspace):
     time.sleep(1.0)  # well into the analysis (10 strings a group: several seconds of work)
     assert process.poll() is None, "the analysis ended before it could be interrupted"
     process.send_signal(signal.SIGINT)
+    if second is not None:
+        time.sleep(second)
+        process.send_signal(signal.SIGINT)
     err = process.stderr.read()
     # 130, or ended by SIGINT itself after main printed its line and returned 130: measured with
     # `python -m` in 2 of 16 early interrupts (the console script: 130 in 16 of 16); a shell's
@@ -501,6 +508,46 @@ def test_ctrl_c_ends_with_one_line_and_keeps_the_earlier_result(workspace):
     assert err.splitlines() == [
         "shoulder-mj: interrupted; no output written (earlier results unchanged)"]
     assert _snapshot(folder) == before
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGXFSZ"), reason="a POSIX file-size limit")
+def test_an_error_of_the_file_system_while_writing_ends_with_one_line(tmp_path):
+    """An OSError while the command writes (here the process's file-size limit: EFBIG, as a full
+    disk's ENOSPC would be) is one line and exit 2, and nothing is moved in place (it ended as a
+    traceback: its handler came after the one for every other error)."""
+    import resource
+
+    def limited() -> None:
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # an error to the writer, not a signal
+        resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
+
+    done = subprocess.run([sys.executable, "-m", "shoulder_mj.cli.main", "motion",
+                           "scapular-abduction", "--samples", "400", "--out",
+                           str(tmp_path / "x.mot")], capture_output=True, text=True,
+                          preexec_fn=limited)
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.splitlines() == ["shoulder-mj: error: [Errno 27] File too large"]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_ctrl_c_after_the_first_is_ignored_while_the_command_stops():
+    """The command's SIGINT handler raises KeyboardInterrupt once and ignores the Ctrl-Cs after
+    it; one deferred by a cleanup (run_files) goes to that handler when the cleanup is done."""
+    from shoulder_mj.cli.main import _InterruptWatch
+    from shoulder_mj.io.run_files import _deferred_interrupt
+
+    with _InterruptWatch() as watch:
+        with pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(5)
+        os.kill(os.getpid(), signal.SIGINT)  # while stopping: ignored
+        time.sleep(0.01)
+        with _deferred_interrupt():
+            os.kill(os.getpid(), signal.SIGINT)
+        assert watch.received
+    with pytest.raises(KeyboardInterrupt):  # Python's own handler is back, and takes it
+        with _deferred_interrupt():
+            os.kill(os.getpid(), signal.SIGINT)
 
 
 def test_a_failed_solve_writes_no_nan_files(workspace, capsys):

@@ -318,13 +318,16 @@ INTERRUPTED = "shoulder-mj: interrupted; no output written (earlier results unch
 
 class _InterruptWatch:
     """Ctrl-C raises KeyboardInterrupt as usual and is remembered, so that an error an extension
-    module made of it (a C import or callback interrupted) still ends as an interruption."""
+    module made of it (a C import or callback interrupted) still ends as an interruption; the
+    Ctrl-Cs after it are ignored while the command stops."""
 
     def __init__(self) -> None:
         self.received = False
         self.previous = None
 
     def _handler(self, signum, frame) -> None:
+        if self.received:  # stopping already: another Ctrl-C (a terminal's to the whole process
+            return  # group, then a batch's own to its workers) must not cut the cleanup short
         self.received = True
         raise KeyboardInterrupt
 
@@ -355,32 +358,34 @@ def main(argv: list[str] | None = None) -> int:
         return int(exc.code or 0)
     run = None
     interrupted = _InterruptWatch()
-    try:
-        with interrupted:
+    with interrupted:  # to the end of the cleanup: a second Ctrl-C must not skip it
+        try:
             run = _staged_run(args, argv)
             with redirect_stdout(PathRewriter(sys.stdout, run)), \
                     redirect_stderr(PathRewriter(sys.stderr, run)):
                 code = args.func(args) or 0
             run.commit()
-    except ShoulderModelError as exc:
-        message = run.final_text(str(exc)) if run else str(exc)
-        print(f"shoulder-mj: error: {' '.join(message.split())}", file=sys.stderr)
-        return 2
-    except Exception:
-        if not interrupted.received:
-            raise
-        print(INTERRUPTED, file=sys.stderr)  # Ctrl-C inside an extension's import or call,
-        return 130  # which turned it into its own error (e.g. ImportError: initialization failed)
-    except KeyboardInterrupt:
-        print(INTERRUPTED, file=sys.stderr)
-        return 130
-    except OSError as exc:  # e.g. the disk filled up while staging: nothing was moved in place
-        print(f"shoulder-mj: error: {run.final_text(str(exc)) if run else exc}", file=sys.stderr)
-        return 2
-    finally:
-        gc.unfreeze()  # a command's spare_imports_from_collector ends with it
-        if run is not None:
-            run.discard()
+        except ShoulderModelError as exc:
+            message = run.final_text(str(exc)) if run else str(exc)
+            print(f"shoulder-mj: error: {' '.join(message.split())}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print(INTERRUPTED, file=sys.stderr)
+            return 130
+        except Exception as exc:
+            if interrupted.received:  # Ctrl-C inside an extension's import or call, which made
+                print(INTERRUPTED, file=sys.stderr)  # it its own error (e.g. ImportError:
+                return 130  # initialization failed)
+            if not isinstance(exc, OSError):
+                raise
+            # e.g. the disk filled up while staging: nothing was moved in place
+            print(f"shoulder-mj: error: {run.final_text(str(exc)) if run else exc}",
+                  file=sys.stderr)
+            return 2
+        finally:
+            if run is not None:
+                run.discard()
+            gc.unfreeze()  # a command's spare_imports_from_collector ends with it
     return code
 
 
@@ -419,5 +424,16 @@ class _Tee(io.TextIOBase):
             stream.flush()
 
 
+def console() -> int:
+    """The `shoulder-mj` program: ``main``; once it has ended interrupted the process exits
+    without taking another Ctrl-C (one arriving at exit would add a traceback to its one line)."""
+    code = main()
+    if code == 130:
+        import signal
+
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return code
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(console())

@@ -158,7 +158,9 @@ class PathRewriter(io.TextIOBase):
 
 @contextmanager
 def _deferred_interrupt() -> Iterator[None]:
-    """Ctrl-C during the block is raised after it (renames are not cut in half)."""
+    """Ctrl-C during the block goes to the handler in place before it once the block is done
+    (renames are not cut in half): Python's raises KeyboardInterrupt, the command's ignores the
+    Ctrl-Cs after the first (cli.main)."""
     received = []
     try:
         previous = signal.signal(signal.SIGINT, lambda *_: received.append(True))
@@ -170,4 +172,7 @@ def _deferred_interrupt() -> Iterator[None]:
     finally:
         signal.signal(signal.SIGINT, previous)
     if received:
-        raise KeyboardInterrupt
+        if callable(previous):
+            previous(signal.SIGINT, None)
+        elif previous != signal.SIG_IGN:
+            raise KeyboardInterrupt
