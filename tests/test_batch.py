@@ -11,6 +11,7 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -139,6 +140,23 @@ def test_interrupting_a_worker_that_just_exited_leaves_its_status_to_run_task():
     _interrupt(process)
     pid, status, _ = os.wait4(process.pid, 0)  # still ours to reap
     assert pid == process.pid and os.waitstatus_to_exitcode(status) == 0
+
+
+def test_a_worker_stopped_in_its_start_up_is_interrupted_not_an_error(tmp_path, monkeypatch):
+    """Ctrl-C can reach a worker while Python itself starts (site's imports): it exits with code
+    1 before it runs any of ours and writes no result. run_task read the task it had been given
+    as the result (TypeError: cannot unpack a Task) and the interrupted batch ended 130 with no
+    summary (test_interrupted_batch_keeps_finished_cases, under load); 2 of 60 workers sent
+    SIGINT within 1.5 s of their start ended so. A sitecustomize raising KeyboardInterrupt is
+    that Ctrl-C."""
+    from shoulder_mj.workflows.runner import NO_RESULT, Task, _stopped, run_task
+
+    (tmp_path / "sitecustomize.py").write_text("raise KeyboardInterrupt\n")
+    monkeypatch.setenv("PYTHONPATH", f"{tmp_path}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
+    outcome = run_task(Task("case", "shoulder_mj.cli.main:run_commands", ([], {})))
+    assert outcome.status == "failed" and outcome.error == f"{NO_RESULT} (exit code 1)"
+    assert _stopped(outcome).status == "interrupted"  # while the batch stops
+    assert _stopped(replace(outcome, error="analyze: a real error")).status == "failed"
 
 
 def test_resumed_batch_skips_finished_cases_and_fills_the_summary(local_run):

@@ -24,7 +24,7 @@ import time
 import traceback
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from importlib import import_module
 from pathlib import Path
 
@@ -36,6 +36,7 @@ RECORD_FILE = "shoulder_mj_case.json"
 LOG_FILE = "log.txt"
 ONE_THREAD = {name: "1" for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS",
                                      "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")}
+NO_RESULT = "worker process ended without a result"  # e.g. Ctrl-C during its start-up
 
 
 @dataclass(frozen=True)
@@ -108,12 +109,12 @@ def run_task(task: Task, children: set | None = None) -> Outcome:
     if task.folder is not None:
         task.folder.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="shoulder_mj_task-") as scratch:
-        exchange = Path(scratch) / "task.pickle"
+        exchange, answer = Path(scratch) / "task.pickle", Path(scratch) / "result.pickle"
         exchange.write_bytes(pickle.dumps(task))
         log = open(task.folder / LOG_FILE if task.folder else os.devnull, "w", encoding="utf-8")
         started = time.perf_counter()
         with log:
-            process = subprocess.Popen([sys.executable, "-m", WORKER, str(exchange)],
+            process = subprocess.Popen([sys.executable, "-m", WORKER, str(exchange), str(answer)],
                                        stdin=subprocess.DEVNULL, stdout=log,
                                        stderr=subprocess.STDOUT, env={**os.environ, **ONE_THREAD})
             if children is not None:
@@ -131,18 +132,18 @@ def run_task(task: Task, children: set | None = None) -> Outcome:
             stopped = "interrupted" if name in ("SIGINT", "SIGTERM") else "failed"
             return Outcome(task, stopped, f"worker process ended by {name}", **measured)
         try:
-            kind, payload = pickle.loads(exchange.read_bytes())
-        except (OSError, EOFError, pickle.UnpicklingError):
-            return Outcome(task, "failed", f"worker process exited with code "
-                           f"{process.returncode} and no result", **measured)
+            kind, payload = pickle.loads(answer.read_bytes())
+        except (OSError, EOFError, pickle.UnpicklingError):  # it ended before writing one
+            return Outcome(task, "failed", f"{NO_RESULT} (exit code {process.returncode})",
+                           **measured)
     if kind == "done":
         return Outcome(task, "done", value=payload, **measured)
     return Outcome(task, kind, payload, **measured)
 
 
-def _worker(exchange: Path) -> int:
+def _worker(exchange: Path, answer: Path) -> int:
     """The worker process: run the task in `exchange` and write ("done", value), ("failed",
-    one line) or ("interrupted", one line) back into it."""
+    one line) or ("interrupted", one line) into `answer`."""
     task: Task = pickle.loads(exchange.read_bytes())
     module, _, name = task.function.partition(":")
     try:
@@ -157,7 +158,7 @@ def _worker(exchange: Path) -> int:
         traceback.print_exc()
         result = ("failed", _one_line(f"{type(exc).__name__}: {exc}"
                                       if not isinstance(exc, CaseError) else str(exc)))
-    exchange.write_bytes(pickle.dumps(result))
+    answer.write_bytes(pickle.dumps(result))
     return 0
 
 
@@ -212,8 +213,17 @@ def _run_local(tasks: Sequence[Task], jobs: int, finished: Callable[[Outcome], N
                 _interrupt(child)
             for future in futures:
                 if not future.cancelled():
-                    finished(future.result())
+                    finished(_stopped(future.result()))
             raise
+
+
+def _stopped(outcome: Outcome) -> Outcome:
+    """The outcome of a task that was running when the run was stopped: one whose worker ended
+    without a result was stopped with it (Ctrl-C during the worker's start-up, before Python ran
+    any of it: exit code 1), not failed."""
+    if outcome.status == "failed" and outcome.error.startswith(NO_RESULT):
+        return replace(outcome, status="interrupted")
+    return outcome
 
 
 def _interrupt(process: subprocess.Popen) -> None:
@@ -284,4 +294,4 @@ def _raise_interrupt(*_) -> None:
 if __name__ == "__main__":  # the worker process; its classes are the package module's
     from shoulder_mj.workflows.runner import _worker as worker
 
-    sys.exit(worker(Path(sys.argv[1])))
+    sys.exit(worker(Path(sys.argv[1]), Path(sys.argv[2])))
