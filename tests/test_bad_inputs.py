@@ -545,9 +545,13 @@ def test_ctrl_c_after_the_first_is_ignored_while_the_command_stops():
         with _deferred_interrupt():
             os.kill(os.getpid(), signal.SIGINT)
         assert watch.received
-    with pytest.raises(KeyboardInterrupt):  # Python's own handler is back, and takes it
-        with _deferred_interrupt():
-            os.kill(os.getpid(), signal.SIGINT)
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)  # as in a terminal
+    try:  # (a shell's background job starts Python with SIGINT ignored)
+        with pytest.raises(KeyboardInterrupt):  # deferred with Python's own handler: raised
+            with _deferred_interrupt():
+                os.kill(os.getpid(), signal.SIGINT)
+    finally:
+        signal.signal(signal.SIGINT, inherited)
 
 
 def test_a_failed_solve_writes_no_nan_files(workspace, capsys):
