@@ -531,9 +531,10 @@ def test_an_error_of_the_file_system_while_writing_ends_with_one_line(tmp_path):
 
 
 def test_ctrl_c_after_the_first_is_ignored_while_the_command_stops():
-    """The command's SIGINT handler raises KeyboardInterrupt once and ignores the Ctrl-Cs after
-    it; one deferred by a cleanup (run_files) goes to that handler when the cleanup is done."""
-    from shoulder_mj.cli.main import _InterruptWatch
+    """The command's SIGINT handler raises KeyboardInterrupt and ignores the Ctrl-Cs within
+    REPEATED_CTRL_C_S after it; one deferred by a cleanup (run_files) goes to that handler when
+    the cleanup is done; a later one stops the command again."""
+    from shoulder_mj.cli.main import REPEATED_CTRL_C_S, _InterruptWatch
     from shoulder_mj.io.run_files import _deferred_interrupt
 
     with _InterruptWatch() as watch:
@@ -545,6 +546,10 @@ def test_ctrl_c_after_the_first_is_ignored_while_the_command_stops():
         with _deferred_interrupt():
             os.kill(os.getpid(), signal.SIGINT)
         assert watch.received
+        time.sleep(REPEATED_CTRL_C_S)
+        with pytest.raises(KeyboardInterrupt):  # a Ctrl-C the command did not stop for
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(5)
     inherited = signal.signal(signal.SIGINT, signal.default_int_handler)  # as in a terminal
     try:  # (a shell's background job starts Python with SIGINT ignored)
         with pytest.raises(KeyboardInterrupt):  # deferred with Python's own handler: raised

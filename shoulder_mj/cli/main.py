@@ -9,6 +9,7 @@ import argparse
 import gc
 import io
 import json
+import math
 import sys
 import time
 from contextlib import redirect_stderr, redirect_stdout
@@ -314,21 +315,28 @@ def _staged_run(args, argv: list[str]):
 
 
 INTERRUPTED = "shoulder-mj: interrupted; no output written (earlier results unchanged)"
+REPEATED_CTRL_C_S = 1.0
+"""[s] Ctrl-Cs this soon after the one that stops a command are ignored: the command is stopping
+(its cleanup takes milliseconds), and a batch worker gets two at once, the terminal's to the whole
+process group and the batch's own. A later one stops it again (an extension that turned the first
+into an error which its caller swallowed, e.g. an optional import)."""
 
 
 class _InterruptWatch:
     """Ctrl-C raises KeyboardInterrupt as usual and is remembered, so that an error an extension
     module made of it (a C import or callback interrupted) still ends as an interruption; the
-    Ctrl-Cs after it are ignored while the command stops."""
+    Ctrl-Cs within REPEATED_CTRL_C_S after it are ignored."""
 
     def __init__(self) -> None:
         self.received = False
+        self.received_at = -math.inf
         self.previous = None
 
     def _handler(self, signum, frame) -> None:
-        if self.received:  # stopping already: another Ctrl-C (a terminal's to the whole process
-            return  # group, then a batch's own to its workers) must not cut the cleanup short
-        self.received = True
+        now = time.monotonic()
+        if now - self.received_at < REPEATED_CTRL_C_S:
+            return  # stopping already: it must not cut the cleanup short
+        self.received, self.received_at = True, now
         raise KeyboardInterrupt
 
     def __enter__(self) -> _InterruptWatch:
