@@ -14,7 +14,7 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from shoulder_mj.cli.common import number
+from shoulder_mj.cli.common import EXIT_INTERRUPTED, number
 from shoulder_mj.io.progress import progress_bar
 from shoulder_mj.workflows.runner import Outcome, Task, run_tasks
 
@@ -26,7 +26,6 @@ SUMMARY_PARQUET = "summary.parquet"
 POPULATION_FIGURE = "population.png"
 PEAK_COLUMNS = ("jrf_peak_n", "6dof.peak_joint_force_n", "3dof.peak_joint_force_n")
 EXIT_FAILED = 1
-EXIT_INTERRUPTED = 130
 
 
 def case_task(case: Case, out: Path) -> Task:

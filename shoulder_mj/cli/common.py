@@ -43,6 +43,10 @@ def number(kind: type = float, low: float | None = None, high: float | None = No
     return parse
 
 
+EXIT_INTERRUPTED = 130
+"""Exit code of a command stopped by Ctrl-C (128 + SIGINT, as a shell reports it)."""
+
+
 def spare_imports_from_collector() -> None:
     """Keep the objects alive now, after a command's imports (some 200 000: numpy, scipy,
     Pinocchio, numba, their modules), out of the cyclic garbage collector's full collections

@@ -19,9 +19,9 @@ from typing import TYPE_CHECKING
 from shoulder_mj.cli import (batch as cli_batch, kinematics as cli_kinematics,
                              loadsharing as cli_loadsharing, scaling as cli_scaling,
                              simulate as cli_simulate, study as cli_study)
-from shoulder_mj.cli.common import (OneLineParser, add_format_option, add_model_options,
-                                    export_formats, model_from_args, motion_from_argument, number,
-                                    strings_per_group)
+from shoulder_mj.cli.common import (EXIT_INTERRUPTED, OneLineParser, add_format_option,
+                                    add_model_options, export_formats, model_from_args,
+                                    motion_from_argument, number, strings_per_group)
 from shoulder_mj.errors import ShoulderModelError
 from shoulder_mj.names import COORDINATES, EMG_MUSCLES
 from shoulder_mj.io.run_files import Output, PathRewriter, StagedRun
@@ -328,15 +328,18 @@ class _InterruptWatch:
     Ctrl-Cs within REPEATED_CTRL_C_S after it are ignored."""
 
     def __init__(self) -> None:
-        self.received = False
-        self.received_at = -math.inf
+        self.received_at = -math.inf  # [s] time.monotonic() of the last Ctrl-C that stopped it
         self.previous = None
+
+    @property
+    def received(self) -> bool:
+        return self.received_at > -math.inf
 
     def _handler(self, signum, frame) -> None:
         now = time.monotonic()
         if now - self.received_at < REPEATED_CTRL_C_S:
             return  # stopping already: it must not cut the cleanup short
-        self.received, self.received_at = True, now
+        self.received_at = now
         raise KeyboardInterrupt
 
     def __enter__(self) -> _InterruptWatch:
@@ -379,11 +382,11 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         except KeyboardInterrupt:
             print(INTERRUPTED, file=sys.stderr)
-            return 130
+            return EXIT_INTERRUPTED
         except Exception as exc:
             if interrupted.received:  # Ctrl-C inside an extension's import or call, which made
                 print(INTERRUPTED, file=sys.stderr)  # it its own error (e.g. ImportError:
-                return 130  # initialization failed)
+                return EXIT_INTERRUPTED  # initialization failed)
             if not isinstance(exc, OSError):
                 raise
             # e.g. the disk filled up while staging: nothing was moved in place
@@ -408,7 +411,7 @@ def run_commands(commands: list[tuple[str, list[str]]], written: dict[str, str])
         errors = io.StringIO()
         with redirect_stderr(_Tee(sys.stderr, errors)):
             code = main(argv)
-        if code == 130:
+        if code == EXIT_INTERRUPTED:
             raise KeyboardInterrupt
         if code:
             lines = [line for line in errors.getvalue().splitlines() if line.strip()]
@@ -436,7 +439,7 @@ def console() -> int:
     """The `shoulder-mj` program: ``main``; once it has ended interrupted the process exits
     without taking another Ctrl-C (one arriving at exit would add a traceback to its one line)."""
     code = main()
-    if code == 130:
+    if code == EXIT_INTERRUPTED:
         import signal
 
         signal.signal(signal.SIGINT, signal.SIG_IGN)
